@@ -1,0 +1,2 @@
+//! Deck parse / write throughput (filled in with the parser).
+fn main() {}

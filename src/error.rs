@@ -1,0 +1,90 @@
+//! Typed errors shared by the readers, the deck parser and the translator.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// Where in an input file something went wrong (1-based line and column; 0 = unknown).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Location {
+    /// The file (or a pseudo-name such as `<string>`).
+    pub file: PathBuf,
+    /// 1-based line number, 0 when not applicable.
+    pub line: usize,
+    /// 1-based column number, 0 when not applicable.
+    pub column: usize,
+}
+
+impl Location {
+    /// A location at `file:line:column`.
+    pub fn new(file: impl Into<PathBuf>, line: usize, column: usize) -> Self {
+        Self { file: file.into(), line, column }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if self.line > 0 {
+            write!(f, ":{}", self.line)?;
+            if self.column > 0 {
+                write!(f, ":{}", self.column)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Every error kdfem reports to a user; each names where it happened and what was expected.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The underlying I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The content of an input file is malformed.
+    #[error("{at}: {message}")]
+    Syntax {
+        /// Where the problem is.
+        at: Location,
+        /// What was found and what was expected.
+        message: String,
+    },
+    /// The input is well formed but its meaning is wrong (unknown names, non-physical values...).
+    #[error("{at}: {message}")]
+    Invalid {
+        /// Where the problem is.
+        at: Location,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+}
+
+impl Error {
+    /// A syntax error at `at`.
+    pub fn syntax(at: Location, message: impl Into<String>) -> Self {
+        Error::Syntax { at, message: message.into() }
+    }
+    /// A semantic error at `at`.
+    pub fn invalid(at: Location, message: impl Into<String>) -> Self {
+        Error::Invalid { at, message: message.into() }
+    }
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+    /// The location of the error, if it has one.
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            Error::Io { .. } => None,
+            Error::Syntax { at, .. } | Error::Invalid { at, .. } => Some(at),
+        }
+    }
+}
+
+/// Result alias used across the crate.
+pub type Result<T> = std::result::Result<T, Error>;

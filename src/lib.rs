@@ -1,0 +1,14 @@
+//! kdfem: musculoskeletal kinematics of the lumbar spine turned into ABAQUS / CalculiX decks.
+//!
+//! Data flows one way (see DESIGN.md): MSD readers → [`kinematics::VksHistory`] →
+//! [`translate`] → [`inp::Deck`] → [`inp::write`]; the checker reads decks back.
+
+pub mod anatomy;
+pub mod error;
+pub mod fsio;
+pub mod inp;
+pub mod kinematics;
+pub mod msd_io;
+pub mod translate;
+
+pub use error::{Error, Location};

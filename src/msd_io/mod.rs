@@ -1,0 +1,1 @@
+//! Readers and writers of MSD output text (AnyBody `AnyOutputFile`, OpenSim storage, our CSV).

@@ -1,0 +1,1 @@
+//! VKS history → ABAQUS / CalculiX deck: reference points, local systems, amplitudes, BCs, steps.
