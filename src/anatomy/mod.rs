@@ -1,5 +1,6 @@
 //! Spinal levels, units and segments (SPEC §1), and the default subject's geometry.
 
+pub mod geometry;
 use std::fmt;
 use std::str::FromStr;
 
@@ -78,19 +79,20 @@ impl FromStr for Unit {
     /// Accepts our names case-insensitively, plus common aliases (`L5S1`, `L4_L5`, `T12_L1`).
     fn from_str(s: &str) -> Result<Self, String> {
         let k: String = s.chars().filter(|c| c.is_ascii_alphanumeric()).collect::<String>().to_ascii_uppercase();
-        let u =
-            match k.as_str() {
-                "SACRUMPELVIS" => Unit::SacrumPelvis,
-                "L5SACRUM" | "L5S1" | "L5S" => Unit::L5Sacrum,
-                "L4L5" => Unit::L4L5,
-                "L3L4" => Unit::L3L4,
-                "L2L3" => Unit::L2L3,
-                "L1L2" => Unit::L1L2,
-                "T12L1" => Unit::T12L1,
-                _ => return Err(format!(
+        let u = match k.as_str() {
+            "SACRUMPELVIS" => Unit::SacrumPelvis,
+            "L5SACRUM" | "L5S1" | "L5S" => Unit::L5Sacrum,
+            "L4L5" => Unit::L4L5,
+            "L3L4" => Unit::L3L4,
+            "L2L3" => Unit::L2L3,
+            "L1L2" => Unit::L1L2,
+            "T12L1" => Unit::T12L1,
+            _ => {
+                return Err(format!(
                     "unknown spinal unit `{s}` (expected one of SacrumPelvis, L5Sacrum, L4L5, L3L4, L2L3, L1L2, T12L1)"
-                )),
-            };
+                ))
+            }
+        };
         Ok(u)
     }
 }

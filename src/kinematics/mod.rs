@@ -1,6 +1,7 @@
 //! Rotation vectors, poses and the central kinematic type [`VksHistory`].
 
 pub mod rotation;
+pub mod sn_djr;
 pub mod vks;
 
 pub use rotation::{compose, matrix_to_rotvec, rotvec_to_matrix};
