@@ -1,0 +1,352 @@
+//! Building the deck: nodes, rigid vertebrae, local systems, amplitudes, boundary conditions, steps.
+
+use super::chain::{Chain, VertebraPose};
+use super::numfmt::num;
+use super::vertebra_mesh::vertebral_body;
+use super::MM_PER_M;
+use crate::anatomy::Segment;
+use crate::error::Result;
+use crate::inp::{Card, Deck, Dialect};
+use crate::kinematics::{matrix_to_rotvec, Pose, VksHistory};
+use nalgebra::{Matrix3, Vector3};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Duration of the quasi-static step that ramps standing → posture for single-posture inputs (s).
+pub const QUASI_STATIC_PERIOD: f64 = 60.0;
+
+/// Default endplate outline (width, depth) in m for the parametric bodies: SPEC table 3.1 (L4/L5).
+pub const DEFAULT_ENDPLATE: (f64, f64) = (0.045, 0.034);
+
+/// Bone of the parametric bodies (SPEC table 4.1); rigid in the deck, but ccx wants a material.
+const BONE_E_MPA: f64 = 350.0;
+const BONE_NU: f64 = 0.25;
+
+/// How to translate.
+#[derive(Debug, Clone)]
+pub struct TranslateOptions {
+    /// Deck dialect.
+    pub dialect: Dialect,
+    /// The input file, for messages and the deck header.
+    pub source: PathBuf,
+    /// Endplate (width, depth) in m per vertebra for the parametric bodies; missing → [`DEFAULT_ENDPLATE`].
+    pub endplates: BTreeMap<Segment, (f64, f64)>,
+}
+
+impl Default for TranslateOptions {
+    fn default() -> Self {
+        TranslateOptions { dialect: Dialect::Abaqus, source: PathBuf::from("<input>"), endplates: BTreeMap::new() }
+    }
+}
+
+/// Node numbering of the reference points: stable per segment so decks diff cleanly.
+pub fn rp_node(segment: Segment) -> u64 {
+    9_000_001 + 10 * segment_index(segment)
+}
+/// The superior surface node of a vertebra that also has a reference point below it.
+pub fn sup_node(segment: Segment) -> u64 {
+    rp_node(segment) + 1
+}
+/// The ccx rotation node of a rigid body (its DOF 1-3 are the body's rotation vector).
+pub fn rot_node(segment: Segment) -> u64 {
+    rp_node(segment) + 2
+}
+/// First body node / element number of a vertebra's mesh.
+pub fn mesh_base(segment: Segment) -> u64 {
+    100_000 * (segment_index(segment) + 1)
+}
+
+fn segment_index(s: Segment) -> u64 {
+    match s {
+        Segment::Pelvis => 9,
+        Segment::Sacrum => 0,
+        Segment::L5 => 1,
+        Segment::L4 => 2,
+        Segment::L3 => 3,
+        Segment::L2 => 4,
+        Segment::L1 => 5,
+        Segment::Thorax => 6,
+    }
+}
+
+/// Name of the local system of a vertebra's node (`INF` = reference point, `SUP` = superior node).
+pub fn csys_name(segment: Segment, which: &str) -> String {
+    format!("CSYS_{}_{which}", segment.label())
+}
+
+/// Name of the amplitude of a vertebra's DOF (1-3 translations, 4-6 rotations).
+pub fn amplitude_name(segment: Segment, dof: usize) -> String {
+    let d = if dof <= 3 { format!("U{dof}") } else { format!("UR{}", dof - 3) };
+    format!("A_{}_{d}", segment.label())
+}
+
+/// The motion of one reference point: per amplitude time, displacement (mm) and rotation vector (rad).
+#[derive(Debug, Clone, PartialEq)]
+struct RpMotion {
+    segment: Segment,
+    disp: Vec<Vector3<f64>>,
+    rot: Vec<Vector3<f64>>,
+}
+
+/// Translate a VKS history into a kinematics-driven deck (rigid vertebrae, no soft tissue).
+pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
+    if let Err(msg) = h.validate() {
+        return Err(crate::Error::invalid(crate::Location::new(&opts.source, 0, 0), msg));
+    }
+    let chain = Chain::from_history(h, &opts.source)?;
+    // A single posture is reached from standing by a quasi-static ramp; a motion starts at its first frame.
+    let single = h.len() == 1;
+    let reference = if single { chain.place_initial(h) } else { chain.place_frame(h, 0) };
+    let (times, frames): (Vec<f64>, Vec<Vec<VertebraPose>>) = if single {
+        (vec![0.0, QUASI_STATIC_PERIOD], vec![reference.clone(), chain.place_frame(h, 0)])
+    } else {
+        (h.times.iter().map(|t| t - h.times[0]).collect(), (0..h.len()).map(|k| chain.place_frame(h, k)).collect())
+    };
+    let local = opts.dialect == Dialect::Abaqus;
+    let motions: Vec<RpMotion> = chain.vertebrae[1..]
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let r0 = reference[i + 1].reference();
+            let mut m = RpMotion { segment: v.segment, disp: Vec::new(), rot: Vec::new() };
+            for f in &frames {
+                let p = f[i + 1].reference();
+                let d = (p.r - r0.r) * MM_PER_M;
+                let phi = matrix_to_rotvec(&(p.axes * r0.axes.transpose()));
+                // The abaqus dialect gives BCs in the node's local system (*TRANSFORM); ccx gets global
+                // components, because its manual forbids per-DOF amplitudes on transformed nodes.
+                let (d, phi) = if local { (r0.axes.transpose() * d, r0.axes.transpose() * phi) } else { (d, phi) };
+                m.disp.push(d);
+                m.rot.push(phi);
+            }
+            m
+        })
+        .collect();
+
+    let mut deck = Deck::new();
+    header(&mut deck, h, opts, single);
+    geometry(&mut deck, &chain, &reference, opts);
+    for m in &motions {
+        for dof in 1..=6 {
+            let values: Vec<f64> = if dof <= 3 {
+                m.disp.iter().map(|d| d[dof - 1]).collect()
+            } else {
+                m.rot.iter().map(|r| r[dof - 4]).collect()
+            };
+            deck.push(amplitude(&amplitude_name(m.segment, dof), &times, &values));
+        }
+    }
+    steps(&mut deck, &chain, &times, opts.dialect, single);
+    Ok(deck)
+}
+
+fn header(deck: &mut Deck, h: &VksHistory, opts: &TranslateOptions, single: bool) {
+    let dialect = if opts.dialect == Dialect::Abaqus { "abaqus" } else { "calculix" };
+    let mut lines = vec![
+        format!(
+            "kdfem {} kinematics-driven lumbar deck ({dialect} dialect) from {}",
+            env!("CARGO_PKG_VERSION"),
+            opts.source.display()
+        ),
+        "units: mm N MPa s; rotations are total rotation vectors (rad)".to_string(),
+        if single {
+            format!("single posture: quasi-static ramp from standing to the posture over {QUASI_STATIC_PERIOD} s")
+        } else {
+            format!("motion: {} frames; reference configuration = first frame", h.len())
+        },
+    ];
+    for (k, v) in &h.meta {
+        lines.push(format!("{k} = {v}"));
+    }
+    lines.extend(h.notes.iter().map(|n| format!("note: {n}")));
+    let mut heading = Card::new("HEADING");
+    for l in lines {
+        // Heading lines are free text; a comma would split them into fields, so keep them out.
+        heading.push_line([l.replace(',', ";")]);
+    }
+    deck.push(heading);
+}
+
+/// Coordinates of a point in mm, formatted.
+fn mm(p: &Vector3<f64>) -> [String; 3] {
+    [num(p.x * MM_PER_M), num(p.y * MM_PER_M), num(p.z * MM_PER_M)]
+}
+
+/// The two direction points (local x axis, a point in the x-y plane) of a frame, as written by
+/// `*ORIENTATION` and `*TRANSFORM` (directions from the global origin).
+fn frame_points(axes: &Matrix3<f64>) -> Vec<String> {
+    let x = axes.column(0);
+    let y = axes.column(1);
+    [x[0], x[1], x[2], y[0], y[1], y[2]].iter().map(|v| num(*v)).collect()
+}
+
+fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &TranslateOptions) {
+    let ccx = opts.dialect == Dialect::Calculix;
+    // Reference points and surface nodes first, so every later card refers to defined nodes.
+    let mut rp = Card::new("NODE").param("NSET", "SURFACE_NODES");
+    let mut rots = Card::new("NODE").param("NSET", "ROT_NODES");
+    for (v, pose) in chain.vertebrae.iter().zip(reference) {
+        let r = pose.reference();
+        rp.push_line(std::iter::once(rp_node(v.segment).to_string()).chain(mm(&r.r)));
+        if let (Some(_), Some(s)) = (pose.inferior, pose.superior) {
+            rp.push_line(std::iter::once(sup_node(v.segment).to_string()).chain(mm(&s.r)));
+        }
+        if ccx {
+            rots.push_line(std::iter::once(rot_node(v.segment).to_string()).chain(mm(&r.r)));
+        }
+    }
+    deck.push(rp);
+    if ccx {
+        deck.push(rots);
+    }
+    for (v, pose) in chain.vertebrae.iter().zip(reference) {
+        let lbl = v.segment.label();
+        let (w, d) = opts.endplates.get(&v.segment).copied().unwrap_or(DEFAULT_ENDPLATE);
+        let mesh = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, d);
+        let base = mesh_base(v.segment);
+        let mut nodes = Card::new("NODE").param("NSET", format!("VB_{lbl}_NODES"));
+        for (i, p) in mesh.nodes.iter().enumerate() {
+            nodes.push_line(std::iter::once((base + 1 + i as u64).to_string()).chain(mm(p)));
+        }
+        deck.push(nodes);
+        let mut elems = Card::new("ELEMENT").param("TYPE", "C3D8").param("ELSET", format!("VB_{lbl}"));
+        for (e, hex) in mesh.hexes.iter().enumerate() {
+            elems.push_line(
+                std::iter::once((base + 1 + e as u64).to_string())
+                    .chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
+            );
+        }
+        deck.push(elems);
+        deck.push(Card::new("NSET").param("NSET", format!("RP_{lbl}")).line([rp_node(v.segment)]));
+        let has_sup = pose.inferior.is_some() && pose.superior.is_some();
+        if has_sup {
+            deck.push(Card::new("NSET").param("NSET", format!("SN_{lbl}_SUP")).line([sup_node(v.segment)]));
+        }
+        // Local systems of the surface nodes (the RP's is its node's frame, SPEC §6.1 item 2).
+        let r = pose.reference();
+        let which = if pose.inferior.is_some() { "INF" } else { "SUP" };
+        deck.push(
+            Card::new("ORIENTATION")
+                .param("NAME", csys_name(v.segment, which))
+                .param("SYSTEM", "RECTANGULAR")
+                .line(frame_points(&r.axes)),
+        );
+        if let (true, Some(s)) = (has_sup, pose.superior) {
+            deck.push(
+                Card::new("ORIENTATION")
+                    .param("NAME", csys_name(v.segment, "SUP"))
+                    .param("SYSTEM", "RECTANGULAR")
+                    .line(frame_points(&s.axes)),
+            );
+        }
+        if !ccx && v.below.is_some() {
+            deck.push(
+                Card::new("TRANSFORM")
+                    .param("NSET", format!("RP_{lbl}"))
+                    .param("TYPE", "R")
+                    .line(frame_points(&r.axes)),
+            );
+        }
+        if ccx {
+            // ccx's rigid body takes one node set: the body's nodes plus its superior surface node.
+            let mut all = Card::new("NSET").param("NSET", format!("N_{lbl}")).line([format!("VB_{lbl}_NODES")]);
+            if has_sup {
+                all.push_line([format!("SN_{lbl}_SUP")]);
+            }
+            deck.push(all);
+        }
+    }
+    deck.push(Card::new("MATERIAL").param("NAME", "BONE"));
+    deck.push(Card::new("ELASTIC").line([num(BONE_E_MPA), num(BONE_NU)]));
+    for v in &chain.vertebrae {
+        let lbl = v.segment.label();
+        deck.push(Card::new("SOLID SECTION").param("ELSET", format!("VB_{lbl}")).param("MATERIAL", "BONE"));
+    }
+    for (v, pose) in chain.vertebrae.iter().zip(reference) {
+        let lbl = v.segment.label();
+        let has_sup = pose.inferior.is_some() && pose.superior.is_some();
+        let card = if ccx {
+            Card::new("RIGID BODY")
+                .param("NSET", format!("N_{lbl}"))
+                .param("REF NODE", rp_node(v.segment))
+                .param("ROT NODE", rot_node(v.segment))
+        } else {
+            let c = Card::new("RIGID BODY").param("REF NODE", rp_node(v.segment)).param("ELSET", format!("VB_{lbl}"));
+            if has_sup {
+                c.param("TIE NSET", format!("SN_{lbl}_SUP"))
+            } else {
+                c
+            }
+        };
+        deck.push(card);
+    }
+}
+
+/// An `*AMPLITUDE` card, four pairs per line (the documented limit; ccx drops the rest silently).
+fn amplitude(name: &str, times: &[f64], values: &[f64]) -> Card {
+    let mut c = Card::new("AMPLITUDE").param("NAME", name);
+    let pairs: Vec<(f64, f64)> = times.iter().copied().zip(values.iter().copied()).collect();
+    for chunk in pairs.chunks(4) {
+        c.push_line(chunk.iter().flat_map(|(t, v)| [num(*t), num(*v)]));
+    }
+    c
+}
+
+fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single: bool) {
+    let ccx = dialect == Dialect::Calculix;
+    let period = times.last().copied().unwrap_or(1.0).max(1e-9);
+    let dt = times.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(period);
+    let dt = if single { period / 10.0 } else { dt };
+    let hold_all = |b: &mut Card| {
+        for v in &chain.vertebrae {
+            b.push_line([rp_node(v.segment).to_string(), "1".into(), if ccx { "3" } else { "6" }.into(), "0.".into()]);
+            if ccx {
+                b.push_line([rot_node(v.segment).to_string(), "1".into(), "3".into(), "0.".into()]);
+            }
+        }
+    };
+    let step = |name: &str| {
+        let c = Card::new("STEP");
+        // ccx warns on NAME ("parameter not recognized"), so only the abaqus dialect names steps.
+        let c = if ccx { c } else { c.param("NAME", name) };
+        c.param("NLGEOM", "YES").param("INC", 10000)
+    };
+    // Step 1: the initial configuration, every vertebra held (soft tissues settle / pressurise here).
+    deck.push(step("Initial-configuration"));
+    deck.push(Card::new("STATIC").line(["1.", "1.", "1.e-5", "1."]));
+    let mut hold = Card::new("BOUNDARY");
+    hold_all(&mut hold);
+    deck.push(hold);
+    deck.push(Card::new("END STEP"));
+    // Step 2: the motion (or the quasi-static ramp to a posture).
+    deck.push(step(if single { "Quasi-static-posture" } else { "Motion" }));
+    deck.push(Card::new("STATIC").line([num(dt), num(period), num(dt * 1e-4), num(dt)]));
+    for v in &chain.vertebrae[1..] {
+        for dof in 1..=6 {
+            let (node, d) = if ccx && dof > 3 { (rot_node(v.segment), dof - 3) } else { (rp_node(v.segment), dof) };
+            deck.push(Card::new("BOUNDARY").param("AMPLITUDE", amplitude_name(v.segment, dof)).line([
+                node.to_string(),
+                d.to_string(),
+                d.to_string(),
+                "1.".into(),
+            ]));
+        }
+    }
+    let mut print = Card::new("NODE PRINT").param("NSET", "SURFACE_NODES").param("GLOBAL", "YES");
+    print.push_line(if ccx { vec!["U", "RF"] } else { vec!["U", "UR", "RF", "RM"] });
+    deck.push(print);
+    if ccx {
+        deck.push(Card::new("NODE PRINT").param("NSET", "ROT_NODES").param("GLOBAL", "YES").line(["U", "RF"]));
+    } else {
+        deck.push(Card::new("OUTPUT").flag("FIELD").param("VARIABLE", "PRESELECT"));
+        deck.push(Card::new("OUTPUT").flag("HISTORY").param("VARIABLE", "PRESELECT"));
+    }
+    deck.push(Card::new("END STEP"));
+}
+
+/// The reference pose of every vertebra's RP node in the reference configuration (m), for replay tests.
+pub fn reference_poses(h: &VksHistory, opts: &TranslateOptions) -> Result<Vec<(Segment, Pose)>> {
+    let chain = Chain::from_history(h, &opts.source)?;
+    let reference = if h.len() == 1 { chain.place_initial(h) } else { chain.place_frame(h, 0) };
+    Ok(chain.vertebrae.iter().zip(&reference).map(|(v, p)| (v.segment, p.reference())).collect())
+}
