@@ -109,7 +109,7 @@ impl VksHistory {
             return Err("the history has no frame".into());
         }
         for (i, w) in self.times.windows(2).enumerate() {
-            if !(w[1] > w[0]) {
+            if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
                 return Err(format!("time is not strictly increasing at frame {} ({} then {})", i + 1, w[0], w[1]));
             }
         }

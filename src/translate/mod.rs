@@ -11,7 +11,7 @@ pub mod vertebra_mesh;
 
 pub use chain::{Chain, Vertebra};
 pub use deck::{translate, TranslateOptions};
-pub use replay::{replay, ReplayedMotion};
+pub use replay::{replay, ReplayedMotion, RpMotion};
 
 /// Millimetres per metre: the MSD side is SI, decks are mm.
 pub const MM_PER_M: f64 = 1000.0;

@@ -5,6 +5,7 @@
 //! the rigid bodies' ROT NODE (calculix dialect: rotations on ROT NODE DOF 1-3), the amplitudes and
 //! the `*BOUNDARY, AMPLITUDE=` lines of the last step.
 
+use super::chain::VertebraPose;
 use super::MM_PER_M;
 use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Result};
@@ -19,9 +20,18 @@ pub struct ReplayedMotion {
     /// Step times of the motion step (s).
     pub times: Vec<f64>,
     /// Per vertebra (caudal to cranial) and time: (inferior node pose, superior node pose), metres.
-    pub poses: BTreeMap<Segment, Vec<(Option<Pose>, Option<Pose>)>>,
-    /// Per vertebra and time: the prescribed RP displacement (mm) and rotation vector (rad), global.
-    pub prescribed: BTreeMap<Segment, Vec<(Vector3<f64>, Vector3<f64>)>>,
+    pub poses: BTreeMap<Segment, Vec<VertebraPose>>,
+    /// Per vertebra and time: the prescribed RP motion in global components.
+    pub prescribed: BTreeMap<Segment, Vec<RpMotion>>,
+}
+
+/// A reference point's prescribed motion at one time, global components.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RpMotion {
+    /// Displacement (mm).
+    pub disp: Vector3<f64>,
+    /// Total rotation vector (rad).
+    pub rot: Vector3<f64>,
 }
 
 impl ReplayedMotion {
@@ -31,7 +41,7 @@ impl ReplayedMotion {
         for u in Unit::DISCS {
             let (Some(lo), Some(up)) = (self.poses.get(&u.lower()), self.poses.get(&u.upper())) else { continue };
             let series: Option<Vec<Vks>> =
-                lo.iter().zip(up).map(|((_, lsup), (uinf, _))| Some(lsup.as_ref()?.relative(uinf.as_ref()?))).collect();
+                lo.iter().zip(up).map(|(l, u)| Some(l.superior.as_ref()?.relative(u.inferior.as_ref()?))).collect();
             if let Some(s) = series {
                 out.insert(u, s);
             }
@@ -183,7 +193,7 @@ pub fn replay(deck: &Deck) -> Result<ReplayedMotion> {
                 d = ref_axes * d;
                 phi = ref_axes * phi;
             }
-            presc.push((d, phi));
+            presc.push(RpMotion { disp: d, rot: phi });
             let rot = rotvec_to_matrix(&phi);
             let rp_pose = Pose { r: r0 + d / MM_PER_M, axes: rot * ref_axes };
             // The superior node moves with the body: rotation about the RP, then the RP's shift.
@@ -195,7 +205,7 @@ pub fn replay(deck: &Deck) -> Result<ReplayedMotion> {
                     _ => None,
                 }
             };
-            series.push((if is_base { None } else { Some(rp_pose) }, sup_pose));
+            series.push(VertebraPose { inferior: if is_base { None } else { Some(rp_pose) }, superior: sup_pose });
         }
         poses.insert(seg, series);
         prescribed.insert(seg, presc);
