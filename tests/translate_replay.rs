@@ -50,7 +50,7 @@ fn amplitudes_start_at_zero_for_a_motion() {
     for a in deck.cards_named("AMPLITUDE") {
         let first = a.data.get(0).unwrap();
         assert_eq!(first.get(0), Some("0."));
-        assert_eq!(first.get(1).unwrap().parse::<f64>().unwrap().abs() < 1e-15, true, "{:?}", a.get("NAME"));
+        assert!(first.get(1).unwrap().parse::<f64>().unwrap().abs() < 1e-15, "{:?}", a.get("NAME"));
     }
     // 6 moving vertebrae × 6 DOF.
     assert_eq!(deck.cards_named("AMPLITUDE").count(), 36);

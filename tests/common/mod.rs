@@ -9,13 +9,13 @@ use nalgebra::Vector3;
 /// Standing surface-node poses: a lordotic column, disc heights of table 2.2, bodies 27 mm tall.
 pub fn standing() -> Vec<(Unit, NodePair)> {
     let heights = [0.00896, 0.00736, 0.00906, 0.00868, 0.00741, 0.00671];
-    let wedge_deg = [10.0, 8.0, 6.0, 4.0, 3.0, 2.0];
+    let wedge_deg: [f64; 6] = [10.0, 8.0, 6.0, 4.0, 3.0, 2.0];
     let mut lower = Pose { r: Vector3::new(0.0, 0.0, 0.0), axes: rot_z(30f64.to_radians()) };
     let mut out = Vec::new();
     for (k, u) in Unit::DISCS.iter().enumerate() {
         let upper = lower.then(&Vks {
             t: Vector3::new(0.0005, heights[k], 0.0),
-            r: Vector3::new(0.0, 0.0, -(wedge_deg[k] as f64).to_radians()),
+            r: Vector3::new(0.0, 0.0, -wedge_deg[k].to_radians()),
         });
         out.push((*u, NodePair { upper, lower }));
         // Next lower node: across the vertebral body (27 mm), with a small anatomical tilt.
@@ -28,9 +28,11 @@ pub fn standing() -> Vec<(Unit, NodePair)> {
 /// `n` frames, 1 s apart; the first frame equals the standing configuration.
 pub fn flexion_history(n: usize) -> VksHistory {
     let stand = standing();
-    let mut h = VksHistory::default();
-    h.times = (0..n).map(|k| k as f64).collect();
-    h.input_angle_deg = Some((0..n).map(|k| -30.0 * k as f64 / (n - 1).max(1) as f64).collect());
+    let mut h = VksHistory {
+        times: (0..n).map(|k| k as f64).collect(),
+        input_angle_deg: Some((0..n).map(|k| -30.0 * k as f64 / (n - 1).max(1) as f64).collect()),
+        ..Default::default()
+    };
     let share = [0.0578, 0.1021, 0.1469, 0.1895, 0.2318, 0.2539];
     for (k, (u, pair)) in stand.iter().enumerate() {
         let s0 = pair.lower.relative(&pair.upper);
