@@ -4,6 +4,7 @@
 //! [`translate`] → [`inp::Deck`] → [`inp::write`]; the checker reads decks back.
 
 pub mod anatomy;
+pub mod ccx;
 pub mod error;
 pub mod fsio;
 pub mod inp;

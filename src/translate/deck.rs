@@ -39,9 +39,10 @@ impl Default for TranslateOptions {
     }
 }
 
-/// Node numbering of the reference points: stable per segment so decks diff cleanly.
+/// Node numbering of the reference points: stable per segment so decks diff cleanly. Kept small
+/// because ccx sizes its arrays by the largest node number (9,000,000 made a 2-second job take 99 s).
 pub fn rp_node(segment: Segment) -> u64 {
-    9_000_001 + 10 * segment_index(segment)
+    90_001 + 10 * segment_index(segment)
 }
 /// The superior surface node of a vertebra that also has a reference point below it.
 pub fn sup_node(segment: Segment) -> u64 {
@@ -53,7 +54,7 @@ pub fn rot_node(segment: Segment) -> u64 {
 }
 /// First body node / element number of a vertebra's mesh.
 pub fn mesh_base(segment: Segment) -> u64 {
-    100_000 * (segment_index(segment) + 1)
+    1_000 * (segment_index(segment) + 1)
 }
 
 fn segment_index(s: Segment) -> u64 {
