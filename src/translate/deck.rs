@@ -1,6 +1,7 @@
 //! Building the deck: nodes, rigid vertebrae, local systems, amplitudes, boundary conditions, steps.
 
 use super::chain::{Chain, VertebraPose};
+use super::mesh::PrelimMesh;
 use super::numfmt::num;
 use super::vertebra_mesh::vertebral_body;
 use super::MM_PER_M;
@@ -31,30 +32,61 @@ pub struct TranslateOptions {
     pub source: PathBuf,
     /// Endplate (width, depth) in m per vertebra for the parametric bodies; missing → [`DEFAULT_ENDPLATE`].
     pub endplates: BTreeMap<Segment, (f64, f64)>,
+    /// Preliminary vertebra meshes (already adapted to the dialect); vertebrae without one get a parametric body.
+    pub mesh: Option<PrelimMesh>,
 }
 
 impl Default for TranslateOptions {
     fn default() -> Self {
-        TranslateOptions { dialect: Dialect::Abaqus, source: PathBuf::from("<input>"), endplates: BTreeMap::new() }
+        TranslateOptions {
+            dialect: Dialect::Abaqus,
+            source: PathBuf::from("<input>"),
+            endplates: BTreeMap::new(),
+            mesh: None,
+        }
     }
 }
 
-/// Node numbering of the reference points: stable per segment so decks diff cleanly. Kept small
-/// because ccx sizes its arrays by the largest node number (9,000,000 made a 2-second job take 99 s).
-pub fn rp_node(segment: Segment) -> u64 {
-    90_001 + 10 * segment_index(segment)
+/// Node and element numbers of what the translator adds: stable per segment so decks diff cleanly,
+/// above any preliminary mesh's numbers, and small, because ccx sizes its arrays by the largest node
+/// number (RPs at 9,000,000 made a 2-second job take 99 s).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Numbering {
+    /// First number of the parametric bodies' nodes and elements.
+    pub mesh_base: u64,
+    /// First reference-point node number.
+    pub rp_base: u64,
 }
-/// The superior surface node of a vertebra that also has a reference point below it.
-pub fn sup_node(segment: Segment) -> u64 {
-    rp_node(segment) + 1
+
+impl Default for Numbering {
+    fn default() -> Self {
+        Numbering { mesh_base: 0, rp_base: 90_001 }
+    }
 }
-/// The ccx rotation node of a rigid body (its DOF 1-3 are the body's rotation vector).
-pub fn rot_node(segment: Segment) -> u64 {
-    rp_node(segment) + 2
-}
-/// First body node / element number of a vertebra's mesh.
-pub fn mesh_base(segment: Segment) -> u64 {
-    1_000 * (segment_index(segment) + 1)
+
+impl Numbering {
+    /// Numbers above `max_node` / `max_element` of a preliminary mesh.
+    pub fn above(max_node: u64, max_element: u64) -> Self {
+        let top = max_node.max(max_element);
+        let mesh_base = top.div_ceil(1000) * 1000;
+        Numbering { mesh_base, rp_base: (mesh_base + 10_000).div_ceil(10_000) * 10_000 + 1 }
+    }
+    /// The reference point of a vertebra (its inferior surface node; the superior one for the base).
+    pub fn rp(&self, segment: Segment) -> u64 {
+        self.rp_base + 10 * segment_index(segment)
+    }
+    /// The superior surface node of a vertebra that also has a reference point below it.
+    pub fn sup(&self, segment: Segment) -> u64 {
+        self.rp(segment) + 1
+    }
+    /// The ccx rotation node of a rigid body (its DOF 1-3 are the body's rotation vector).
+    pub fn rot(&self, segment: Segment) -> u64 {
+        self.rp(segment) + 2
+    }
+    /// First body node / element number of a vertebra's parametric mesh.
+    pub fn body(&self, segment: Segment) -> u64 {
+        self.mesh_base + 1_000 * (segment_index(segment) + 1)
+    }
 }
 
 fn segment_index(s: Segment) -> u64 {
@@ -126,7 +158,8 @@ pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
 
     let mut deck = Deck::new();
     header(&mut deck, h, opts, single);
-    geometry(&mut deck, &chain, &reference, opts);
+    let ids = opts.mesh.as_ref().map(|m| Numbering::above(m.max_node, m.max_element)).unwrap_or_default();
+    geometry(&mut deck, &chain, &reference, opts, &ids);
     for m in &motions {
         for dof in 1..=6 {
             let values: Vec<f64> = if dof <= 3 {
@@ -137,7 +170,7 @@ pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
             deck.push(amplitude(&amplitude_name(m.segment, dof), &times, &values));
         }
     }
-    steps(&mut deck, &chain, &times, opts.dialect, single);
+    steps(&mut deck, &chain, &times, opts.dialect, single, &ids);
     Ok(deck)
 }
 
@@ -181,47 +214,82 @@ fn frame_points(axes: &Matrix3<f64>) -> Vec<String> {
     [x[0], x[1], x[2], y[0], y[1], y[2]].iter().map(|v| num(*v)).collect()
 }
 
-fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &TranslateOptions) {
+fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &TranslateOptions, ids: &Numbering) {
     let ccx = opts.dialect == Dialect::Calculix;
-    // Reference points and surface nodes first, so every later card refers to defined nodes.
+    let prelim = opts.mesh.as_ref();
+    if let Some(m) = prelim {
+        deck.cards.extend(m.cards.iter().cloned());
+    }
+    // Reference points and surface nodes before any card that refers to them.
     let mut rp = Card::new("NODE").param("NSET", "SURFACE_NODES");
     let mut rots = Card::new("NODE").param("NSET", "ROT_NODES");
     for (v, pose) in chain.vertebrae.iter().zip(reference) {
         let r = pose.reference();
-        rp.push_line(std::iter::once(rp_node(v.segment).to_string()).chain(mm(&r.r)));
+        rp.push_line(std::iter::once(ids.rp(v.segment).to_string()).chain(mm(&r.r)));
         if let (Some(_), Some(s)) = (pose.inferior, pose.superior) {
-            rp.push_line(std::iter::once(sup_node(v.segment).to_string()).chain(mm(&s.r)));
+            rp.push_line(std::iter::once(ids.sup(v.segment).to_string()).chain(mm(&s.r)));
         }
         if ccx {
-            rots.push_line(std::iter::once(rot_node(v.segment).to_string()).chain(mm(&r.r)));
+            rots.push_line(std::iter::once(ids.rot(v.segment).to_string()).chain(mm(&r.r)));
         }
     }
     deck.push(rp);
     if ccx {
         deck.push(rots);
     }
+    let mut bone_sections = Vec::new();
+    let mut bodies: Vec<(Segment, String, Option<String>)> = Vec::new();
     for (v, pose) in chain.vertebrae.iter().zip(reference) {
         let lbl = v.segment.label();
-        let (w, d) = opts.endplates.get(&v.segment).copied().unwrap_or(DEFAULT_ENDPLATE);
-        let mesh = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, d);
-        let base = mesh_base(v.segment);
-        let mut nodes = Card::new("NODE").param("NSET", format!("VB_{lbl}_NODES"));
-        for (i, p) in mesh.nodes.iter().enumerate() {
-            nodes.push_line(std::iter::once((base + 1 + i as u64).to_string()).chain(mm(p)));
-        }
-        deck.push(nodes);
-        let mut elems = Card::new("ELEMENT").param("TYPE", "C3D8").param("ELSET", format!("VB_{lbl}"));
-        for (e, hex) in mesh.hexes.iter().enumerate() {
-            elems.push_line(
-                std::iter::once((base + 1 + e as u64).to_string())
-                    .chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
-            );
-        }
-        deck.push(elems);
-        deck.push(Card::new("NSET").param("NSET", format!("RP_{lbl}")).line([rp_node(v.segment)]));
+        let given = prelim.and_then(|m| m.elsets.get(&v.segment).map(|e| (m, e)));
+        let (elset, nodeset) = match given {
+            Some((m, names)) => {
+                let elset = format!("VERT_{lbl}");
+                let mut c = Card::new("ELSET").param("ELSET", &elset);
+                for chunk in names.chunks(8) {
+                    c.push_line(chunk);
+                }
+                // In ccx the rigid body is a node set (its surface elements were dropped).
+                let nodes = if ccx && m.surface_only.get(&v.segment) == Some(&true) { None } else { Some(()) };
+                if nodes.is_some() {
+                    deck.push(c);
+                }
+                if m.solid.get(&v.segment) == Some(&true) && !names.iter().any(|n| m.sectioned.contains(n)) {
+                    bone_sections.push(elset.clone());
+                }
+                let mut ns = Card::new("NSET").param("NSET", format!("VERT_{lbl}_NODES"));
+                let ids_of: Vec<u64> = m.nodes.get(&v.segment).map(|s| s.iter().copied().collect()).unwrap_or_default();
+                for chunk in ids_of.chunks(16) {
+                    ns.push_line(chunk);
+                }
+                deck.push(ns);
+                (nodes.map(|_| elset), format!("VERT_{lbl}_NODES"))
+            }
+            None => {
+                let (w, d) = opts.endplates.get(&v.segment).copied().unwrap_or(DEFAULT_ENDPLATE);
+                let mesh = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, d);
+                let base = ids.body(v.segment);
+                let mut nodes = Card::new("NODE").param("NSET", format!("VB_{lbl}_NODES"));
+                for (i, p) in mesh.nodes.iter().enumerate() {
+                    nodes.push_line(std::iter::once((base + 1 + i as u64).to_string()).chain(mm(p)));
+                }
+                deck.push(nodes);
+                let mut elems = Card::new("ELEMENT").param("TYPE", "C3D8").param("ELSET", format!("VB_{lbl}"));
+                for (e, hex) in mesh.hexes.iter().enumerate() {
+                    elems.push_line(
+                        std::iter::once((base + 1 + e as u64).to_string())
+                            .chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
+                    );
+                }
+                deck.push(elems);
+                bone_sections.push(format!("VB_{lbl}"));
+                (Some(format!("VB_{lbl}")), format!("VB_{lbl}_NODES"))
+            }
+        };
+        deck.push(Card::new("NSET").param("NSET", format!("RP_{lbl}")).line([ids.rp(v.segment)]));
         let has_sup = pose.inferior.is_some() && pose.superior.is_some();
         if has_sup {
-            deck.push(Card::new("NSET").param("NSET", format!("SN_{lbl}_SUP")).line([sup_node(v.segment)]));
+            deck.push(Card::new("NSET").param("NSET", format!("SN_{lbl}_SUP")).line([ids.sup(v.segment)]));
         }
         // Local systems of the surface nodes (the RP's is its node's frame, SPEC §6.1 item 2).
         let r = pose.reference();
@@ -250,33 +318,33 @@ fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &T
         }
         if ccx {
             // ccx's rigid body takes one node set: the body's nodes plus its superior surface node.
-            let mut all = Card::new("NSET").param("NSET", format!("N_{lbl}")).line([format!("VB_{lbl}_NODES")]);
+            let mut all = Card::new("NSET").param("NSET", format!("N_{lbl}")).line([nodeset.clone()]);
             if has_sup {
                 all.push_line([format!("SN_{lbl}_SUP")]);
             }
             deck.push(all);
         }
+        bodies.push((v.segment, elset.unwrap_or_default(), has_sup.then(|| format!("SN_{lbl}_SUP"))));
     }
-    deck.push(Card::new("MATERIAL").param("NAME", "BONE"));
-    deck.push(Card::new("ELASTIC").line([num(BONE_E_MPA), num(BONE_NU)]));
-    for v in &chain.vertebrae {
-        let lbl = v.segment.label();
-        deck.push(Card::new("SOLID SECTION").param("ELSET", format!("VB_{lbl}")).param("MATERIAL", "BONE"));
+    if !bone_sections.is_empty() {
+        deck.push(Card::new("MATERIAL").param("NAME", "KDFEM_BONE"));
+        deck.push(Card::new("ELASTIC").line([num(BONE_E_MPA), num(BONE_NU)]));
+        for e in &bone_sections {
+            deck.push(Card::new("SOLID SECTION").param("ELSET", e).param("MATERIAL", "KDFEM_BONE"));
+        }
     }
-    for (v, pose) in chain.vertebrae.iter().zip(reference) {
-        let lbl = v.segment.label();
-        let has_sup = pose.inferior.is_some() && pose.superior.is_some();
+    for (seg, elset, sup) in bodies {
+        let lbl = seg.label();
         let card = if ccx {
             Card::new("RIGID BODY")
                 .param("NSET", format!("N_{lbl}"))
-                .param("REF NODE", rp_node(v.segment))
-                .param("ROT NODE", rot_node(v.segment))
+                .param("REF NODE", ids.rp(seg))
+                .param("ROT NODE", ids.rot(seg))
         } else {
-            let c = Card::new("RIGID BODY").param("REF NODE", rp_node(v.segment)).param("ELSET", format!("VB_{lbl}"));
-            if has_sup {
-                c.param("TIE NSET", format!("SN_{lbl}_SUP"))
-            } else {
-                c
+            let c = Card::new("RIGID BODY").param("REF NODE", ids.rp(seg)).param("ELSET", elset);
+            match sup {
+                Some(n) => c.param("TIE NSET", n),
+                None => c,
             }
         };
         deck.push(card);
@@ -293,16 +361,16 @@ fn amplitude(name: &str, times: &[f64], values: &[f64]) -> Card {
     c
 }
 
-fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single: bool) {
+fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single: bool, ids: &Numbering) {
     let ccx = dialect == Dialect::Calculix;
     let period = times.last().copied().unwrap_or(1.0).max(1e-9);
     let dt = times.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(period);
     let dt = if single { period / 10.0 } else { dt };
     let hold_all = |b: &mut Card| {
         for v in &chain.vertebrae {
-            b.push_line([rp_node(v.segment).to_string(), "1".into(), if ccx { "3" } else { "6" }.into(), "0.".into()]);
+            b.push_line([ids.rp(v.segment).to_string(), "1".into(), if ccx { "3" } else { "6" }.into(), "0.".into()]);
             if ccx {
-                b.push_line([rot_node(v.segment).to_string(), "1".into(), "3".into(), "0.".into()]);
+                b.push_line([ids.rot(v.segment).to_string(), "1".into(), "3".into(), "0.".into()]);
             }
         }
     };
@@ -324,7 +392,7 @@ fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single
     deck.push(Card::new("STATIC").line([num(dt), num(period), num(dt * 1e-4), num(dt)]));
     for v in &chain.vertebrae[1..] {
         for dof in 1..=6 {
-            let (node, d) = if ccx && dof > 3 { (rot_node(v.segment), dof - 3) } else { (rp_node(v.segment), dof) };
+            let (node, d) = if ccx && dof > 3 { (ids.rot(v.segment), dof - 3) } else { (ids.rp(v.segment), dof) };
             deck.push(Card::new("BOUNDARY").param("AMPLITUDE", amplitude_name(v.segment, dof)).line([
                 node.to_string(),
                 d.to_string(),
