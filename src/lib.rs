@@ -9,6 +9,7 @@ pub mod fsio;
 pub mod inp;
 pub mod kinematics;
 pub mod msd_io;
+pub mod tissue;
 pub mod translate;
 
 pub use error::{Error, Location};

@@ -1,5 +1,6 @@
 //! Rotation vectors, poses and the central kinematic type [`VksHistory`].
 
+pub mod djr;
 pub mod rotation;
 pub mod sn_djr;
 pub mod vks;

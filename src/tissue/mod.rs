@@ -1,0 +1,5 @@
+//! Tissue and bone surface geometry: triangle meshes read from STL files.
+
+pub mod stl;
+
+pub use stl::{read_stl, TriMesh};

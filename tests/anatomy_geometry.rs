@@ -1,0 +1,109 @@
+//! Default-subject geometry: surface-node frames, disc heights, shapes and lordosis (printed with
+//! `cargo test --test anatomy_geometry -- --nocapture`).
+
+use kdfem::anatomy::geometry::{build_subject, default_geometry, lordosis_t12_s1, zero_load_height};
+use kdfem::anatomy::{Segment, Unit};
+use nalgebra::Vector3;
+
+#[test]
+fn default_geometry_has_every_unit_and_orthonormal_frames() {
+    let b = build_subject().expect("embedded data");
+    let g = &b.standing;
+    assert_eq!(g.surface_nodes.len(), 6);
+    assert_eq!(g.joints.len(), 7);
+    for (u, p) in &g.surface_nodes {
+        for (which, pose) in [("upper", p.upper), ("lower", p.lower)] {
+            assert!(pose.orthonormality_error() < 1e-12, "{u} {which}");
+            // x anterior in the sagittal plane, z right.
+            assert!(pose.axes.column(0).z.abs() < 1e-9 && pose.axes.column(2).z > 0.999, "{u} {which}");
+            assert!(pose.axes.column(0).x > 0.8, "{u} {which}: x not anterior");
+        }
+    }
+    for (u, j) in &g.joints {
+        assert!(j.orthonormality_error() < 1e-12, "{u}");
+    }
+}
+
+#[test]
+fn node_y_axes_are_the_fitted_endplate_normals() {
+    let b = build_subject().unwrap();
+    for (seg, (inf, sup)) in &b.endplates {
+        for e in inf.iter().chain(sup.iter()) {
+            assert!((e.normal.norm() - 1.0).abs() < 1e-12, "{seg:?}");
+        }
+    }
+    // Reference configuration: node y (vertebra → global by the same rigid map) against the fit normal.
+    for u in Unit::DISCS {
+        let p = b.reference.surface_nodes[&u];
+        let up = b.endplates[&u.upper()].0.unwrap();
+        let lo = b.endplates[&u.lower()].1.unwrap();
+        // Within the vertebra frame the y axis is ±normal exactly; in global both are rotated alike, so
+        // the angle between node y and global y equals the fitted normal's tilt up to the body rotation.
+        assert!(up.normal.dot(&-Vector3::y()) > 0.9 && lo.normal.dot(&Vector3::y()) > 0.9, "{u}");
+        assert!(p.upper.axes.column(1).y > 0.8 && p.lower.axes.column(1).y > 0.8, "{u}");
+    }
+}
+
+#[test]
+fn report_measurements() {
+    let b = build_subject().unwrap();
+    let g = &b.standing;
+    for u in Unit::DISCS {
+        let p = g.surface_nodes[&u];
+        let h = p.lower.relative(&p.upper).t;
+        println!(
+            "{u:9} S_lower ({:8.5} {:8.5} {:8.5})  S_upper ({:8.5} {:8.5} {:8.5})  |T| {:6.2} mm  T_y {:6.2} mm  h0 {:5.2} mm",
+            p.lower.r.x,
+            p.lower.r.y,
+            p.lower.r.z,
+            p.upper.r.x,
+            p.upper.r.y,
+            p.upper.r.z,
+            h.norm() * 1e3,
+            h.y * 1e3,
+            zero_load_height(u).unwrap() * 1e3
+        );
+    }
+    for (u, j) in &g.joints {
+        println!("joint {u:12} ({:8.5} {:8.5} {:8.5})", j.r.x, j.r.y, j.r.z);
+    }
+    for (s, e) in &b.endplates {
+        for (w, f) in [("inf", e.0), ("sup", e.1)] {
+            if let Some(f) = f {
+                println!(
+                    "{s:?} {w}: {} tris, {:.0} mm², W {:.1} mm, D {:.1} mm, n ({:.4} {:.4})",
+                    f.triangles,
+                    f.area * 1e6,
+                    f.width * 1e3,
+                    f.depth * 1e3,
+                    f.normal.x,
+                    f.normal.y
+                );
+            }
+        }
+    }
+    for (s, sh) in &g.shapes {
+        println!("shape {s:?}: width {:.2} mm depth {:.2} mm (scaled)", sh.width * 1e3, sh.depth * 1e3);
+    }
+    let lr = lordosis_t12_s1(&b.reference).unwrap().to_degrees();
+    let ls = lordosis_t12_s1(g).unwrap().to_degrees();
+    println!("lordosis T12-S1: reference {lr:.2}°, standing {ls:.2}°");
+    // The standing offset flexes the chain by Σ c·0.2530727 over the six disc units.
+    let off: f64 = Unit::DISCS.iter().map(|&u| kdfem::kinematics::djr::standing_joint_angle(u)).sum();
+    assert!((ls - lr - off.to_degrees()).abs() < 1e-6, "{ls} {lr} {}", off.to_degrees());
+    assert!(ls > 0.0 && ls < 60.0);
+}
+
+#[test]
+fn disc_heights_are_physical_and_shapes_present() {
+    let g = default_geometry();
+    for u in Unit::DISCS {
+        let p = g.surface_nodes[&u];
+        let t = p.lower.relative(&p.upper).t;
+        assert!(t.y > 0.004 && t.y < 0.012, "{u}: {t:?}");
+    }
+    for s in [Segment::Sacrum, Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax] {
+        let sh = g.shapes[&s];
+        assert!(sh.width > 0.03 && sh.width < 0.06 && sh.depth > 0.02 && sh.depth < 0.045, "{s:?} {sh:?}");
+    }
+}
