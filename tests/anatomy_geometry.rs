@@ -41,6 +41,14 @@ fn node_y_axes_are_the_fitted_endplate_normals() {
         // the angle between node y and global y equals the fitted normal's tilt up to the body rotation.
         assert!(up.normal.dot(&-Vector3::y()) > 0.9 && lo.normal.dot(&Vector3::y()) > 0.9, "{u}");
         assert!(p.upper.axes.column(1).y > 0.8 && p.lower.axes.column(1).y > 0.8, "{u}");
+        // Node y against the fitted normal carried to global by the vertebra's body frame.
+        let n_up = -(b.body_frames[&u.upper()].axes * up.normal);
+        let n_lo = b.body_frames[&u.lower()].axes * lo.normal;
+        let (yu, yl) = (p.upper.axes.column(1), p.lower.axes.column(1));
+        assert!(yu.dot(&n_up) > 0.99 && yl.dot(&n_lo) > 0.99, "{u}: {} {}", yu.dot(&n_up), yl.dot(&n_lo));
+        // Standing nodes keep the same property (rigid motion of each bone).
+        let s = b.standing.surface_nodes[&u];
+        assert!((s.upper.axes.column(1).norm() - 1.0).abs() < 1e-12 && (s.lower.axes.column(1).y) > 0.8);
     }
 }
 

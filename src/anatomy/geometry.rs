@@ -195,6 +195,8 @@ pub struct SubjectBuild {
     pub reference: SubjectGeometry,
     /// Endplate fits per segment: (inferior, superior), vertebra frames; the sacrum has only a superior one.
     pub endplates: BTreeMap<Segment, (Option<EndplateFit>, Option<EndplateFit>)>,
+    /// Each vertebra's body (mesh) frame in global at the reference configuration.
+    pub body_frames: BTreeMap<Segment, Pose>,
 }
 
 /// Segments carrying the disc units, caudal to cranial, and their mesh files.
@@ -355,7 +357,9 @@ pub fn build_subject() -> Result<SubjectBuild> {
     // SacrumPelvis: the sacrum is fixed, so its standing angle turns the (unmodelled) pelvis the other way.
     let sp = Rigid::about(&Vector3::zeros(), &Vector3::z(), -djr::standing_joint_angle(Unit::SacrumPelvis));
     standing.joints.insert(Unit::SacrumPelvis, sp.pose(&Pose::identity()));
-    Ok(SubjectBuild { standing, reference, endplates })
+    let body_frames =
+        MESHES.iter().zip(frames.iter()).map(|((seg, _, _), f)| (*seg, f.pose(&Pose::identity()))).collect();
+    Ok(SubjectBuild { standing, reference, endplates, body_frames })
 }
 
 /// J_upper's standing pose: J_lower (from `g.joints`) turned by the unit's standing angle about its z.

@@ -50,8 +50,8 @@ impl TriMesh {
 /// Read an STL file's bytes (binary or ASCII, detected from the content); `name` is used in errors.
 ///
 /// A file is binary when its length matches `84 + 50·n` for the triangle count `n` in its header, or
-/// when it does not start with `solid` (binary headers may also start with `solid`, hence the size test
-/// first). Truncated or malformed files give [`Error::Syntax`] naming the byte offset (binary) or line.
+/// when it does not start with `solid` or contains a NUL byte (binary headers may also start with
+/// `solid`, hence the size test first). Truncated or malformed files give [`Error::Syntax`] naming the byte offset (binary) or line.
 pub fn read_stl(bytes: &[u8], name: &Path) -> Result<TriMesh> {
     if bytes.len() >= 84 {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
@@ -60,7 +60,8 @@ pub fn read_stl(bytes: &[u8], name: &Path) -> Result<TriMesh> {
         }
     }
     let head = bytes.iter().skip_while(|b| b.is_ascii_whitespace()).take(5).copied().collect::<Vec<u8>>();
-    if head.eq_ignore_ascii_case(b"solid") {
+    // Text never contains NUL, while binary triangle counts and coordinates almost always do.
+    if head.eq_ignore_ascii_case(b"solid") && !bytes.contains(&0) {
         return read_ascii(bytes, name);
     }
     read_binary(bytes, name)
