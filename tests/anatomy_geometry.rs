@@ -58,7 +58,9 @@ fn report_measurements() {
     let g = &b.standing;
     for u in Unit::DISCS {
         let p = g.surface_nodes[&u];
-        let h = p.lower.relative(&p.upper).t;
+        let rel = p.lower.relative(&p.upper);
+        let h = rel.t;
+        println!("{u:9} standing VKS R_z {:7.3}° (disc wedge), T_x {:6.2} mm", rel.r.z.to_degrees(), rel.t.x * 1e3);
         println!(
             "{u:9} S_lower ({:8.5} {:8.5} {:8.5})  S_upper ({:8.5} {:8.5} {:8.5})  |T| {:6.2} mm  T_y {:6.2} mm  h0 {:5.2} mm",
             p.lower.r.x,

@@ -30,9 +30,13 @@
 //!    Sacrum: the coarse mesh merges the S1 endplate with the alae, so S1 takes L5's inferior outline.
 //!
 //! Measured (see `tests/anatomy_geometry.rs`, printed with `--nocapture`): skeleton reference lordosis
-//! T12-S1 = 29.5°, standing lordosis 15.3° (the rhythm's standing offset flexes the lumbar joints by
-//! 14.2°): well below the ≈50° of fe-anchors §5.2. This is MyoTorso's geometry and the SPEC's constants,
-//! reported, not corrected.
+//! T12-S1 = 29.49°, standing lordosis 15.25° (the rhythm's standing offset flexes the six disc joints by
+//! Σ c·0.2530727 = 14.24°): well below the ≈50° of fe-anchors §5.2. This is MyoTorso's geometry and
+//! the SPEC's constants, reported, not corrected. Note also that in the sacrum frame the S1 endplate
+//! is tilted only 5° (its normal is (0.087, 0.996)), far from an upright sacral slope of ≈40°: the
+//! global frame is the sacrum's, not an upright anatomical frame. Standing disc wedges (VKS R_z):
+//! L5Sacrum −10.8° (kyphotic: MyoTorso's −0.3 rad L5 placement), L4L5 +2.1°, L3L4 +8.6°, L2L3 −2.1°,
+//! L1L2 +6.2°, T12L1 +4.8°; the rest of the 15.25° is the vertebral bodies' own wedging.
 
 use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Location, Result};
@@ -43,6 +47,7 @@ use crate::tissue::{read_stl, TriMesh};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::OnceLock;
 
 /// Endplate outline of a vertebra, for the parametric vertebral bodies of a kinematics-only deck.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,6 +75,11 @@ pub const DEPTH_SCALE: f64 = 1.06475;
 pub const WIDTH_SCALE: f64 = 1.00636;
 
 /// Zero-load disc height h0 of SPEC table 2.2 (m); `None` for SacrumPelvis (no disc).
+///
+/// Standing disc heights of the default geometry (T_y of the standing VKS / |T|, mm) vs h0:
+/// L5Sacrum 7.83 / 8.63 vs 8.96; L4L5 5.79 / 5.79 vs 7.36; L3L4 7.15 / 7.20 vs 9.06;
+/// L2L3 5.62 / 6.20 vs 8.68; L1L2 5.87 / 6.36 vs 7.41; T12L1 6.64 / 6.71 vs 6.71. MyoTorso's discs are
+/// thinner than h0, so an ESN started from this geometry sees T_y − h0 < 0 (pre-compression) at standing.
 pub fn zero_load_height(unit: Unit) -> Option<f64> {
     match unit {
         Unit::SacrumPelvis => None,
@@ -90,7 +100,13 @@ pub fn default_geometry() -> SubjectGeometry {
 
 /// [`default_geometry`] with the errors of the embedded data surfaced instead of panicking.
 pub fn try_default_geometry() -> Result<SubjectGeometry> {
-    Ok(build_subject()?.standing)
+    // Built once per process: the result depends only on compiled-in data.
+    static CACHE: OnceLock<std::result::Result<SubjectGeometry, String>> = OnceLock::new();
+    let file = Path::new("fixtures/subject");
+    CACHE
+        .get_or_init(|| build_subject().map(|b| b.standing).map_err(|e| e.to_string()))
+        .clone()
+        .map_err(|m| Error::invalid(Location::new(file, 0, 0), m))
 }
 
 /// An endplate fitted on a vertebra mesh (vertebra frame).

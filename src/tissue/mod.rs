@@ -2,4 +2,4 @@
 
 pub mod stl;
 
-pub use stl::{read_stl, TriMesh};
+pub use stl::{read_stl, read_stl_file, TriMesh};

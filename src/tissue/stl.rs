@@ -67,6 +67,12 @@ pub fn read_stl(bytes: &[u8], name: &Path) -> Result<TriMesh> {
     read_binary(bytes, name)
 }
 
+/// Read an STL file from disk ([`read_stl`] on its bytes).
+pub fn read_stl_file(path: &Path) -> Result<TriMesh> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_stl(&bytes, path)
+}
+
 /// Welds vertices by exact coordinate bits while triangles are added.
 #[derive(Default)]
 struct Welder {
