@@ -215,7 +215,7 @@ pub fn for_dialect(mut m: PrelimMesh, dialect: Dialect) -> PrelimMesh {
             || (c.is("SURFACE")
                 && c.data.iter().any(|l| l.get(0).map(|f| dropped.contains(&f.to_ascii_uppercase())).unwrap_or(false)))
     };
-    m.cards.retain(|c| !(c.is("ELEMENT") && c.get("TYPE").map(is_surface_type).unwrap_or(false)) && !refers(c));
+    m.cards.retain(|c| !(refers(c) || c.is("ELEMENT") && c.get("TYPE").map(is_surface_type).unwrap_or(false)));
     m
 }
 
