@@ -242,50 +242,52 @@ fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &T
     for (v, pose) in chain.vertebrae.iter().zip(reference) {
         let lbl = v.segment.label();
         let given = prelim.and_then(|m| m.elsets.get(&v.segment).map(|e| (m, e)));
-        let (elset, nodeset) = match given {
-            Some((m, names)) => {
-                let elset = format!("VERT_{lbl}");
-                let mut c = Card::new("ELSET").param("ELSET", &elset);
+        // ccx cannot hold surface elements in a rigid body; their nodes stay bare, and a parametric
+        // body is added so the model has elements (ccx stops on a model without any).
+        let surface_only = ccx && given.map(|(m, _)| m.surface_only.get(&v.segment) == Some(&true)).unwrap_or(false);
+        let mut node_sets = Vec::new();
+        let mut elset = None;
+        if let Some((m, names)) = given {
+            let name = format!("VERT_{lbl}");
+            if !surface_only {
+                let mut c = Card::new("ELSET").param("ELSET", &name);
                 for chunk in names.chunks(8) {
                     c.push_line(chunk);
                 }
-                // In ccx the rigid body is a node set (its surface elements were dropped).
-                let nodes = if ccx && m.surface_only.get(&v.segment) == Some(&true) { None } else { Some(()) };
-                if nodes.is_some() {
-                    deck.push(c);
-                }
+                deck.push(c);
                 if m.solid.get(&v.segment) == Some(&true) && !names.iter().any(|n| m.sectioned.contains(n)) {
-                    bone_sections.push(elset.clone());
+                    bone_sections.push(name.clone());
                 }
-                let mut ns = Card::new("NSET").param("NSET", format!("VERT_{lbl}_NODES"));
-                let ids_of: Vec<u64> = m.nodes.get(&v.segment).map(|s| s.iter().copied().collect()).unwrap_or_default();
-                for chunk in ids_of.chunks(16) {
-                    ns.push_line(chunk);
-                }
-                deck.push(ns);
-                (nodes.map(|_| elset), format!("VERT_{lbl}_NODES"))
+                elset = Some(name.clone());
             }
-            None => {
-                let (w, d) = opts.endplates.get(&v.segment).copied().unwrap_or(DEFAULT_ENDPLATE);
-                let mesh = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, d);
-                let base = ids.body(v.segment);
-                let mut nodes = Card::new("NODE").param("NSET", format!("VB_{lbl}_NODES"));
-                for (i, p) in mesh.nodes.iter().enumerate() {
-                    nodes.push_line(std::iter::once((base + 1 + i as u64).to_string()).chain(mm(p)));
-                }
-                deck.push(nodes);
-                let mut elems = Card::new("ELEMENT").param("TYPE", "C3D8").param("ELSET", format!("VB_{lbl}"));
-                for (e, hex) in mesh.hexes.iter().enumerate() {
-                    elems.push_line(
-                        std::iter::once((base + 1 + e as u64).to_string())
-                            .chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
-                    );
-                }
-                deck.push(elems);
-                bone_sections.push(format!("VB_{lbl}"));
-                (Some(format!("VB_{lbl}")), format!("VB_{lbl}_NODES"))
+            let mut ns = Card::new("NSET").param("NSET", format!("{name}_NODES"));
+            let ids_of: Vec<u64> = m.nodes.get(&v.segment).map(|s| s.iter().copied().collect()).unwrap_or_default();
+            for chunk in ids_of.chunks(16) {
+                ns.push_line(chunk);
             }
-        };
+            deck.push(ns);
+            node_sets.push(format!("{name}_NODES"));
+        }
+        if given.is_none() || surface_only {
+            let (w, d) = opts.endplates.get(&v.segment).copied().unwrap_or(DEFAULT_ENDPLATE);
+            let mesh = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, d);
+            let base = ids.body(v.segment);
+            let mut nodes = Card::new("NODE").param("NSET", format!("VB_{lbl}_NODES"));
+            for (i, p) in mesh.nodes.iter().enumerate() {
+                nodes.push_line(std::iter::once((base + 1 + i as u64).to_string()).chain(mm(p)));
+            }
+            deck.push(nodes);
+            let mut elems = Card::new("ELEMENT").param("TYPE", "C3D8").param("ELSET", format!("VB_{lbl}"));
+            for (e, hex) in mesh.hexes.iter().enumerate() {
+                elems.push_line(
+                    std::iter::once((base + 1 + e as u64).to_string()).chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
+                );
+            }
+            deck.push(elems);
+            bone_sections.push(format!("VB_{lbl}"));
+            elset.get_or_insert(format!("VB_{lbl}"));
+            node_sets.push(format!("VB_{lbl}_NODES"));
+        }
         deck.push(Card::new("NSET").param("NSET", format!("RP_{lbl}")).line([ids.rp(v.segment)]));
         let has_sup = pose.inferior.is_some() && pose.superior.is_some();
         if has_sup {
@@ -318,7 +320,10 @@ fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &T
         }
         if ccx {
             // ccx's rigid body takes one node set: the body's nodes plus its superior surface node.
-            let mut all = Card::new("NSET").param("NSET", format!("N_{lbl}")).line([nodeset.clone()]);
+            let mut all = Card::new("NSET").param("NSET", format!("N_{lbl}"));
+            for n in &node_sets {
+                all.push_line([n]);
+            }
             if has_sup {
                 all.push_line([format!("SN_{lbl}_SUP")]);
             }

@@ -247,3 +247,41 @@ pub fn move_nodes(m: &mut PrelimMesh, motions: &BTreeMap<Segment, (nalgebra::Mat
         card.data = data;
     }
 }
+
+/// Vertebra surfaces from STL files as a preliminary mesh: triangles become R3D3 rigid elements
+/// (abaqus) or bare rigid-body nodes (calculix, which has no R3D3). `scale` converts the STL's length
+/// unit to mm (1000 for metres, as MSD models export them).
+pub fn from_stl(meshes: &[(Segment, crate::tissue::stl::TriMesh)], scale: f64, dialect: Dialect) -> PrelimMesh {
+    let mut m = PrelimMesh::default();
+    let mut next_node = 1u64;
+    let mut next_elem = 1u64;
+    for (seg, tri) in meshes {
+        let lbl = seg.label();
+        let first = next_node;
+        let mut nodes = Card::new("NODE").param("NSET", format!("STL_{lbl}_NODES"));
+        for v in &tri.vertices {
+            let p = v * scale;
+            nodes.push_line([next_node.to_string(), super::numfmt::num(p.x), super::numfmt::num(p.y), super::numfmt::num(p.z)]);
+            m.nodes.entry(*seg).or_default().insert(next_node);
+            next_node += 1;
+        }
+        m.cards.push(nodes);
+        let elset = format!("STL_{lbl}");
+        if dialect == Dialect::Abaqus {
+            let mut el = Card::new("ELEMENT").param("TYPE", "R3D3").param("ELSET", &elset);
+            for t in &tri.triangles {
+                el.push_line([next_elem, first + t[0] as u64, first + t[1] as u64, first + t[2] as u64]);
+                next_elem += 1;
+            }
+            m.cards.push(el);
+            m.surface_only.insert(*seg, false);
+        } else {
+            m.surface_only.insert(*seg, true);
+        }
+        m.elsets.insert(*seg, vec![elset]);
+        m.solid.insert(*seg, false);
+    }
+    m.max_node = next_node - 1;
+    m.max_element = next_elem.saturating_sub(1);
+    m
+}
