@@ -50,6 +50,11 @@ pub struct Data {
     text: String,
     ends: Vec<u32>,
     lines: Vec<(u32, u32)>,
+    /// 1-based source column of every field, kept only by the parser for cards whose fields are
+    /// checked later (resolve); empty for the big mesh blocks, which the parser checks itself.
+    cols: Vec<u16>,
+    /// Source (line, column) of every keyword parameter, so later checks can point at it.
+    param_pos: Vec<(u32, u32)>,
 }
 
 impl Data {
@@ -75,17 +80,66 @@ impl Data {
     {
         self.lines.push((self.ends.len() as u32, source_line));
         for f in fields {
-            self.push_field(f.as_ref().trim());
+            self.push_field(f.as_ref());
         }
     }
     /// Start a new line (fields follow with [`Data::push_field`]).
     pub fn start_line(&mut self, source_line: u32) {
         self.lines.push((self.ends.len() as u32, source_line));
     }
-    /// Append a field (already trimmed) to the last line.
+    /// Append a field to the last line (surrounding blanks are dropped, as the parser does).
     pub fn push_field(&mut self, field: &str) {
+        self.push_trimmed(trim_blanks(field));
+    }
+    /// Append a field known to be trimmed (the parser's hot path).
+    pub(crate) fn push_trimmed(&mut self, field: &str) {
+        if self.lines.is_empty() {
+            // A field needs a line; start one rather than corrupt the offsets.
+            self.lines.push((0, 0));
+        }
         self.text.push_str(field);
-        self.ends.push(self.text.len() as u32);
+        self.ends.push(u32::try_from(self.text.len()).unwrap_or(u32::MAX));
+    }
+    /// Bytes of field text held (the parser caps it below 4 GiB per card).
+    pub(crate) fn text_len(&self) -> usize {
+        self.text.len()
+    }
+    /// Total number of fields over all lines.
+    pub fn field_count(&self) -> usize {
+        self.ends.len()
+    }
+    /// Record the source column of the field just pushed.
+    pub(crate) fn push_col(&mut self, col: usize) {
+        self.cols.push(u16::try_from(col).unwrap_or(u16::MAX));
+    }
+    /// Source column (1-based) of field `field` of line `line`, when the parser kept it.
+    pub fn column(&self, line: usize, field: usize) -> Option<usize> {
+        let &(first, _) = self.lines.get(line)?;
+        let k = first as usize + field;
+        if self.cols.len() != self.ends.len() {
+            return None;
+        }
+        self.cols.get(k).map(|&c| c as usize)
+    }
+    /// Record the source position of the next keyword parameter.
+    pub(crate) fn push_param_pos(&mut self, line: u32, col: u32) {
+        self.param_pos.push((line, col));
+    }
+    /// Source (line, column) of parameter `i` of the card, when the parser kept it.
+    pub fn param_position(&self, i: usize) -> Option<(u32, u32)> {
+        self.param_pos.get(i).copied()
+    }
+    /// Drop the last line if it has no field (used by the parser to end a dangling continuation).
+    pub(crate) fn pop_empty_line(&mut self) {
+        if let Some(&(first, _)) = self.lines.last() {
+            if first as usize == self.ends.len() {
+                self.lines.pop();
+            }
+        }
+    }
+    /// Number of fields in the last line (0 when there is none).
+    pub(crate) fn last_line_len(&self) -> usize {
+        self.lines.last().map(|&(first, _)| self.ends.len() - first as usize).unwrap_or(0)
     }
     /// Line `i`.
     pub fn get(&self, i: usize) -> Option<DataLine<'_>> {
@@ -95,12 +149,17 @@ impl Data {
     }
     /// All lines in order.
     pub fn iter(&self) -> impl ExactSizeIterator<Item = DataLine<'_>> + '_ {
-        (0..self.lines.len()).map(move |i| self.get(i).expect("index in range"))
+        (0..self.lines.len()).map(move |i| {
+            let (first, src) = self.lines.get(i).copied().unwrap_or((0, 0));
+            let last = self.lines.get(i + 1).map(|l| l.0).unwrap_or(self.ends.len() as u32);
+            DataLine { data: self, first, last, source_line: src }
+        })
     }
     fn field(&self, k: u32) -> &str {
-        let end = self.ends[k as usize] as usize;
-        let start = if k == 0 { 0 } else { self.ends[k as usize - 1] as usize };
-        &self.text[start..end]
+        let k = k as usize;
+        let end = self.ends.get(k).map(|&e| e as usize).unwrap_or(0);
+        let start = if k == 0 { 0 } else { self.ends.get(k - 1).map(|&e| e as usize).unwrap_or(0) };
+        self.text.get(start..end).unwrap_or("")
     }
 }
 
@@ -108,6 +167,13 @@ impl Data {
 impl PartialEq for Data {
     fn eq(&self, other: &Self) -> bool {
         self.len() == other.len() && self.iter().zip(other.iter()).all(|(a, b)| a.fields().eq(b.fields()))
+    }
+}
+
+impl Data {
+    /// The non-empty fields of all lines in order (line breaks and empty entries dropped).
+    pub fn flow(&self) -> impl Iterator<Item = &str> + '_ {
+        self.iter().flat_map(|l| l.fields()).filter(|f| !f.is_empty())
     }
 }
 
@@ -157,10 +223,19 @@ pub struct Card {
     pub span: Span,
 }
 
-/// Cards compare by content; spans are where they came from, not what they are.
+/// Cards compare by content; spans are where they came from, not what they are. For list cards
+/// whose line breaks carry no meaning (see [`Card::is_flowing`]) only the non-empty entries in
+/// order count, because the writer re-flows them to the per-line limits.
 impl PartialEq for Card {
     fn eq(&self, other: &Self) -> bool {
-        self.keyword == other.keyword && self.params == other.params && self.data == other.data
+        if self.keyword != other.keyword || self.params != other.params {
+            return false;
+        }
+        if self.is_flowing() {
+            self.data.flow().eq(other.data.flow())
+        } else {
+            self.data == other.data
+        }
     }
 }
 
@@ -197,7 +272,7 @@ impl Card {
         self.data.start_line(0);
         for f in fields {
             let s = f.to_string();
-            self.data.push_field(s.trim());
+            self.data.push_field(&s);
         }
     }
     /// The value of parameter `name` (case-insensitive), if given with a value.
@@ -213,6 +288,30 @@ impl Card {
     /// True when the keyword is `kw` (case- and blank-insensitive).
     pub fn is(&self, kw: &str) -> bool {
         self.keyword == canonical(kw)
+    }
+    /// Maximum entries per data line for list cards (`*NSET`/`*ELSET` 16, tabular `*AMPLITUDE` 8).
+    pub fn flow_limit(&self) -> Option<usize> {
+        match self.keyword.as_str() {
+            "NSET" | "ELSET" if !self.has("GENERATE") => Some(16),
+            "AMPLITUDE" => {
+                let def = self.get("DEFINITION").map(canonical);
+                match def.as_deref() {
+                    None | Some("TABULAR") | Some("SMOOTH STEP") | Some("EQUALLY SPACED") => Some(8),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+    /// True when the card is a list whose line breaks carry no meaning (see [`Card::flow_limit`]).
+    pub fn is_flowing(&self) -> bool {
+        self.flow_limit().is_some()
+    }
+    /// Source (line, column) of parameter `name`, when the card came from the parser.
+    pub fn param_position(&self, name: &str) -> Option<(u32, u32)> {
+        let n = canonical(name);
+        let i = self.params.iter().position(|p| p.name == n)?;
+        self.data.param_position(i)
     }
 }
 
@@ -253,10 +352,17 @@ impl Deck {
     }
 }
 
+/// Trim the blanks the deck syntax ignores around fields (ASCII space, tab, CR, LF, FF, VT).
+pub fn trim_blanks(s: &str) -> &str {
+    s.trim_matches(|c: char| matches!(c, ' ' | '\t' | '\r' | '\n' | '\x0b' | '\x0c'))
+}
+
 /// Canonical keyword or parameter name: trimmed, upper case, inner blanks collapsed to one.
 pub fn canonical(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
-    for (i, w) in s.trim().trim_start_matches('*').split_whitespace().enumerate() {
+    // Leading stars and blanks both go, repeatedly, so that canonical() is idempotent.
+    let body = s.trim_start_matches(|c: char| c == '*' || c.is_whitespace());
+    for (i, w) in body.split_whitespace().enumerate() {
         if i > 0 {
             out.push(' ');
         }
