@@ -185,11 +185,10 @@ impl Parser {
         let bytes = text.as_bytes();
         let check = self.check;
         let files = &self.deck.files;
+        // Text before the first keyword line is a preamble (ccx skips it too, e.g. a stray `>`
+        // in its beamfsh1 example); there is no card it could belong to.
         let Some(card) = self.current.as_mut() else {
-            return Err(Error::syntax(
-                loc_at(files, file, line_no, p - line_start + 1),
-                "data line before the first keyword line (expected a line starting with `*`)",
-            ));
+            return Ok(());
         };
         if card.data.text_len() + (end - p) >= u32::MAX as usize {
             let at = loc_at(files, file, line_no, 1);
@@ -204,7 +203,7 @@ impl Parser {
         let mut f = p;
         let mut k = data.last_line_len();
         loop {
-            let (fe, next) = match memchr::memchr(b',', &bytes[f..end]) {
+            let (fe, next) = match bytes[f..end].iter().position(|&c| c == b',') {
                 Some(i) => (f + i, Some(f + i + 1)),
                 None => (end, None),
             };
@@ -278,7 +277,7 @@ impl Parser {
             Ok((rest, _)) => {
                 let off = rest.as_ptr() as usize - base;
                 let (l, c) = locate(off);
-                let at = self.loc(file, l, c + 1);
+                let at = self.loc(file, l, c);
                 return Err(Error::syntax(at, "expected `,` or the end of the keyword line after a quoted value"));
             }
             Err(e) => {
@@ -287,7 +286,7 @@ impl Parser {
                     nom::Err::Incomplete(_) => joined.len(),
                 };
                 let (l, c) = locate(off);
-                let at = self.loc(file, l, c + 1);
+                let at = self.loc(file, l, c);
                 return Err(Error::syntax(at, "unterminated quoted parameter value (expected a closing `\"`)"));
             }
         };
@@ -300,10 +299,11 @@ impl Parser {
             if name.is_empty() && rp.value.is_none() {
                 continue;
             }
-            let (l, c) = locate(rp.name.as_ptr() as usize - base);
+            let lead = rp.name.len() - rp.name.trim_start_matches(|c: char| c.is_ascii_whitespace()).len();
+            let (l, c) = locate(rp.name.as_ptr() as usize - base + lead);
             let value = rp.value.map(|v| if v.quoted { v.text.to_string() } else { trim_blanks(v.text).to_string() });
             card.params.push(Param { name, value });
-            card.data.push_param_pos(u32::try_from(l).unwrap_or(u32::MAX), u32::try_from(c + 1).unwrap_or(u32::MAX));
+            card.data.push_param_pos(u32::try_from(l).unwrap_or(u32::MAX), u32::try_from(c).unwrap_or(u32::MAX));
         }
         if card.keyword == "INCLUDE" && self.opts.resolve_includes {
             return self.include(card, file, dir);
@@ -329,9 +329,10 @@ impl Parser {
             Ok(c) => c,
             Err(e) => {
                 if self.opts.missing_includes_ok {
-                    // Kept as a card so the deck still says what it needed.
+                    // Kept as the open card so the deck still says what it needed; data lines
+                    // that follow it stay with it rather than being lost.
                     self.close_card();
-                    self.deck.cards.push(card);
+                    self.current = Some(card);
                     return Ok(());
                 }
                 return Err(Error::invalid(at, format!("*INCLUDE: cannot open `{}` ({e})", path.display())));

@@ -155,8 +155,8 @@ pub struct Section {
 /// A `*RIGID BODY`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RigidBody {
-    /// `REF NODE=` (a node number or a one-node set).
-    pub ref_node: String,
+    /// `REF NODE=` (a node number or a one-node set); ccx decks may omit it.
+    pub ref_node: Option<String>,
     /// `ELSET=`, if given.
     pub elset: Option<String>,
     /// `NSET=` (ccx), if given.
@@ -423,7 +423,7 @@ impl Resolver<'_> {
                     }
                     self.m.materials.insert(&name, Material { name: name.clone(), options, span: c.span });
                 }
-                kw if kw.ends_with(" SECTION") => {
+                kw if kw.ends_with(" SECTION") && kw != "PRE-TENSION SECTION" => {
                     let elset = self.required(c, "ELSET")?;
                     if !self.m.elsets.contains(&elset) {
                         return Err(Error::invalid(
@@ -546,6 +546,11 @@ impl Resolver<'_> {
             let mut nums = Vec::with_capacity(l.len());
             for (k, f) in l.fields().enumerate() {
                 if f.is_empty() && k > 0 {
+                    continue;
+                }
+                // Node 0 is ccx's "no node" in network elements (inlet/outlet of a D element).
+                if k > 0 && f == "0" {
+                    nums.push(0);
                     continue;
                 }
                 nums.push(parse_id(f).ok_or_else(|| {
@@ -682,21 +687,20 @@ impl Resolver<'_> {
     }
 
     fn rigid_body(&mut self, c: &Card) -> Result<()> {
-        let Some(ref_node) = c.get("REF NODE").filter(|v| !v.is_empty()).map(str::to_string) else {
-            return Err(Error::invalid(
-                self.at_card(c),
-                "*RIGID BODY needs REF NODE= (a node number or a one-node set)",
-            ));
-        };
-        let ref_ok = match parse_id(&ref_node) {
-            Some(id) => self.m.node_index.contains_key(&id),
-            None => self.m.nsets.contains(&ref_node),
-        };
-        if !ref_ok {
-            return Err(Error::invalid(
-                self.at_param(c, "REF NODE"),
-                format!("*RIGID BODY: REF NODE `{ref_node}` is not a defined node or node set"),
-            ));
+        // ABAQUS requires REF NODE; ccx creates one when it is missing (its damper1 example).
+        let ref_node = c.get("REF NODE").filter(|v| !v.is_empty()).map(str::to_string);
+        for (p, v) in [("REF NODE", &ref_node), ("ROT NODE", &c.get("ROT NODE").map(str::to_string))] {
+            let Some(v) = v else { continue };
+            let ok = match parse_id(v) {
+                Some(id) => self.m.node_index.contains_key(&id),
+                None => self.m.nsets.contains(v),
+            };
+            if !ok {
+                return Err(Error::invalid(
+                    self.at_param(c, p),
+                    format!("*RIGID BODY: {p} `{v}` is not a defined node or node set"),
+                ));
+            }
         }
         for (p, nodes) in [("ELSET", false), ("NSET", true), ("PIN NSET", true), ("TIE NSET", true)] {
             if let Some(v) = c.get(p) {
@@ -764,7 +768,7 @@ impl Resolver<'_> {
 
     fn check_connectivity(&self) -> Result<()> {
         for e in &self.m.elements {
-            if let Some(n) = e.nodes.iter().find(|n| !self.m.node_index.contains_key(n)) {
+            if let Some(n) = e.nodes.iter().find(|&&n| n != 0 && !self.m.node_index.contains_key(&n)) {
                 return Err(Error::invalid(
                     self.deck.location(e.span),
                     format!("*ELEMENT: element {} refers to node {n}, which is not defined", e.id),
