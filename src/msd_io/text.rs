@@ -96,16 +96,19 @@ pub(crate) fn end_col(line: &str) -> usize {
     line.chars().count() + 1
 }
 
-/// Shorten `s` for an error message (character-safe).
+/// Shorten `s` for an error message (character-safe); keeps both ends, since a column name's
+/// informative part is its suffix and a value's is its start.
 pub(crate) fn shown(s: &str) -> String {
-    const MAX: usize = 40;
-    if s.chars().count() <= MAX {
-        s.to_string()
-    } else {
-        let mut t: String = s.chars().take(MAX).collect();
-        t.push('…');
-        t
+    const HEAD: usize = 16;
+    const TAIL: usize = 40;
+    let n = s.chars().count();
+    if n <= HEAD + TAIL + 1 {
+        return s.to_string();
     }
+    let mut t: String = s.chars().take(HEAD).collect();
+    t.push('…');
+    t.extend(s.chars().skip(n - TAIL));
+    t
 }
 
 /// Parse a finite number; `what` says what the field is (e.g. "the value of column `L4L5.T[0]`").
