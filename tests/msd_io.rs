@@ -109,7 +109,7 @@ fn opensim_legacy_degrees() {
     let r = j.rotations[&Unit::L4L5][1];
     assert!((r - v(0.0, 0.0, -2.0 * d)).norm() < 1e-16, "{r}");
     let r = j.rotations[&Unit::L5Sacrum][1];
-    assert!((r - v(0.0, 0.0, -1.0 * d)).norm() < 1e-16, "{r}");
+    assert!((r - v(0.0, 0.0, -d)).norm() < 1e-16, "{r}");
     // Combined row: FE about z, then LB about x, then AR about y (body-fixed), by nalgebra.
     let want = (Rotation3::from_axis_angle(&Vector3::z_axis(), -4.0 * d)
         * Rotation3::from_axis_angle(&Vector3::x_axis(), 0.75 * d)
@@ -240,7 +240,7 @@ fn full_history() -> VksHistory {
                     let f = i as f64;
                     Vks {
                         t: v(1e-4 * f + 1e-17, 0.0085 - 1e-4 * f * kf, -3.3e-6 * f),
-                        r: v(0.1 / 7.0 * f, -0.0, -0.0123456789012345678 * f),
+                        r: v(0.1 / 7.0 * f, -0.0, -0.012_345_678_901_234_567 * f),
                     }
                 })
                 .collect(),
