@@ -1,6 +1,10 @@
-//! The `kdfem` command line: argument parsing, calls into the library, exit codes.
+//! The `kdfem` command line: argument parsing, calls into the library, printing, exit codes.
+//!
+//! Exit codes (DESIGN.md): 0 success; 1 the input is wrong; 2 usage error; 3 a check failed.
 
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
+use kdfem::commands as cli;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -10,18 +14,107 @@ struct Cli {
     command: Command,
 }
 
+/// Soft-tissue model to merge into the deck.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum Tissue {
+    /// Rigid vertebrae only.
+    None,
+    /// The L4L5 disc (not yet available).
+    L4l5Disc,
+    /// The lumbar canal (not yet available).
+    Canal,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Placeholder until the translator lands.
-    Version,
+    /// Translate MSD output text (ours, AnyBody, OpenSim, CSV) into a kinematics-driven deck.
+    Translate {
+        /// The MSD output file.
+        input: PathBuf,
+        /// Input format.
+        #[arg(long, default_value = "auto")]
+        format: String,
+        /// Preliminary vertebra meshes: one .inp deck, or STL files named after their vertebra (lumbar4.stl, L4.stl…).
+        #[arg(long, num_args = 1..)]
+        mesh: Vec<PathBuf>,
+        /// Length unit of STL meshes (MSD models export metres).
+        #[arg(long, default_value = "m")]
+        stl_units: String,
+        /// Soft-tissue model.
+        #[arg(long, value_enum, default_value = "none")]
+        tissue: Tissue,
+        /// Deck dialect: abaqus or calculix.
+        #[arg(long, default_value = "abaqus")]
+        dialect: String,
+        /// Output deck.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Write the DJR kinematics (rhythm + SN driver, no muscles) of the default subject as MSD output text.
+    Kinematics {
+        /// First thorax-pelvis angle (deg; flexion negative).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        from: f64,
+        /// Last thorax-pelvis angle (deg).
+        #[arg(long, default_value_t = -30.0, allow_hyphen_values = true)]
+        to: f64,
+        /// Angle step (deg).
+        #[arg(long, default_value_t = 1.0)]
+        step: f64,
+        /// Output MSD text.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Compose the RP motions of a kdfem deck back into VKS; with --vks compare them with an MSD output file.
+    Replay {
+        /// The deck.
+        deck: PathBuf,
+        /// MSD output text to compare with.
+        #[arg(long)]
+        vks: Option<PathBuf>,
+    },
+    /// Translate the shipped sample MSD output (default subject, flexion 0° → −30°) into ./out.
+    Demo {
+        /// Output folder.
+        #[arg(short, long, default_value = "out")]
+        output: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
-        Command::Version => {
-            println!("kdfem {}", env!("CARGO_PKG_VERSION"));
-            ExitCode::SUCCESS
+    let result = match cli.command {
+        Command::Translate { input, format, mesh, stl_units, tissue, dialect, output } => {
+            if tissue != Tissue::None {
+                eprintln!("kdfem: --tissue l4l5-disc and canal are not available yet; use --tissue none");
+                return ExitCode::from(2);
+            }
+            let (Ok(format), Ok(dialect)) = (format.parse(), dialect.parse()) else {
+                eprintln!("kdfem: --format must be auto|anybody|opensim|csv and --dialect abaqus|calculix");
+                return ExitCode::from(2);
+            };
+            let scale = match stl_units.as_str() {
+                "m" => 1000.0,
+                "mm" => 1.0,
+                _ => {
+                    eprintln!("kdfem: --stl-units must be m or mm");
+                    return ExitCode::from(2);
+                }
+            };
+            cli::translate(&cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, output })
+                .map(|s| println!("{s}"))
+        }
+        Command::Kinematics { from, to, step, output } => {
+            cli::kinematics(from, to, step, &output).map(|s| println!("{s}"))
+        }
+        Command::Replay { deck, vks } => cli::replay(&deck, vks.as_deref()).map(|s| println!("{s}")),
+        Command::Demo { output } => cli::demo(&output).map(|s| println!("{s}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("kdfem: {e}");
+            ExitCode::from(1)
         }
     }
 }

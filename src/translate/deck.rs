@@ -280,7 +280,8 @@ fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &T
             let mut elems = Card::new("ELEMENT").param("TYPE", "C3D8").param("ELSET", format!("VB_{lbl}"));
             for (e, hex) in mesh.hexes.iter().enumerate() {
                 elems.push_line(
-                    std::iter::once((base + 1 + e as u64).to_string()).chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
+                    std::iter::once((base + 1 + e as u64).to_string())
+                        .chain(hex.iter().map(|&i| (base + 1 + i as u64).to_string())),
                 );
             }
             deck.push(elems);

@@ -261,7 +261,12 @@ pub fn from_stl(meshes: &[(Segment, crate::tissue::stl::TriMesh)], scale: f64, d
         let mut nodes = Card::new("NODE").param("NSET", format!("STL_{lbl}_NODES"));
         for v in &tri.vertices {
             let p = v * scale;
-            nodes.push_line([next_node.to_string(), super::numfmt::num(p.x), super::numfmt::num(p.y), super::numfmt::num(p.z)]);
+            nodes.push_line([
+                next_node.to_string(),
+                super::numfmt::num(p.x),
+                super::numfmt::num(p.y),
+                super::numfmt::num(p.z),
+            ]);
             m.nodes.entry(*seg).or_default().insert(next_node);
             next_node += 1;
         }

@@ -1,0 +1,189 @@
+//! What each `kdfem` subcommand does, as library functions returning the summary to print.
+
+use crate::anatomy::geometry::default_geometry;
+use crate::error::{Error, Result};
+use crate::inp::{self, Deck, Dialect};
+use crate::kinematics::VksHistory;
+use crate::msd_io::{self, Format};
+use crate::translate::mesh::{for_dialect, from_stl, read_prelim, segment_of_name, PrelimMesh};
+use crate::translate::{replay as replay_deck, translate as translate_history, TranslateOptions};
+use crate::{fsio, Location};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The shipped sample MSD output: DJR kinematics of the default subject, flexion 0° → −30°.
+pub const SAMPLE_MSD: &str = include_str!("../fixtures/sample_flexion_djr.txt");
+
+/// Arguments of `kdfem translate`.
+#[derive(Debug, Clone)]
+pub struct TranslateArgs {
+    /// MSD output file.
+    pub input: PathBuf,
+    /// Its format.
+    pub format: Format,
+    /// Preliminary meshes: one `.inp`, or STL files.
+    pub mesh: Vec<PathBuf>,
+    /// STL length unit → mm.
+    pub stl_scale: f64,
+    /// Deck dialect.
+    pub dialect: Dialect,
+    /// Output deck path.
+    pub output: PathBuf,
+}
+
+/// Endplate outlines of the default subject for the parametric bodies.
+fn default_endplates() -> std::collections::BTreeMap<crate::anatomy::Segment, (f64, f64)> {
+    default_geometry().shapes.iter().map(|(s, v)| (*s, (v.width, v.depth))).collect()
+}
+
+/// Load the preliminary meshes named by `--mesh`.
+fn load_mesh(paths: &[PathBuf], stl_scale: f64, dialect: Dialect) -> Result<Option<PrelimMesh>> {
+    let Some(first) = paths.first() else { return Ok(None) };
+    let is_stl = |p: &Path| p.extension().map(|e| e.eq_ignore_ascii_case("stl")).unwrap_or(false);
+    if paths.iter().all(|p| is_stl(p)) {
+        let mut meshes = Vec::new();
+        for p in paths {
+            let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let Some(seg) = segment_of_name(stem) else {
+                return Err(Error::invalid(Location::new(p, 0, 0), format!("cannot tell which vertebra `{stem}` is (name STL files after their vertebra: sacrum, L5…L1 / lumbar5…lumbar1, T12)")));
+            };
+            meshes.push((seg, crate::tissue::stl::read_stl_file(p)?));
+        }
+        return Ok(Some(from_stl(&meshes, stl_scale, dialect)));
+    }
+    if paths.len() != 1 {
+        return Err(Error::invalid(
+            Location::new(first, 0, 0),
+            "--mesh takes one preliminary .inp deck or several STL files, not a mix",
+        ));
+    }
+    let deck = inp::parse_file(first)?;
+    Ok(Some(for_dialect(read_prelim(&deck, first)?, dialect)))
+}
+
+fn summary_of(deck: &Deck, h: &VksHistory, out: &Path, dialect: Dialect) -> String {
+    let count = |kw: &str| deck.cards_named(kw).count();
+    let elements: usize = deck.cards_named("ELEMENT").map(|c| c.data.len()).sum();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "wrote {} ({} dialect)",
+        out.display(),
+        if dialect == Dialect::Abaqus { "abaqus" } else { "calculix" }
+    );
+    let _ = writeln!(
+        s,
+        "  frames: {} ({} s → {} s); units: {}",
+        h.len(),
+        h.times.first().unwrap_or(&0.0),
+        h.times.last().unwrap_or(&0.0),
+        h.units.keys().map(|u| u.name()).collect::<Vec<_>>().join(" ")
+    );
+    let _ = writeln!(
+        s,
+        "  rigid bodies: {}; amplitudes: {}; elements: {}; steps: {}",
+        count("RIGID BODY"),
+        count("AMPLITUDE"),
+        elements,
+        count("STEP")
+    );
+    for n in &h.notes {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    s.trim_end().to_string()
+}
+
+/// Write a deck atomically in the given dialect.
+fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<()> {
+    let text = inp::write(deck, dialect)?;
+    fsio::write_atomic(path, text.as_bytes())
+}
+
+/// `kdfem translate`: read the MSD output, build the deck, write it; returns the summary.
+pub fn translate(a: &TranslateArgs) -> Result<String> {
+    let h = msd_io::read_path(&a.input, a.format)?;
+    let mesh = load_mesh(&a.mesh, a.stl_scale, a.dialect)?;
+    let opts = TranslateOptions { dialect: a.dialect, source: a.input.clone(), endplates: default_endplates(), mesh };
+    let deck = translate_history(&h, &opts)?;
+    write_deck(&deck, a.dialect, &a.output)?;
+    Ok(summary_of(&deck, &h, &a.output, a.dialect))
+}
+
+/// `kdfem kinematics`: the default subject's DJR kinematics as MSD output text.
+pub fn kinematics(from: f64, to: f64, step: f64, output: &Path) -> Result<String> {
+    let at = Location::new("<command line>", 0, 0);
+    if !(from.is_finite() && to.is_finite() && step.is_finite() && step > 0.0) {
+        return Err(Error::invalid(at, "--from, --to must be finite and --step positive (degrees)"));
+    }
+    if ((to - from).abs() / step) > 100_000.0 {
+        return Err(Error::invalid(at, "more than 100000 frames: choose a larger --step"));
+    }
+    let h = crate::kinematics::sn_djr::djr_flexion_history(from, to, step);
+    msd_io::write_anybody_file(&h, output)?;
+    Ok(format!(
+        "wrote {} ({} frames, thorax-pelvis {from}° → {to}°, DJR kinematics without muscles)",
+        output.display(),
+        h.len()
+    ))
+}
+
+/// `kdfem replay`: the VKS the deck prescribes; with an MSD file, the largest difference per unit.
+pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
+    let deck = inp::parse_file(deck_path)?;
+    let m = replay_deck(&deck)?;
+    let replayed = m.vks();
+    let mut s = format!(
+        "{}: {} amplitude times, units {}\n",
+        deck_path.display(),
+        m.times.len(),
+        replayed.keys().map(|u| u.name()).collect::<Vec<_>>().join(" ")
+    );
+    if let Some(p) = vks {
+        let h = msd_io::read_path(p, Format::Auto)?;
+        // A motion deck replays every frame; a posture deck ramps standing → the single frame.
+        let pairs: Vec<(usize, usize)> = if h.len() == 1 {
+            vec![(m.times.len().saturating_sub(1), 0)]
+        } else {
+            (0..h.len().min(m.times.len())).map(|k| (k, k)).collect()
+        };
+        let _ = writeln!(s, "{:<10} {:>14} {:>14}", "unit", "max |ΔT| (m)", "max |ΔR| (rad)");
+        for (u, series) in &h.units {
+            let Some(r) = replayed.get(u) else {
+                let _ = writeln!(s, "{:<10} not in the deck", u.name());
+                continue;
+            };
+            let (mut dt, mut dr) = (0.0f64, 0.0f64);
+            for &(a, b) in &pairs {
+                dt = dt.max((r[a].t - series.vks[b].t).norm());
+                dr = dr.max((r[a].r - series.vks[b].r).norm());
+            }
+            let _ = writeln!(s, "{:<10} {:>14.3e} {:>14.3e}", u.name(), dt, dr);
+        }
+    }
+    Ok(s.trim_end().to_string())
+}
+
+/// `kdfem demo`: the shipped sample translated into both dialects under `dir`.
+pub fn demo(dir: &Path) -> Result<String> {
+    let sample = dir.join("sample_flexion_djr.txt");
+    fsio::write_atomic(&sample, SAMPLE_MSD.as_bytes())?;
+    let h = msd_io::read_str(SAMPLE_MSD, &sample, Format::Auto)?;
+    let mut s = format!("kdfem demo: default subject, DJR kinematics, flexion 0° → −30° ({} frames)\n", h.len());
+    for (dialect, name) in
+        [(Dialect::Abaqus, "l5s1-t12_kinematics_abaqus.inp"), (Dialect::Calculix, "l5s1-t12_kinematics_calculix.inp")]
+    {
+        let out = dir.join(name);
+        let opts = TranslateOptions { dialect, source: sample.clone(), endplates: default_endplates(), mesh: None };
+        let deck = translate_history(&h, &opts)?;
+        write_deck(&deck, dialect, &out)?;
+        let _ = writeln!(s, "{}", summary_of(&deck, &h, &out, dialect));
+    }
+    let _ = write!(
+        s,
+        "next: `ccx -i {}` runs the calculix deck; `kdfem replay {} --vks {}` checks it",
+        dir.join("l5s1-t12_kinematics_calculix").display(),
+        dir.join("l5s1-t12_kinematics_abaqus.inp").display(),
+        sample.display()
+    );
+    Ok(s)
+}
