@@ -45,11 +45,7 @@ fn ccx_runs_the_kinematics_deck_and_reproduces_the_vks() {
     let tables = kdfem::ccx::parse_dat(&run.dat);
     let t_end = *h.times.last().unwrap() - h.times[0] + 1.0; // step 1 lasts 1 s
     let last = |set: &str| -> HashMap<u64, Vector3<f64>> {
-        let t = tables
-            .iter()
-            .filter(|t| t.quantity == "displacements" && t.set == set)
-            .next_back()
-            .expect("a displacement table");
+        let t = tables.iter().rfind(|t| t.quantity == "displacements" && t.set == set).expect("a displacement table");
         assert!((t.time - t_end).abs() < 1e-6, "last table at {} not {}", t.time, t_end);
         t.rows.iter().map(|(id, v)| (*id, Vector3::new(v[0], v[1], v[2]))).collect()
     };
