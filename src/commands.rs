@@ -99,12 +99,35 @@ fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<()> {
     fsio::write_atomic(path, text.as_bytes())
 }
 
-/// `kdfem translate`: read the MSD output, build the deck, write it; returns the summary.
-pub fn translate(a: &TranslateArgs) -> Result<String> {
-    let h = msd_io::read_path(&a.input, a.format)?;
+/// Give units without initial surface-node poses (AnyBody and CSV files carry none) the default
+/// subject's standing poses, and say so in the history's notes.
+pub fn fill_initial_poses(h: &mut VksHistory) {
+    let g = default_geometry();
+    let missing: Vec<_> = h.units.keys().filter(|u| !h.initial.contains_key(u)).copied().collect();
+    for u in &missing {
+        if let Some(p) = g.surface_nodes.get(u) {
+            h.initial.insert(*u, *p);
+        }
+    }
+    if !missing.is_empty() {
+        let names: Vec<&str> = missing.iter().map(|u| u.name()).collect();
+        h.notes.push(format!("initial surface-node poses of {} are not in the input: the default subject's standing poses were used", names.join(" ")));
+    }
+}
+
+/// Read the MSD output and the meshes and build the deck `kdfem translate` writes (`output` unused).
+pub fn build_deck(a: &TranslateArgs) -> Result<(Deck, VksHistory)> {
+    let mut h = msd_io::read_path(&a.input, a.format)?;
+    fill_initial_poses(&mut h);
     let mesh = load_mesh(&a.mesh, a.stl_scale, a.dialect)?;
     let opts = TranslateOptions { dialect: a.dialect, source: a.input.clone(), endplates: default_endplates(), mesh };
     let deck = translate_history(&h, &opts)?;
+    Ok((deck, h))
+}
+
+/// `kdfem translate`: read the MSD output, build the deck, write it; returns the summary.
+pub fn translate(a: &TranslateArgs) -> Result<String> {
+    let (deck, h) = build_deck(a)?;
     write_deck(&deck, a.dialect, &a.output)?;
     Ok(summary_of(&deck, &h, &a.output, a.dialect))
 }
