@@ -597,3 +597,55 @@ fn missing_file_is_an_io_error() {
     let e = msd_io::read_path(Path::new("/nonexistent/kdfem/x.txt"), Format::Auto).unwrap_err();
     assert!(matches!(e, kdfem::Error::Io { .. }));
 }
+
+// ---------------------------------------------------------------- more joint-angle styles
+
+#[test]
+fn anybody_djr_joint_pos_columns() {
+    // AMMR DJR outputs: spherical-joint Pos[0..2] (rotation-vector components, rad, as in the file)
+    // and a scalar Pos (one angle about z).
+    let p = "Main.HumanModel.BodyModel.Trunk.JointsLumbar";
+    let t = format!(
+        "Main.Study.t {p}.L4L5Jnt.Pos[0] {p}.L4L5Jnt.Pos[1] {p}.L4L5Jnt.Pos[2] {p}.L3L4Jnt.Pos {p}.HipJnt.Pos[0]\n\
+         0.0e+000 1.0e-003 -2.0e-003 -3.5e-002 -2.8e-002 0.1\n\
+         5.0e-002 1.5e-003 -2.5e-003 -4.0e-002 -3.1e-002 0.2\n"
+    );
+    let j = msd_io::read_joint_angles(&t, Path::new("djr.txt"), Format::Auto).unwrap();
+    assert_eq!(j.times, vec![0.0, 0.05]);
+    assert_eq!(j.rotations[&Unit::L4L5], vec![v(1.0e-3, -2.0e-3, -3.5e-2), v(1.5e-3, -2.5e-3, -4.0e-2)]);
+    assert_eq!(j.rotations[&Unit::L3L4], vec![v(0.0, 0.0, -2.8e-2), v(0.0, 0.0, -3.1e-2)]);
+    assert_eq!(j.rotations.len(), 2, "the hip joint is not a lumbar unit");
+    // read_joint_angles refuses a surface-node file.
+    let (text, p) = fixture("ours.csv");
+    err_at(
+        msd_io::read_joint_angles(&text, &p, Format::Auto),
+        &p.display().to_string(),
+        1,
+        1,
+        "expected joint-angle columns",
+    );
+}
+
+#[test]
+fn sepsign_from_constants_and_missing_in_degrees() {
+    let t = "Constants (Name = Value): \nMain.S.Out.SepSign = \";\"\n---\n\
+             Main.S.t;Main.S.Output.L2L3.T[0];Main.S.Output.L2L3.T[1];Main.S.Output.L2L3.T[2];\
+             Main.S.Output.L2L3.R[0];Main.S.Output.L2L3.R[1];Main.S.Output.L2L3.R[2]\n\
+             0.0;1e-4;7.9e-3;0;0;0;-8.5e-3\n";
+    let h = surface(t, "s.txt", Format::Auto);
+    assert_eq!(h.vks(Unit::L2L3, 0).unwrap(), &Vks { t: v(1e-4, 7.9e-3, 0.0), r: v(0.0, 0.0, -8.5e-3) });
+    // No inDegrees: radians, and the read says so.
+    let j = msd_io::read_joint_angles("x\nendheader\ntime\tL5_S1_FE\n0\t-0.01\n", Path::new("n.sto"), Format::Auto)
+        .unwrap();
+    assert_eq!(j.rotations[&Unit::L5Sacrum][0].z, -0.01);
+    assert!(j.notes.iter().any(|n| n.contains("no inDegrees")), "{:?}", j.notes);
+    assert!(j.notes.iter().any(|n| n.contains("L5Sacrum: coordinate(s) LB, AR absent")), "{:?}", j.notes);
+}
+
+#[test]
+fn surface_nodes_win_over_joint_columns() {
+    let t = format!("{HEAD},L4L5[0],L4L5[1],L4L5[2]\n{ROW1},0.1,0.2,0.3\n");
+    let h = surface(&t, "m.csv", Format::Csv);
+    assert_eq!(h.vks(Unit::L4L5, 0).unwrap().t, v(0.0, 0.0085, 0.0));
+    assert!(h.notes.iter().any(|n| n.contains("joint-angle columns ignored")), "{:?}", h.notes);
+}
