@@ -13,9 +13,10 @@ fuzz_target!(|data: &[u8]| {
         assert!(h.validate().is_ok(), "a parsed history must be valid: {:?}", h.validate());
         // Meta keys that are not one name part are sanitised by the writer (documented), so
         // only check the round trip when every key is writable as it is.
-        let writable = h.meta.keys().all(|k| {
-            !k.is_empty() && k != "Notes" && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        });
+        let writable = h
+            .meta
+            .keys()
+            .all(|k| !k.is_empty() && k != "Notes" && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
         if writable {
             match msd_io::parse_str(&msd_io::write_anybody(&h), name, Format::AnyBody) {
                 Ok(Kinematics::SurfaceNodes(back)) => assert_eq!(back, h),
