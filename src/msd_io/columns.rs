@@ -144,7 +144,7 @@ fn classify(name: &str) -> Class {
             "axial_rotation" => return Class::Joint(Unit::L5Sacrum, JointComp::Osim(Axis::Y)),
             _ => {}
         }
-        for (suffix, axis) in [("_fe", Axis::Z), ("_lb", Axis::X), ("_ar", Axis::Y)] {
+        for (suffix, axis) in [("_fe", Axis::Z), ("_flex_ext", Axis::Z), ("_lb", Axis::X), ("_ar", Axis::Y)] {
             if let Some(stem) = lower.strip_suffix(suffix) {
                 return unit_or(&last[..stem.len()], |u| Class::Joint(u, JointComp::Osim(axis)));
             }
@@ -473,6 +473,7 @@ mod tests {
         assert_eq!(classify("A.JointsLumbar.T12L1Jnt.Pos[0]"), Class::Joint(Unit::T12L1, JointComp::Vec(0)));
         assert_eq!(classify("A.L4L5Jnt.Pos"), Class::Joint(Unit::L4L5, JointComp::ScalarZ));
         assert_eq!(classify("L4_L5_LB"), Class::Joint(Unit::L4L5, JointComp::Osim(Axis::X)));
+        assert_eq!(classify("L4_L5_Flex_Ext"), Class::Joint(Unit::L4L5, JointComp::Osim(Axis::Z)));
         assert_eq!(classify("flex_extension"), Class::Joint(Unit::L5Sacrum, JointComp::Osim(Axis::Z)));
         assert_eq!(classify("A.C2C1[0]"), Class::Ignored);
         assert_eq!(classify("A.PelvisRotVec[1]"), Class::Ignored);

@@ -9,18 +9,27 @@
 //!   `L4_L5_FE`/`_LB`/`_AR`, `L5_S1_FE` (Bruno-style), `flex_extension`/`lat_bending`/`axial_rotation`
 //!   (the L5-S1 coordinates).
 //!
-//! The time column is the first column whatever its name.
+//! The time column is the first column whatever its name. Our CSV ([`write_csv`]) is a header line
+//! `t,ThoraxPelvis,<Unit>.T[0],…,<Unit>.Pressure` (the MSD output text's column names without the
+//! study prefix) and one comma-separated row per frame; it carries no initial poses, meta or notes.
 //!
-//! **Joint-angle interpretation [choice].** AnyBody `Pos[0..2]` of a lumbar spherical joint and the
+//! Every reader validates the whole file (numbers finite, rows complete, time strictly increasing,
+//! columns known and complete) before anything is mapped, and reports the first problem as
+//! [`Error::Syntax`] or [`Error::Invalid`] at `file:line:column`, naming what was expected.
+//! [`parse_str`] stops there (fuzz entry point); [`read_str`] then maps joint angles.
+//!
+//! **Joint-angle interpretation (a \[choice\]).** AnyBody `Pos[0..2]` of a lumbar spherical joint and the
 //! AnyMocap `<Unit>[0..2]` columns are read as rotation-vector components (x, y, z) in rad, in the
 //! order they have in the file: the AnyMocap "rotvec-trunk" files are rotation vectors by
 //! construction (reference/msd-output-formats.md §1.1, variant C), and the AMMR lumbar rhythm drives
 //! flexion through measure index 2 = z of every joint (`MeasureOrganizer = {2, 5, 8, …}`, §1.3),
 //! consistent with x, y, z order and SPEC §1 (flexion about z). (The FDK example in §1.1 names
 //! `Pos[0]` flexion; a file following that convention must be reordered by the user.) A scalar
-//! `…Jnt.Pos` is a single rotation about z. OpenSim coordinates are sequential body-fixed rotations
-//! FE about z, then LB about x, then AR about y (SPEC §1 axes; the CustomJoint order of the
-//! lumbar models in §2.2), composed and converted to a rotation vector; `inDegrees=yes` is honoured.
+//! `…Jnt.Pos` is a single rotation about z. OpenSim coordinates (models of reference §2.2) are
+//! taken as sequential body-fixed rotations FE about z, then LB about x, then AR about y (SPEC §1
+//! axes; the reference gives no axis order, so we use the order of the coordinate names), composed
+//! and converted to a rotation vector; `inDegrees=yes` is honoured. `L5_S1_Flex_Ext`-style names
+//! (a public mapping quoted in §2.2) are read as `_FE`.
 //! Joint rotations are mapped to surface-node VKS by
 //! [`crate::kinematics::sn_djr::joint_angles_to_vks`] (SPEC §3.3) with the default subject's
 //! offsets, and a note in [`VksHistory::notes`] says so.
@@ -149,7 +158,17 @@ pub fn read_joint_angles(text: &str, name: &Path, format: Format) -> Result<Join
 pub fn read_str(text: &str, name: &Path, format: Format) -> Result<VksHistory> {
     match parse_str(text, name, format)? {
         Kinematics::SurfaceNodes(h) => Ok(h),
-        Kinematics::JointAngles(j) => Ok(map_joint_angles(j)),
+        Kinematics::JointAngles(j) => {
+            let h = map_joint_angles(j);
+            // The mapping lives elsewhere; hand on nothing that breaks the invariants consumers rely on.
+            h.validate().map_err(|e| {
+                Error::invalid(
+                    Location::new(name, 1, 1),
+                    format!("joint angles mapped through SPEC §3.3 gave an invalid history: {e}; expected a valid one"),
+                )
+            })?;
+            Ok(h)
+        }
     }
 }
 
