@@ -111,7 +111,10 @@ pub fn fill_initial_poses(h: &mut VksHistory) {
     }
     if !missing.is_empty() {
         let names: Vec<&str> = missing.iter().map(|u| u.name()).collect();
-        h.notes.push(format!("initial surface-node poses of {} are not in the input: the default subject's standing poses were used", names.join(" ")));
+        h.notes.push(format!(
+            "initial surface-node poses of {} are not in the input: the default subject's standing poses were used",
+            names.join(" ")
+        ));
     }
 }
 

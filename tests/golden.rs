@@ -32,7 +32,14 @@ fn fixtures_translate_to_their_golden_decks() {
     let mut mismatches = Vec::new();
     for fixture in FIXTURES {
         for dialect in [Dialect::Abaqus, Dialect::Calculix] {
-            let args = TranslateArgs { input: fixture.into(), format: Format::Auto, mesh: vec![], stl_scale: 1000.0, dialect, output: PathBuf::new() };
+            let args = TranslateArgs {
+                input: fixture.into(),
+                format: Format::Auto,
+                mesh: vec![],
+                stl_scale: 1000.0,
+                dialect,
+                output: PathBuf::new(),
+            };
             let (deck, h) = build_deck(&args).unwrap_or_else(|e| panic!("{fixture}: {e}"));
             let text = inp::write(&deck, dialect).unwrap();
             // Round trip: the written deck parses back to the same cards.
@@ -41,11 +48,15 @@ fn fixtures_translate_to_their_golden_decks() {
             // Replay of the written deck reproduces the input VKS.
             let m = kdfem::translate::replay(&back).unwrap();
             let vks = m.vks();
-            let frames: Vec<(usize, usize)> = if h.len() == 1 { vec![(1, 0)] } else { (0..h.len()).map(|k| (k, k)).collect() };
+            let frames: Vec<(usize, usize)> =
+                if h.len() == 1 { vec![(1, 0)] } else { (0..h.len()).map(|k| (k, k)).collect() };
             for (u, s) in &h.units {
                 if !u.name().contains("Pelvis") {
                     for &(a, b) in &frames {
-                        assert!((vks[u][a].t - s.vks[b].t).norm() < 1e-9 && (vks[u][a].r - s.vks[b].r).norm() < 1e-9, "{fixture}: replay of {u}");
+                        assert!(
+                            (vks[u][a].t - s.vks[b].t).norm() < 1e-9 && (vks[u][a].r - s.vks[b].r).norm() < 1e-9,
+                            "{fixture}: replay of {u}"
+                        );
                     }
                 }
             }
@@ -62,7 +73,11 @@ fn fixtures_translate_to_their_golden_decks() {
             }
         }
     }
-    assert!(mismatches.is_empty(), "golden decks out of date (run `make golden` and review):\n{}", mismatches.join("\n"));
+    assert!(
+        mismatches.is_empty(),
+        "golden decks out of date (run `make golden` and review):\n{}",
+        mismatches.join("\n")
+    );
 }
 
 #[test]

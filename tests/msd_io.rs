@@ -195,7 +195,6 @@ fn read_path_reads_surface_node_fixtures() {
 }
 
 #[test]
-#[ignore = "needs the SN-DJR mapping (kinematics::sn_djr) and default_geometry, todo!() on this branch"]
 fn joint_angle_inputs_map_to_surface_nodes_with_a_note() {
     let (_, p) = fixture("anybody_c_rotvec.txt");
     let h = msd_io::read_path(&p, Format::Auto).unwrap();
