@@ -58,6 +58,8 @@ fn load_mesh(paths: &[PathBuf], stl_scale: f64, dialect: Dialect) -> Result<Opti
         ));
     }
     let deck = inp::parse_file(first)?;
+    // Resolving checks every name the deck refers to (sets, rigid bodies…) before anything is merged.
+    inp::resolve(&deck)?;
     Ok(Some(for_dialect(read_prelim(&deck, first)?, dialect)))
 }
 
@@ -156,6 +158,7 @@ pub fn kinematics(from: f64, to: f64, step: f64, output: &Path) -> Result<String
 /// `kdfem replay`: the VKS the deck prescribes; with an MSD file, the largest difference per unit.
 pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
     let deck = inp::parse_file(deck_path)?;
+    inp::resolve(&deck)?;
     let m = replay_deck(&deck)?;
     let replayed = m.vks();
     let mut s = format!(
