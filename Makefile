@@ -5,13 +5,15 @@ OUT ?= out
 
 .PHONY: demo test deps ccx lint bench golden fuzz validate clean
 
-# Debian packages the test suite needs: ccx (CalculiX 2.20) for the solver cross-checks,
-# the ccx test decks for the parser robustness corpus. Installed only when root and missing.
+# Debian packages the test suite needs: ccx (CalculiX 2.20) for the solver cross-checks, the ccx
+# test decks for the parser robustness corpus, gfortran for the UANISOHYPER template check.
+# Installed only when root and missing.
+APT_PACKAGES := calculix-ccx calculix-ccx-test gfortran
 deps:
-	@if ! command -v ccx >/dev/null 2>&1 || [ ! -d /usr/share/doc/calculix-ccx-test/examples ]; then \
+	@if ! command -v ccx >/dev/null 2>&1 || ! command -v gfortran >/dev/null 2>&1 || [ ! -d /usr/share/doc/calculix-ccx-test/examples ]; then \
 	  if [ "$$(id -u)" = "0" ]; then \
-	    (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq calculix-ccx calculix-ccx-test >/dev/null; \
-	  else echo "note: not root; install calculix-ccx and calculix-ccx-test to run the ccx tests"; fi; \
+	    (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(APT_PACKAGES) >/dev/null; \
+	  else echo "note: not root; install $(APT_PACKAGES) to run every test"; fi; \
 	fi
 
 demo:
@@ -27,7 +29,18 @@ lint:
 	$(CARGO) clippy --all-targets -- -D warnings
 
 bench:
-	$(CARGO) bench --bench inp_throughput
+	$(CARGO) bench
+
+# Comparisons with published figures (value, target, difference); non-zero exit when one is off.
+validate:
+	$(CARGO) run --release --quiet --example validate
+
+# Short fuzzing runs of every parser (cargo-fuzz on stable via RUSTC_BOOTSTRAP).
+FUZZ_SECONDS ?= 60
+fuzz:
+	command -v cargo-fuzz >/dev/null 2>&1 || $(CARGO) install cargo-fuzz --locked
+	cd fuzz && RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run --fuzz-dir . inp_parse -- -max_total_time=$(FUZZ_SECONDS)
+	cd fuzz-msd && for t in msd_anybody msd_opensim msd_csv; do RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run --fuzz-dir . $$t -- -max_total_time=$(FUZZ_SECONDS) || exit 1; done
 
 # Regenerate the golden files deliberately; review the diff before committing.
 golden:

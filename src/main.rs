@@ -3,7 +3,7 @@
 //! Exit codes (DESIGN.md): 0 success; 1 the input is wrong; 2 usage error; 3 a check failed.
 
 use clap::{Parser, Subcommand, ValueEnum};
-use kdfem::commands as cli;
+use kdfem::commands::{self as cli, Report};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -73,6 +73,12 @@ enum Command {
         #[arg(long)]
         vks: Option<PathBuf>,
     },
+    /// Musculoskeletal solve (ESN or DJR) writing MSD output text.
+    Esn(cli::esn::EsnArgs),
+    /// Validate a deck (and with --solve, run the reduced FE solver).
+    Check(cli::check::CheckArgs),
+    /// ESN → translate with tissue → check, into one folder.
+    Pipeline(cli::pipeline::PipelineArgs),
     /// Translate the shipped sample MSD output (default subject, flexion 0° → −30°) into ./out.
     Demo {
         /// Output folder.
@@ -102,16 +108,20 @@ fn main() -> ExitCode {
                 }
             };
             cli::translate(&cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, output })
-                .map(|s| println!("{s}"))
+                .map(Report::from)
         }
-        Command::Kinematics { from, to, step, output } => {
-            cli::kinematics(from, to, step, &output).map(|s| println!("{s}"))
-        }
-        Command::Replay { deck, vks } => cli::replay(&deck, vks.as_deref()).map(|s| println!("{s}")),
-        Command::Demo { output } => cli::demo(&output).map(|s| println!("{s}")),
+        Command::Kinematics { from, to, step, output } => cli::kinematics(from, to, step, &output).map(Report::from),
+        Command::Replay { deck, vks } => cli::replay(&deck, vks.as_deref()).map(Report::from),
+        Command::Demo { output } => cli::demo(&output).map(Report::from),
+        Command::Esn(a) => cli::esn::run(&a),
+        Command::Check(a) => cli::check::run(&a),
+        Command::Pipeline(a) => cli::pipeline::run(&a),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(r) => {
+            println!("{}", r.text);
+            ExitCode::from(r.exit)
+        }
         Err(e) => {
             eprintln!("kdfem: {e}");
             ExitCode::from(1)

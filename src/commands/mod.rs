@@ -1,5 +1,9 @@
 //! What each `kdfem` subcommand does, as library functions returning the summary to print.
 
+pub mod check;
+pub mod esn;
+pub mod pipeline;
+
 use crate::anatomy::geometry::default_geometry;
 use crate::error::{Error, Result};
 use crate::inp::{self, Deck, Dialect};
@@ -12,7 +16,22 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The shipped sample MSD output: DJR kinematics of the default subject, flexion 0° → −30°.
-pub const SAMPLE_MSD: &str = include_str!("../fixtures/sample_flexion_djr.txt");
+pub const SAMPLE_MSD: &str = include_str!("../../fixtures/sample_flexion_djr.txt");
+
+/// What a command prints and the exit code it asks for (0 success, 3 a check failed).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Report {
+    /// Human summary for stdout.
+    pub text: String,
+    /// Process exit code.
+    pub exit: u8,
+}
+
+impl From<String> for Report {
+    fn from(text: String) -> Self {
+        Report { text, exit: 0 }
+    }
+}
 
 /// Arguments of `kdfem translate`.
 #[derive(Debug, Clone)]
