@@ -291,6 +291,9 @@ pub fn resolve(deck: &Deck) -> Result<Model> {
     Ok(r.m)
 }
 
+/// Most members a set may have (far above any spine model; guards against runaway definitions).
+pub const MAX_SET: usize = 20_000_000;
+
 const MATERIAL_OPTIONS: &[&str] = &[
     "ELASTIC",
     "HYPERELASTIC",
@@ -617,8 +620,8 @@ impl Resolver<'_> {
                     ));
                 };
                 let inc = num(2)?.unwrap_or(1);
-                if b < a || inc == 0 || (b - a) / inc > 100_000_000 {
-                    return Err(Error::invalid(self.at_field(c, li, 0), format!("*{what} {name}, GENERATE: bad range {a}, {b}, {inc} (expected first <= last and increment >= 1)")));
+                if b < a || inc == 0 || ((b - a) / inc) as usize >= MAX_SET.saturating_sub(ids.len()) {
+                    return Err(Error::invalid(self.at_field(c, li, 0), format!("*{what} {name}, GENERATE: bad range {a}, {b}, {inc} (expected first <= last, increment >= 1, at most {MAX_SET} members)")));
                 }
                 ids.extend((a..=b).step_by(usize::try_from(inc).unwrap_or(usize::MAX)));
             }
@@ -634,6 +637,12 @@ impl Resolver<'_> {
                     }
                     let table = if nodes { &self.m.nsets } else { &self.m.elsets };
                     match table.get(f) {
+                        Some(s) if ids.len() + s.ids.len() > MAX_SET => {
+                            return Err(Error::invalid(
+                                self.at_field(c, li, k),
+                                format!("*{what} {name}: more than {MAX_SET} members"),
+                            ));
+                        }
                         Some(s) => ids.extend_from_slice(&s.ids),
                         None => {
                             let kind = if nodes { "node" } else { "element" };
@@ -647,6 +656,11 @@ impl Resolver<'_> {
             }
         }
         let table = if nodes { &mut self.m.nsets } else { &mut self.m.elsets };
+        // A set listed in itself doubles with every card; cap it rather than exhaust memory.
+        let have = table.get(&name).map(|s| s.ids.len()).unwrap_or(0);
+        if have + ids.len() > MAX_SET {
+            return Err(Error::invalid(self.at_card(c), format!("*{what} {name}: more than {MAX_SET} members")));
+        }
         add_to(table, &name, ids, c.span);
         Ok(())
     }
