@@ -104,6 +104,17 @@ impl Data {
     pub(crate) fn text_len(&self) -> usize {
         self.text.len()
     }
+    /// Line `i` for the writer's hot path: the concatenated text of its fields and the field
+    /// end offsets (relative to the start of that text).
+    pub(crate) fn raw_line(&self, i: usize) -> Option<(&str, &[u32], u32)> {
+        let &(first, _) = self.lines.get(i)?;
+        let last = self.lines.get(i + 1).map(|l| l.0).unwrap_or(self.ends.len() as u32);
+        let ends = self.ends.get(first as usize..last as usize)?;
+        let start = if first == 0 { 0 } else { self.ends.get(first as usize - 1).copied().unwrap_or(0) };
+        let end = ends.last().copied().unwrap_or(start);
+        let text = self.text.get(start as usize..end as usize)?;
+        Some((text, ends, start))
+    }
     /// Total number of fields over all lines.
     pub fn field_count(&self) -> usize {
         self.ends.len()

@@ -147,7 +147,12 @@ fn write_card(sink: &mut impl Sink, deck: &Deck, card: &Card) -> Result<()> {
         return Ok(());
     }
     let element = card.keyword == "ELEMENT";
-    for line in card.data.iter() {
+    for (i, line) in card.data.iter().enumerate() {
+        if let Some((text, ends, base)) = card.data.raw_line(i) {
+            if fast_line(out, text, ends, base, element) {
+                continue;
+            }
+        }
         let n = line.len();
         let first = line.get(0).unwrap_or("");
         if n == 0 || (n == 1 && first.is_empty()) {
@@ -175,6 +180,50 @@ fn write_card(sink: &mut impl Sink, deck: &Deck, card: &Card) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Write a line that needs no care (the common case) straight from the field text: no comma or
+/// line break anywhere, no field with surrounding blanks, no leading `*`, short enough for one
+/// line. Returns false, writing nothing, when the careful path must handle it.
+#[inline]
+fn fast_line(out: &mut String, text: &str, ends: &[u32], base: u32, element: bool) -> bool {
+    let n = ends.len();
+    let b = text.as_bytes();
+    if n == 0 || (element && n > ELEMENT_FIELDS_PER_LINE) || b.first() == Some(&b'*') {
+        return false;
+    }
+    if memchr::memchr2(b',', b'\n', b).is_some() {
+        return false;
+    }
+    let mut start = 0usize;
+    for &e in ends {
+        let end = e.saturating_sub(base) as usize;
+        if end == start {
+            // Empty fields: the careful path knows when they are writable.
+            return false;
+        }
+        match (b.get(start), b.get(end - 1)) {
+            (Some(&x), Some(&y)) if !is_blank(x) && !is_blank(y) => {}
+            _ => return false,
+        }
+        start = end;
+    }
+    let mut start = 0usize;
+    for (k, &e) in ends.iter().enumerate() {
+        let end = e.saturating_sub(base) as usize;
+        if k > 0 {
+            out.push_str(", ");
+        }
+        out.push_str(text.get(start..end).unwrap_or(""));
+        start = end;
+    }
+    out.push('\n');
+    true
+}
+
+#[inline]
+fn is_blank(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\r' | b'\n' | b'\x0b' | b'\x0c')
 }
 
 fn check_fields<'a>(deck: &Deck, card: &Card, mut fields: impl Iterator<Item = &'a str>) -> Result<()> {
