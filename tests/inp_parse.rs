@@ -204,3 +204,19 @@ fn never_panics_on_odd_input() {
         }
     }
 }
+
+#[test]
+fn input_parameter_supplies_data_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("Mesh")).unwrap();
+    std::fs::write(dir.path().join("Mesh/Nodes.inp"), "1, 0., 0., 0.\n2, 1., 0., 0.\n").unwrap();
+    let main = dir.path().join("main.inp");
+    // Written on Windows: the case of the path differs from the file on disk.
+    std::fs::write(&main, "*NODE, NSET=ALL, INPUT=mesh\\NODES.INP\n3, 2., 0., 0.\n").unwrap();
+    let d = parse_file(&main).unwrap();
+    assert_eq!(d.cards.len(), 1);
+    assert_eq!(d.cards[0].params.len(), 1, "INPUT is consumed");
+    assert_eq!(d.cards[0].data.len(), 3);
+    assert_eq!(fields(&d, 0, 2), ["3", "2.", "0.", "0."]);
+    assert_eq!(d.files.len(), 2);
+}

@@ -136,6 +136,12 @@ impl Data {
     pub(crate) fn push_param_pos(&mut self, line: u32, col: u32) {
         self.param_pos.push((line, col));
     }
+    /// Forget the recorded position of parameter `i` (the parser removed that parameter).
+    pub(crate) fn remove_param_pos(&mut self, i: usize) {
+        if i < self.param_pos.len() {
+            self.param_pos.remove(i);
+        }
+    }
     /// Source (line, column) of parameter `i` of the card, when the parser kept it.
     pub fn param_position(&self, i: usize) -> Option<(u32, u32)> {
         self.param_pos.get(i).copied()

@@ -306,7 +306,7 @@ impl Parser {
             card.data.push_param_pos(u32::try_from(l).unwrap_or(u32::MAX), u32::try_from(c).unwrap_or(u32::MAX));
         }
         if card.keyword == "INCLUDE" && self.opts.resolve_includes {
-            return self.include(card, file, dir);
+            return self.include(card, file, dir, false);
         }
         self.close_card();
         self.check = match card.keyword.as_str() {
@@ -314,30 +314,46 @@ impl Parser {
             "ELEMENT" => Check::Element,
             _ => Check::None,
         };
+        if self.opts.resolve_includes && card.get("INPUT").is_some() {
+            // `*NODE, INPUT=nodes.inp` and the like: the file holds this card's data lines.
+            return self.include(card, file, dir, true);
+        }
         self.current = Some(card);
         Ok(())
     }
 
-    fn include(&mut self, card: Card, file: u32, dir: &Path) -> Result<()> {
-        let (line, col) = card.data.param_position(0).unwrap_or((card.span.line, 1));
+    /// Read the file named by `INPUT=` in place: for `*INCLUDE` (`as_data` false) the card goes;
+    /// for another card (`as_data` true) the card stays open and the file supplies its data lines.
+    fn include(&mut self, mut card: Card, file: u32, dir: &Path, as_data: bool) -> Result<()> {
+        let (line, col) = card.param_position("INPUT").unwrap_or((card.span.line, 1));
         let at = self.loc(file, line as usize, col as usize);
-        let Some(input) = card.get("INPUT") else {
+        let kw = card.keyword.clone();
+        let Some(input) = card.get("INPUT").map(str::to_string) else {
             return Err(Error::invalid(at, "*INCLUDE without INPUT= (expected *INCLUDE, INPUT=file)"));
         };
-        let path = include_path(dir, input);
+        let path = find_path(&include_path(dir, &input));
         let canon = match std::fs::canonicalize(&path) {
             Ok(c) => c,
             Err(e) => {
                 if self.opts.missing_includes_ok {
                     // Kept as the open card so the deck still says what it needed; data lines
                     // that follow it stay with it rather than being lost.
-                    self.close_card();
+                    if !as_data {
+                        self.close_card();
+                    }
                     self.current = Some(card);
                     return Ok(());
                 }
-                return Err(Error::invalid(at, format!("*INCLUDE: cannot open `{}` ({e})", path.display())));
+                return Err(Error::invalid(at, format!("*{kw}: cannot open INPUT file `{}` ({e})", path.display())));
             }
         };
+        if as_data {
+            if let Some(i) = card.params.iter().position(|p| p.name == "INPUT") {
+                card.params.remove(i);
+                card.data.remove_param_pos(i);
+            }
+            self.current = Some(card);
+        }
         if let Some(i) = self.stack.iter().position(|p| *p == canon) {
             let chain: Vec<String> =
                 self.stack[i..].iter().chain(std::iter::once(&canon)).map(|p| p.display().to_string()).collect();
@@ -361,6 +377,34 @@ impl Parser {
 
 fn loc_at(files: &[PathBuf], file: u32, line: usize, col: usize) -> Location {
     Location::new(files.get(file as usize).cloned().unwrap_or_default(), line, col)
+}
+
+/// `p` if it exists, else the same path matched case-insensitively component by component
+/// (decks written on Windows often differ in case from the files they name).
+fn find_path(p: &Path) -> PathBuf {
+    if p.exists() {
+        return p.to_path_buf();
+    }
+    let mut cur = PathBuf::new();
+    for comp in p.components() {
+        let next = cur.join(comp);
+        if next.exists() || !matches!(comp, std::path::Component::Normal(_)) {
+            cur = next;
+            continue;
+        }
+        let want = comp.as_os_str().to_string_lossy().to_lowercase();
+        let dir = if cur.as_os_str().is_empty() { PathBuf::from(".") } else { cur.clone() };
+        let found = std::fs::read_dir(&dir).ok().and_then(|rd| {
+            rd.filter_map(|e| e.ok())
+                .find(|e| e.file_name().to_string_lossy().to_lowercase() == want)
+                .map(|e| e.file_name())
+        });
+        match found {
+            Some(name) => cur.push(name),
+            None => return p.to_path_buf(),
+        }
+    }
+    cur
 }
 
 /// The path an `*INCLUDE, INPUT=` names, relative to the including file; Windows separators
