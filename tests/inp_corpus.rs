@@ -32,7 +32,7 @@ fn round_trip(d: &Deck, dialect: Dialect) {
     // Unresolved *INCLUDE cards must stay cards on the way back.
     let keep = ParseOptions { resolve_includes: false, ..ParseOptions::default() };
     let back = parse_str_with(&s, Path::new("rt.inp"), &keep).unwrap_or_else(|e| panic!("reparse: {e}"));
-    if dialect == Dialect::Calculix && inp::write::is_hierarchical(d) {
+    if dialect == Dialect::Calculix && inp::is_hierarchical(d) {
         assert!(back == d.flattened().unwrap(), "calculix round trip");
     } else {
         assert!(back == *d, "{dialect:?} round trip");

@@ -18,7 +18,7 @@ fuzz_target!(|data: &[u8]| {
             Ok(b) => b,
             Err(e) => panic!("written deck does not parse: {e}\n{s:?}"),
         };
-        let want = if dialect == Dialect::Calculix && inp::write::is_hierarchical(&deck) {
+        let want = if dialect == Dialect::Calculix && inp::is_hierarchical(&deck) {
             match deck.flattened() {
                 Ok(f) => f,
                 Err(e) => panic!("write succeeded but flattening failed: {e}"),

@@ -1,7 +1,7 @@
 //! The deck parser: a nom grammar for keyword lines and a byte-level scanner for data lines.
 //!
 //! Data lines are the bulk of a deck (a million-node mesh is a few keyword lines and millions of
-//! data lines), so they are split with `memchr` straight into [`Data`]; only keyword lines go
+//! data lines), so they are split with `memchr` straight into [`Data`](super::Data); only keyword lines go
 //! through nom. `*INCLUDE` is textual: the included lines continue the card that was open, which
 //! is how ABAQUS/CAE puts material constants in side files.
 

@@ -280,7 +280,7 @@ impl Model {
 /// Build the resolved view of a deck (parts and instances flattened, `INSTANCE.SET` names).
 pub fn resolve(deck: &Deck) -> Result<Model> {
     let flat;
-    let d = if super::write::is_hierarchical(deck) {
+    let d = if super::writer::is_hierarchical(deck) {
         flat = flatten(deck, ".")?;
         &flat
     } else {
