@@ -104,6 +104,17 @@ impl Data {
     pub(crate) fn text_len(&self) -> usize {
         self.text.len()
     }
+    /// Line `i` for the writer's hot path: the concatenated text of its fields and the field
+    /// end offsets (relative to the start of that text).
+    pub(crate) fn raw_line(&self, i: usize) -> Option<(&str, &[u32], u32)> {
+        let &(first, _) = self.lines.get(i)?;
+        let last = self.lines.get(i + 1).map(|l| l.0).unwrap_or(self.ends.len() as u32);
+        let ends = self.ends.get(first as usize..last as usize)?;
+        let start = if first == 0 { 0 } else { self.ends.get(first as usize - 1).copied().unwrap_or(0) };
+        let end = ends.last().copied().unwrap_or(start);
+        let text = self.text.get(start as usize..end as usize)?;
+        Some((text, ends, start))
+    }
     /// Total number of fields over all lines.
     pub fn field_count(&self) -> usize {
         self.ends.len()
@@ -124,6 +135,12 @@ impl Data {
     /// Record the source position of the next keyword parameter.
     pub(crate) fn push_param_pos(&mut self, line: u32, col: u32) {
         self.param_pos.push((line, col));
+    }
+    /// Forget the recorded position of parameter `i` (the parser removed that parameter).
+    pub(crate) fn remove_param_pos(&mut self, i: usize) {
+        if i < self.param_pos.len() {
+            self.param_pos.remove(i);
+        }
     }
     /// Source (line, column) of parameter `i` of the card, when the parser kept it.
     pub fn param_position(&self, i: usize) -> Option<(u32, u32)> {
