@@ -107,7 +107,7 @@ fn undefined_references_are_errors() {
     let (at, _) = invalid_at(&format!("{MESH}*SOLID SECTION, MATERIAL=M, ELSET=NoSuch\n"));
     assert_eq!((at.line, at.column), (12, 29));
     let (at, msg) = invalid_at("*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=T3D2\n1, 1, 2\n");
-    assert_eq!(at.line, 3);
+    assert_eq!(at.line, 4);
     assert!(msg.contains("node 2"), "{msg}");
     let (at, _) = invalid_at(&format!("{MESH}*SURFACE, NAME=S\nNoSet, S1\n"));
     assert_eq!((at.line, at.column), (13, 1));

@@ -89,6 +89,8 @@ pub struct Element {
     pub elset: Option<String>,
     /// The `*ELEMENT` card.
     pub span: Span,
+    /// 1-based source line of its data line (in the file of `span`, unless it came by include).
+    pub line: u32,
 }
 
 /// A node or element set.
@@ -561,7 +563,14 @@ impl Resolver<'_> {
                 })?);
             }
             let Some((&id, nodes)) = nums.split_first() else { continue };
-            let e = Element { id, kind: kind.clone(), nodes: nodes.to_vec(), elset: elset.clone(), span: c.span };
+            let e = Element {
+                id,
+                kind: kind.clone(),
+                nodes: nodes.to_vec(),
+                elset: elset.clone(),
+                span: c.span,
+                line: l.line(),
+            };
             match self.m.element_index.get(&id) {
                 Some(&k) => {
                     if let Some(x) = self.m.elements.get_mut(k) {
@@ -783,8 +792,13 @@ impl Resolver<'_> {
     fn check_connectivity(&self) -> Result<()> {
         for e in &self.m.elements {
             if let Some(n) = e.nodes.iter().find(|&&n| n != 0 && !self.m.node_index.contains_key(&n)) {
+                let mut at = self.deck.location(e.span);
+                if e.line > 0 {
+                    at.line = e.line as usize;
+                    at.column = 0;
+                }
                 return Err(Error::invalid(
-                    self.deck.location(e.span),
+                    at,
                     format!("*ELEMENT: element {} refers to node {n}, which is not defined", e.id),
                 ));
             }
