@@ -60,24 +60,26 @@ fn hgo_deck_parses_with_all_includes() {
     }
     let exists = |t: &str| dir.join(t.replace('\\', "/")).exists();
     let missing: Vec<&(usize, String)> = targets.iter().filter(|(_, t)| !exists(t)).collect();
-    assert_eq!(missing.len(), 1);
-    let (miss_line, miss_name) = missing[0];
-    match parse_file(&main) {
-        Err(Error::Invalid { at, message }) => {
-            assert_eq!(at.file, main);
-            assert_eq!(at.line, *miss_line);
-            let col = lines[miss_line - 1].find("input").unwrap() + 1;
-            assert_eq!(at.column, col);
-            assert!(message.contains(miss_name.as_str()), "{message}");
-        }
-        other => panic!("expected the missing include error, got {other:?}"),
+    match missing.as_slice() {
+        [] => assert!(parse_file(&main).is_ok(), "all includes present: strict parse must succeed"),
+        [(miss_line, miss_name)] => match parse_file(&main) {
+            Err(Error::Invalid { at, message }) => {
+                assert_eq!(at.file, main);
+                assert_eq!(at.line, *miss_line);
+                let col = lines[miss_line - 1].find("input").unwrap() + 1;
+                assert_eq!(at.column, col);
+                assert!(message.contains(miss_name.as_str()), "{message}");
+            }
+            other => panic!("expected the missing include error, got {other:?}"),
+        },
+        more => panic!("unexpected missing includes: {more:?}"),
     }
 
     let d = parse_file_with(&main, &lenient()).unwrap();
     let unique: HashSet<String> =
         targets.iter().filter(|(_, t)| exists(t)).map(|(_, t)| t.to_ascii_uppercase()).collect();
     assert_eq!(d.files.len(), 1 + unique.len());
-    assert_eq!(d.cards_named("INCLUDE").count(), 1);
+    assert_eq!(d.cards_named("INCLUDE").count(), missing.len());
 
     // Raw counts: nodes are the data lines of NodesHGO.inp; an element ends on a line that does
     // not end with a comma; sets/materials/sections by their keyword lines.
