@@ -1,35 +1,7 @@
-//! Fuzz the Csv reader: arbitrary text never panics; whatever parses is a valid history that
-//! survives our writer unchanged. Uses `parse_str`, which stops before the joint-angle mapping.
+//! Fuzz the CSV reader with the shared property of `kdfem_fuzz_msd::check`.
 #![no_main]
 
-use kdfem::msd_io::{self, Format, Kinematics};
+use kdfem::msd_io::Format;
 use libfuzzer_sys::fuzz_target;
-use std::path::Path;
 
-fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
-    let name = Path::new("fuzz.input");
-    if let Ok(Kinematics::SurfaceNodes(h)) = msd_io::parse_str(text, name, Format::Csv) {
-        assert!(h.validate().is_ok(), "a parsed history must be valid: {:?}", h.validate());
-        // Meta keys that are not one name part are sanitised by the writer (documented), so
-        // only check the round trip when every key is writable as it is.
-        let writable = h
-            .meta
-            .keys()
-            .all(|k| !k.is_empty() && k != "Notes" && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
-        if writable {
-            match msd_io::parse_str(&msd_io::write_anybody(&h), name, Format::AnyBody) {
-                Ok(Kinematics::SurfaceNodes(back)) => assert_eq!(back, h),
-                other => panic!("our own output did not read back: {other:?}"),
-            }
-        }
-        let mut plain = h.clone();
-        plain.initial.clear();
-        plain.meta.clear();
-        plain.notes.clear();
-        match msd_io::parse_str(&msd_io::write_csv(&plain), name, Format::Csv) {
-            Ok(Kinematics::SurfaceNodes(back)) => assert_eq!(back, plain),
-            other => panic!("our own CSV did not read back: {other:?}"),
-        }
-    }
-});
+fuzz_target!(|data: &[u8]| kdfem_fuzz_msd::check(data, Format::Csv));
