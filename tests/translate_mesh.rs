@@ -188,3 +188,37 @@ fn a_preliminary_deck_without_vertebra_names_is_refused_with_the_names_found() {
     let e = build_deck(&args).unwrap_err().to_string();
     assert!(e.contains("bad.inp") && e.contains("BONE"), "{e}");
 }
+
+#[test]
+fn a_mesh_given_at_standing_moves_with_its_vertebra_when_the_motion_starts_elsewhere() {
+    use kdfem::anatomy::{Segment, Unit};
+    use kdfem::translate::mesh::read_prelim;
+    use kdfem::translate::{translate, TranslateOptions};
+    // A flexion history whose first frame is already 10° into the motion: frame 0 is not standing.
+    let mut h = kdfem::kinematics::sn_djr::djr_flexion_history(-10.0, -30.0, 5.0);
+    let standing_l4 = h.initial[&Unit::L4L5].upper;
+    let p = standing_l4.r * 1000.0;
+    let deck_text = format!("*NODE\n1, {}, {}, {}\n2, {}, {}, {}\n3, {}, {}, {}\n4, {}, {}, {}\n*ELEMENT, TYPE=C3D4, ELSET=L4\n1, 1, 3, 2, 4\n", p.x - 5.0, p.y + 2.0, p.z - 5.0, p.x + 8.0, p.y + 2.0, p.z, p.x - 5.0, p.y + 2.0, p.z + 5.0, p.x, p.y + 12.0, p.z);
+    let path = Path::new("prelim.inp");
+    let prelim = read_prelim(&inp::parse_str(&deck_text, path).unwrap(), path).unwrap();
+    h.notes.clear();
+    let deck = translate(&h, &TranslateOptions { mesh: Some(prelim), ..Default::default() }).unwrap();
+    // The RP now sits at frame 0's pose; the mesh node keeps its place in the RP's frame.
+    let m = kdfem::translate::replay(&deck).unwrap();
+    let rp0 = m.poses[&Segment::L4][0].inferior.unwrap();
+    assert!((rp0.r - standing_l4.r).norm() > 1e-5, "frame 0 must differ from standing for this test");
+    let node1 = deck
+        .cards_named("NODE")
+        .flat_map(|c| c.data.iter().collect::<Vec<_>>())
+        .find(|l| l.get(0) == Some("1"))
+        .unwrap();
+    let q = nalgebra::Vector3::new(
+        node1.get(1).unwrap().parse::<f64>().unwrap(),
+        node1.get(2).unwrap().parse().unwrap(),
+        node1.get(3).unwrap().parse().unwrap(),
+    ) / 1000.0;
+    let local_now = rp0.axes.transpose() * (q - rp0.r);
+    let local_standing = standing_l4.axes.transpose()
+        * (nalgebra::Vector3::new(p.x - 5.0, p.y + 2.0, p.z - 5.0) / 1000.0 - standing_l4.r);
+    assert!((local_now - local_standing).norm() < 1e-12, "{local_now:?} vs {local_standing:?}");
+}

@@ -1,7 +1,8 @@
 //! Building the deck: nodes, rigid vertebrae, local systems, amplitudes, boundary conditions, steps.
 
+use super::chain::rigid_motion;
 use super::chain::{Chain, VertebraPose};
-use super::mesh::PrelimMesh;
+use super::mesh::{move_nodes, PrelimMesh};
 use super::numfmt::num;
 use super::vertebra_mesh::vertebral_body;
 use super::MM_PER_M;
@@ -159,7 +160,8 @@ pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
     let mut deck = Deck::new();
     header(&mut deck, h, opts, single);
     let ids = opts.mesh.as_ref().map(|m| Numbering::above(m.max_node, m.max_element)).unwrap_or_default();
-    geometry(&mut deck, &chain, &reference, opts, &ids);
+    let mesh = opts.mesh.as_ref().map(|m| mesh_at_reference(m, &chain, &chain.place_initial(h), &reference));
+    geometry(&mut deck, &chain, &reference, opts, mesh.as_ref(), &ids);
     for m in &motions {
         for dof in 1..=6 {
             let values: Vec<f64> = if dof <= 3 {
@@ -214,9 +216,40 @@ fn frame_points(axes: &Matrix3<f64>) -> Vec<String> {
     [x[0], x[1], x[2], y[0], y[1], y[2]].iter().map(|v| num(*v)).collect()
 }
 
-fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &TranslateOptions, ids: &Numbering) {
+/// A preliminary mesh is given at the standing (initial) posture; a motion that starts elsewhere
+/// needs each vertebra's mesh moved rigidly with its reference point.
+fn mesh_at_reference(
+    m: &PrelimMesh,
+    chain: &Chain,
+    initial: &[VertebraPose],
+    reference: &[VertebraPose],
+) -> PrelimMesh {
+    let motions: BTreeMap<Segment, (Matrix3<f64>, Vector3<f64>)> = chain
+        .vertebrae
+        .iter()
+        .zip(initial.iter().zip(reference))
+        .filter_map(|(v, (a, b))| {
+            let (rot, shift) = rigid_motion(&a.reference(), &b.reference());
+            let moved = (rot - Matrix3::identity()).norm() > 1e-12 || shift.norm() > 1e-12;
+            moved.then_some((v.segment, (rot, shift)))
+        })
+        .collect();
+    let mut out = m.clone();
+    if !motions.is_empty() {
+        move_nodes(&mut out, &motions);
+    }
+    out
+}
+
+fn geometry(
+    deck: &mut Deck,
+    chain: &Chain,
+    reference: &[VertebraPose],
+    opts: &TranslateOptions,
+    prelim: Option<&PrelimMesh>,
+    ids: &Numbering,
+) {
     let ccx = opts.dialect == Dialect::Calculix;
-    let prelim = opts.mesh.as_ref();
     if let Some(m) = prelim {
         deck.cards.extend(m.cards.iter().cloned());
     }
