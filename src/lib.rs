@@ -5,6 +5,7 @@
 
 pub mod anatomy;
 pub mod ccx;
+pub mod check;
 pub mod commands;
 pub mod error;
 pub mod fsio;

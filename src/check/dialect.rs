@@ -1,0 +1,181 @@
+//! CalculiX dialect traps (reference/calculix-dialect.md): what ccx 2.20 rejects, ignores or
+//! silently changes in a deck written the ABAQUS way. Each message says what ccx does instead.
+
+use super::model_rules::{body_nodes, node_of};
+use super::{Ctx, Severity};
+use crate::inp::{real, Dialect};
+use std::collections::HashSet;
+
+/// Element types ccx 2.20 rejects ("is an unknown element type").
+const CCX_MISSING_TYPES: &[&str] =
+    &["C3D8H", "R3D3", "R3D4", "SFM3D3", "C3D20H", "C3D4H", "C3D10H", "C3D8RH", "C3D20RH", "C3D6H"];
+
+/// Rules on the deck as written (before parts are flattened): parts and instances, continued
+/// keyword lines, amplitude lines; duplicate part and instance names for every dialect.
+pub fn hierarchical_rules(ctx: &mut Ctx<'_>) {
+    let deck = ctx.deck;
+    let mut seen: HashSet<(String, String)> = HashSet::new();
+    for c in deck.cards.iter().filter(|c| c.is("PART") || c.is("INSTANCE")) {
+        if let Some(n) = c.get("NAME") {
+            if !seen.insert((c.keyword.clone(), n.to_ascii_uppercase())) {
+                ctx.push(
+                    "KD-E016",
+                    Severity::Error,
+                    ctx.at_param(c, "NAME"),
+                    format!("*{} `{n}` is defined twice; rename one of them", c.keyword),
+                );
+            }
+        }
+    }
+    if ctx.dialect != Dialect::Calculix {
+        return;
+    }
+    if let Some(c) = deck.cards.iter().find(|c| c.is("PART") || c.is("ASSEMBLY") || c.is("INSTANCE")) {
+        ctx.push("KD-C109", Severity::Error, ctx.at_card(c), "parts/assembly/instances: ccx cannot interpret *PART, *ASSEMBLY or *INSTANCE and then misses every instance set (`DISC-1.TOP does not exist`); write the deck flat (`kdfem translate --dialect calculix` does)");
+    }
+    for c in &deck.cards {
+        let cont = (0..c.params.len()).filter_map(|i| c.data.param_position(i)).find(|&(l, _)| l != c.span.line);
+        if let Some((l, col)) = cont {
+            let mut at = ctx.at_card(c);
+            at.line = l as usize;
+            at.column = col as usize;
+            ctx.push("KD-C105", Severity::Error, at, format!("*{}: the keyword line is continued on the next line; ccx cannot interpret the continuation and drops those parameters silently — put the whole keyword line on one line", c.keyword));
+        }
+        if c.is("AMPLITUDE") {
+            for (li, l) in c.data.iter().enumerate() {
+                let n = l.fields().filter(|f| !f.is_empty()).count();
+                if n > 8 {
+                    ctx.push("KD-C104", Severity::Error, ctx.at_field(c, li, 8), format!("*AMPLITUDE {}: {} time/value pairs on one line; ccx reads only the first 4 pairs of a line and drops the rest without warning — put at most 4 pairs per line", c.get("NAME").unwrap_or(""), n / 2));
+                }
+            }
+        }
+    }
+}
+
+/// Rules on the flat deck and its model (calculix dialect only).
+pub fn flat_rules(ctx: &mut Ctx<'_>) {
+    if ctx.dialect != Dialect::Calculix {
+        return;
+    }
+    let deck = ctx.deck;
+    for c in &deck.cards {
+        match c.keyword.as_str() {
+            "RIGID BODY" => {
+                for (p, code) in [("TIE NSET", "KD-C102"), ("PIN NSET", "KD-C103")] {
+                    if c.has(p) {
+                        let what = if p == "TIE NSET" {
+                            "ccx does not recognise TIE NSET, creates no rigid body and still finishes, so those nodes do not move"
+                        } else {
+                            "ccx stops with `increase nk_`"
+                        };
+                        ctx.push(
+                            code,
+                            Severity::Error,
+                            ctx.at_param(c, p),
+                            format!("*RIGID BODY, {p}=: {what}; put the nodes into the body's NSET instead"),
+                        );
+                    }
+                }
+                for p in ["REF NODE", "ROT NODE"] {
+                    if let Some(v) = c.get(p).filter(|v| v.parse::<u64>().is_err() && !v.is_empty()) {
+                        ctx.push("KD-C115", Severity::Error, ctx.at_param(c, p), format!("*RIGID BODY, {p}={v}: ccx 2.20 stops on a node-set name here (fatal `*ERROR reading *RIGID BODY`); write the node number"));
+                    }
+                }
+            }
+            "TRANSFORM" if c.get("TYPE").is_some_and(|t| t.eq_ignore_ascii_case("S")) => {
+                ctx.push("KD-C106", Severity::Error, ctx.at_param(c, "TYPE"), "*TRANSFORM, TYPE=S: ccx runs without a warning but every displacement comes out NaN; use TYPE=R or C, or rotate the data into global components");
+            }
+            "FRICTION" => {
+                let mu = c.data.get(0).and_then(|l| l.get(0)).and_then(real);
+                if mu == Some(0.0) {
+                    ctx.push("KD-C107", Severity::Error, ctx.at_field(c, 0, 0), "*FRICTION 0.: ccx stops (`friction coefficient must be strictly positive`); omit *FRICTION for frictionless contact");
+                }
+            }
+            "CONTACT PAIR" if !c.has("TYPE") => {
+                ctx.push("KD-C108", Severity::Error, ctx.at_card(c), "*CONTACT PAIR without TYPE=: ccx stops (`no TYPE specified`); add TYPE=SURFACE TO SURFACE or NODE TO SURFACE");
+            }
+            "ELEMENT" => {
+                let t = c.get("TYPE").unwrap_or("").to_ascii_uppercase();
+                if CCX_MISSING_TYPES.contains(&t.as_str()) {
+                    let alt = if t.starts_with("C3D") {
+                        "use the non-hybrid type (C3D8I or C3D20R for nearly incompressible materials) with an explicit D"
+                    } else {
+                        "mesh the body with solids or put its nodes straight into the rigid-body NSET"
+                    };
+                    ctx.push(
+                        "KD-C110",
+                        Severity::Error,
+                        ctx.at_param(c, "TYPE"),
+                        format!("*ELEMENT, TYPE={t}: ccx stops (`{t} is an unknown element type`); {alt}"),
+                    );
+                }
+            }
+            "FLUID CAVITY" | "FLUID BEHAVIOR" | "FLUID DENSITY" | "FLUID BULK MODULUS" => {
+                ctx.push("KD-C113", Severity::Error, ctx.at_card(c), format!("*{}: ccx cannot interpret it and runs without any cavity (the nucleus pressure is lost); use a nearly incompressible solid nucleus or a *DSLOAD pressure on the cavity faces", c.keyword));
+            }
+            "ANISOTROPIC HYPERELASTIC" => {
+                ctx.push("KD-C114", Severity::Error, ctx.at_card(c), "*ANISOTROPIC HYPERELASTIC: ccx cannot interpret it and stops (`no elastic constants`); use the ELASTIC_FIBER user material (*USER MATERIAL, CONSTANTS=2+4n)");
+            }
+            "HYPERELASTIC" => zero_d(ctx, c),
+            _ => {}
+        }
+    }
+    let Some(m) = ctx.model else { return };
+    // Rotations on the REF NODE: ccx ignores them; the ROT NODE carries rotations as DOF 1-3.
+    let refs: Vec<(u64, bool)> = m
+        .rigid_bodies
+        .iter()
+        .filter_map(|rb| {
+            let r = node_of(m, rb.ref_node.as_deref()?)?;
+            Some((r, rb.params.iter().any(|p| p.name == "ROT NODE")))
+        })
+        .collect();
+    if !refs.is_empty() {
+        for c in deck.cards_named("BOUNDARY") {
+            for (li, l) in c.data.iter().enumerate() {
+                let a = l.get(1).and_then(|f| f.parse::<i64>().ok());
+                let b = l.get(2).and_then(|f| f.parse::<i64>().ok()).or(a);
+                let (Some(a), Some(b)) = (a, b) else { continue };
+                if b < 4 || a > 6 {
+                    continue;
+                }
+                let t = l.get(0).unwrap_or("");
+                let nodes: Vec<u64> = match t.parse::<u64>() {
+                    Ok(n) => vec![n],
+                    Err(_) => m.nsets.get(t).map(|s| s.ids.clone()).unwrap_or_default(),
+                };
+                if let Some(&(n, has_rot)) = refs.iter().find(|(r, _)| nodes.contains(r)) {
+                    let fix = if has_rot {
+                        "prescribe the rotation vector on the body's ROT NODE, DOF 1-3"
+                    } else {
+                        "add ROT NODE=<extra node> to the *RIGID BODY and prescribe the rotation vector on its DOF 1-3"
+                    };
+                    ctx.push("KD-C101", Severity::Error, ctx.at_field(c, li, 1), format!("*BOUNDARY: DOF {a}-{b} on rigid-body reference node {n}: ccx silently ignores rotations on the REF NODE (the body only translates); {fix}"));
+                }
+            }
+        }
+    }
+    // Shell nodes in a rigid body crash ccx (munmap_chunk(): invalid pointer).
+    for rb in &m.rigid_bodies {
+        let nodes = body_nodes(m, rb);
+        let shell = m.elements().iter().find(|e| {
+            (e.kind.starts_with('S')
+                && !e.kind.starts_with("SC")
+                && !e.kind.starts_with("SFM")
+                && !e.kind.starts_with("SPRING")
+                || e.kind.starts_with('B'))
+                && e.nodes.iter().any(|n| nodes.contains(n))
+        });
+        if let Some(e) = shell {
+            ctx.push("KD-C111", Severity::Error, deck.location(rb.span), format!("*RIGID BODY includes nodes of {} element {}: ccx crashes (`munmap_chunk(): invalid pointer`) on shell or beam nodes in a rigid body; use solid elements or bare nodes", e.kind, e.id));
+        }
+    }
+}
+
+/// `*HYPERELASTIC` with D = 0: ccx replaces it by (0.1/μ0)^i (ν ≈ 0.475), not incompressible.
+fn zero_d(ctx: &mut Ctx<'_>, c: &crate::inp::Card) {
+    let Some(h) = super::hyper::parse_hyper(c) else { return };
+    if h.d.contains(&0.0) {
+        ctx.push("KD-C112", Severity::Warning, ctx.at_card(c), "*HYPERELASTIC with a zero D: ccx replaces it by (0.1/μ0)^i (about ν = 0.475), so the material is compressible, not incompressible; give the D you mean explicitly");
+    }
+}
