@@ -334,7 +334,8 @@ fn nodes(ctx: &mut Ctx<'_>, m: &Model) {
     }
 }
 
-/// Corner faces of solid elements by ABAQUS face label, ordered with the outward normal.
+/// Corner faces of solid elements by ABAQUS face label, in ABAQUS's node order (the right-hand
+/// normal of that order points into the element, i.e. out of a cavity the face bounds).
 fn face(kind: &str, label: &str) -> Option<&'static [usize]> {
     const HEX: [[usize; 4]; 6] = [[0, 1, 2, 3], [4, 7, 6, 5], [0, 4, 5, 1], [1, 5, 6, 2], [2, 6, 7, 3], [3, 7, 4, 0]];
     const TET: [[usize; 3]; 4] = [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]];
@@ -395,8 +396,8 @@ pub fn measure(m: &Model, faces: &[Vec<u64>]) -> (f64, bool, bool) {
             oriented = false;
         }
     }
-    // Faces point into the cavity, so the divergence theorem gives minus the enclosed volume.
-    (-vol, closed, oriented)
+    // The faces' right-hand normals point out of the cavity, so the divergence theorem gives its volume.
+    (vol, closed, oriented)
 }
 
 fn cavities(ctx: &mut Ctx<'_>, m: &Model) -> Vec<Cavity> {

@@ -73,12 +73,37 @@ pub struct Ctx<'a> {
     pub dialect: Dialect,
     /// Findings so far.
     pub out: Vec<Diagnostic>,
+    /// Source lines per file, read only when a finding needs a column the parser did not keep.
+    sources: std::cell::RefCell<std::collections::HashMap<u32, Vec<String>>>,
+    /// Text of the main file when it was checked from a string.
+    main_text: Option<&'a str>,
 }
 
 impl<'a> Ctx<'a> {
     /// A context over `deck` (and its model) for `dialect`.
     pub fn new(deck: &'a Deck, model: Option<&'a Model>, dialect: Dialect) -> Self {
-        Ctx { deck, model, dialect, out: Vec::new() }
+        Ctx { deck, model, dialect, out: Vec::new(), sources: Default::default(), main_text: None }
+    }
+    /// Column (1-based) of field `field` on source line `line` of file `file`, from the text.
+    fn column_from_source(&self, file: u32, line: usize, field: usize) -> usize {
+        let mut cache = self.sources.borrow_mut();
+        let lines = cache.entry(file).or_insert_with(|| {
+            let text = match (file, self.main_text) {
+                (0, Some(t)) => Some(t.to_string()),
+                _ => self.deck.files.get(file as usize).and_then(|p| std::fs::read_to_string(p).ok()),
+            };
+            text.map(|t| t.lines().map(str::to_string).collect()).unwrap_or_default()
+        });
+        let Some(raw) = line.checked_sub(1).and_then(|i| lines.get(i)) else { return 0 };
+        let mut start = 0;
+        for (k, f) in raw.split(',').enumerate() {
+            if k == field {
+                let lead = f.len() - f.trim_start().len();
+                return start + lead + 1;
+            }
+            start += f.len() + 1;
+        }
+        0
     }
     /// Record a finding.
     pub fn push(&mut self, code: &'static str, severity: Severity, location: Location, message: impl Into<String>) {
@@ -103,7 +128,10 @@ impl<'a> Ctx<'a> {
         if let Some(l) = c.data.get(line) {
             if l.line() > 0 {
                 at.line = l.line() as usize;
-                at.column = c.data.column(line, field).unwrap_or(0);
+                at.column = match c.data.column(line, field) {
+                    Some(col) => col,
+                    None => self.column_from_source(c.span.file, at.line, field),
+                };
             }
         }
         at
@@ -124,14 +152,19 @@ pub fn check_file(path: &Path, opts: &Options) -> CheckReport {
 pub fn check_str(text: &str, name: &Path, opts: &Options) -> CheckReport {
     let popts = ParseOptions { missing_includes_ok: true, ..ParseOptions::default() };
     match inp::parse_str_with(text, name, &popts) {
-        Ok(deck) => check_deck(&deck, opts),
+        Ok(deck) => check_deck_text(&deck, opts, Some(text)),
         Err(e) => CheckReport::failed(name, opts.dialect, e),
     }
 }
 
 /// Run every rule on a parsed deck.
 pub fn check_deck(deck: &Deck, opts: &Options) -> CheckReport {
+    check_deck_text(deck, opts, None)
+}
+
+fn check_deck_text(deck: &Deck, opts: &Options, main_text: Option<&str>) -> CheckReport {
     let mut pre = Ctx::new(deck, None, opts.dialect);
+    pre.main_text = main_text;
     // Traps that only show in the hierarchical deck (parts, continued lines) run on it as written.
     dialect::hierarchical_rules(&mut pre);
     let mut diags = std::mem::take(&mut pre.out);
@@ -161,6 +194,7 @@ pub fn check_deck(deck: &Deck, opts: &Options) -> CheckReport {
         Err(e) => (None, Some(e)),
     };
     let mut ctx = Ctx::new(d, model.as_ref(), opts.dialect);
+    ctx.main_text = main_text;
     cards::run(&mut ctx);
     dialect::flat_rules(&mut ctx);
     let mut stability = Vec::new();

@@ -237,6 +237,9 @@ fn steps(ctx: &mut Ctx<'_>, m: &Model) {
 fn cover(ctx: &mut Ctx<'_>, m: &Model, c: &Card, name: &str, start: f64, period: f64) {
     let Some(a) = m.amplitudes.get(name) else { return };
     let (Some(first), Some(last)) = (a.pairs.first(), a.pairs.last()) else { return };
+    if a.pairs.windows(2).any(|w| w[1].0 < w[0].0) {
+        return; // KD-E040 already says the table is broken.
+    }
     let total = a.time.as_deref() == Some("TOTAL TIME");
     let (t0, t1) = if total { (start, start + period) } else { (0.0, period) };
     let tol = 1e-9 * period.abs().max(1.0);
