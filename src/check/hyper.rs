@@ -54,15 +54,49 @@ impl Hyper {
             }
         }
     }
-    /// True when the Hessian of Ŵ in (e1, e2) is positive definite at (e1, e2).
+    /// Gradient of Ŵ in (e1, e2): the principal Kirchhoff stress differences τ1 − τ3, τ2 − τ3.
+    pub fn grad(&self, e1: f64, e2: f64) -> (f64, f64) {
+        let l = [e1.exp(), e2.exp(), (-e1 - e2).exp()];
+        match &self.energy {
+            Energy::Polynomial(c) => {
+                let i1 = l.iter().map(|x| x * x).sum::<f64>() - 3.0;
+                let i2 = l.iter().map(|x| 1.0 / (x * x)).sum::<f64>() - 3.0;
+                let p = |x: f64, n: i32| if n == 0 { 0.0 } else { n as f64 * x.powi(n - 1) };
+                let w1: f64 = c.iter().map(|&(i, j, cij)| cij * p(i1, i) * i2.powi(j)).sum();
+                let w2: f64 = c.iter().map(|&(i, j, cij)| cij * i1.powi(i) * p(i2, j)).sum();
+                // ∂I1/∂ek = 2(λk² − λ3²), ∂I2/∂ek = 2(λ3⁻² − λk⁻²).
+                let t = |k: usize| {
+                    w1 * 2.0 * (l[k] * l[k] - l[2] * l[2]) + w2 * 2.0 * (1.0 / (l[2] * l[2]) - 1.0 / (l[k] * l[k]))
+                };
+                (t(0), t(1))
+            }
+            Energy::Ogden(t) => {
+                let g = |k: usize| t.iter().map(|&(mu, a)| 2.0 * mu / a * (l[k].powf(a) - l[2].powf(a))).sum::<f64>();
+                (g(0), g(1))
+            }
+        }
+    }
+    /// True when the Hessian of Ŵ in (e1, e2) is positive definite at (e1, e2) (central
+    /// differences of the analytic gradient).
     pub fn stable_at(&self, e1: f64, e2: f64) -> bool {
-        let h = 1e-4;
-        let f = |a: f64, b: f64| self.w(e1 + a, e2 + b);
-        let w0 = f(0.0, 0.0);
-        let h11 = (f(h, 0.0) - 2.0 * w0 + f(-h, 0.0)) / (h * h);
-        let h22 = (f(0.0, h) - 2.0 * w0 + f(0.0, -h)) / (h * h);
-        let h12 = (f(h, h) - f(h, -h) - f(-h, h) + f(-h, -h)) / (4.0 * h * h);
-        h11 > 0.0 && h22 > 0.0 && h11 * h22 - h12 * h12 > 0.0 && h11.is_finite() && h22.is_finite()
+        if let Energy::Ogden(t) = &self.energy {
+            // Ŵ is a sum of functions of e1, e2 and e3 = −e1−e2 alone, so H = diag(k1, k2) + k3·11ᵀ
+            // and det H = k1 k2 + k3 (k1 + k2) without the cancellation of H11 H22 − H12²
+            // (λ^α reaches 1e11 for α = −18.5 in compression).
+            let k = |e: f64| t.iter().map(|&(mu, a)| 2.0 * mu * (a * e).exp()).sum::<f64>();
+            let (k1, k2, k3) = (k(e1), k(e2), k(-e1 - e2));
+            let det = k1 * k2 + k3 * (k1 + k2);
+            return det.is_finite() && k1 + k3 > 0.0 && k2 + k3 > 0.0 && det > 0.0;
+        }
+        let h = 1e-6;
+        let (a1, a2) = self.grad(e1 + h, e2);
+        let (b1, b2) = self.grad(e1 - h, e2);
+        let (c1, c2) = self.grad(e1, e2 + h);
+        let (d1, d2) = self.grad(e1, e2 - h);
+        let h11 = (a1 - b1) / (2.0 * h);
+        let h22 = (c2 - d2) / (2.0 * h);
+        let h12 = 0.5 * ((c1 - d1) + (a2 - b2)) / (2.0 * h);
+        h11.is_finite() && h22.is_finite() && h11 > 0.0 && h22 > 0.0 && h11 * h22 - h12 * h12 > 0.0
     }
 }
 
