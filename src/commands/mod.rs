@@ -188,24 +188,12 @@ pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
     );
     if let Some(p) = vks {
         let h = msd_io::read_path(p, Format::Auto)?;
-        // A motion deck replays every frame; a posture deck ramps standing → the single frame.
-        let pairs: Vec<(usize, usize)> = if h.len() == 1 {
-            vec![(m.times.len().saturating_sub(1), 0)]
-        } else {
-            (0..h.len().min(m.times.len())).map(|k| (k, k)).collect()
-        };
         let _ = writeln!(s, "{:<10} {:>14} {:>14}", "unit", "max |ΔT| (m)", "max |ΔR| (rad)");
-        for (u, series) in &h.units {
-            let Some(r) = replayed.get(u) else {
-                let _ = writeln!(s, "{:<10} not in the deck", u.name());
-                continue;
-            };
-            let (mut dt, mut dr) = (0.0f64, 0.0f64);
-            for &(a, b) in &pairs {
-                dt = dt.max((r[a].t - series.vks[b].t).norm());
-                dr = dr.max((r[a].r - series.vks[b].r).norm());
+        for d in crate::check::replay::compare(m.times.len(), &replayed, &h) {
+            match d.max {
+                Some((dt, dr)) => _ = writeln!(s, "{:<10} {:>14.3e} {:>14.3e}", d.unit.name(), dt, dr),
+                None => _ = writeln!(s, "{:<10} not in the deck", d.unit.name()),
             }
-            let _ = writeln!(s, "{:<10} {:>14.3e} {:>14.3e}", u.name(), dt, dr);
         }
     }
     Ok(s.trim_end().to_string())
