@@ -63,11 +63,16 @@ fn main() {
     let t0 = Instant::now();
     let deck = inp::parse_file(&path).expect("parse");
     let t1 = Instant::now();
+    // inp::resolve alone, to show how much of the rules' time is the model build.
+    let model = inp::resolve(&deck).expect("resolve");
+    let tr = t1.elapsed().as_secs_f64();
+    drop(model);
+    let t1 = Instant::now();
     let r = check_deck(&deck, &Options::default());
     let t2 = Instant::now();
     let s = r.summary.as_ref().expect("summary");
     println!(
-        "check_throughput: {} elements, {} nodes, {:.1} MB: parse {:.3} s, rules {:.3} s, total {:.3} s ({} findings: {:?})",
+        "check_throughput: {} elements, {} nodes, {:.1} MB: parse {:.3} s, check {:.3} s (of which inp::resolve alone takes {tr:.3} s), total {:.3} s ({} findings: {:?})",
         s.element_total(),
         s.nodes,
         bytes as f64 / 1e6,

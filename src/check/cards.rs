@@ -2,6 +2,7 @@
 //! element connectivity and node counts. They need no resolved model, so they report every
 //! problem of a deck that does not resolve, not just the first one.
 
+use super::ids::IdSet;
 use super::{Ctx, Severity};
 use crate::inp::{Card, DataLine};
 use std::collections::{HashMap, HashSet};
@@ -345,8 +346,8 @@ struct Defs {
     interactions: HashSet<String>,
     distributions: HashSet<String>,
     other: HashSet<String>,
-    nodes: HashSet<u64>,
-    elements: HashSet<u64>,
+    nodes: IdSet,
+    elements: IdSet,
 }
 
 /// Run the card-level rules.
@@ -503,7 +504,7 @@ fn check_node_ref(ctx: &mut Ctx<'_>, c: &Card, li: usize, fi: usize, f: &str, de
     }
     match f.parse::<i64>() {
         Ok(n) => {
-            if n <= 0 || !defs.nodes.contains(&(n as u64)) {
+            if n <= 0 || !defs.nodes.contains(n as u64) {
                 ctx.push(
                     "KD-E020",
                     Severity::Error,
@@ -543,7 +544,7 @@ fn references(ctx: &mut Ctx<'_>, defs: &Defs) {
                 for p in ["REF NODE", "ROT NODE"] {
                     if let Some(v) = c.get(p).filter(|v| !v.is_empty()) {
                         let ok = match parse_id(v) {
-                            Some(id) => defs.nodes.contains(&id),
+                            Some(id) => defs.nodes.contains(id),
                             None => defs.nsets.contains(&v.to_ascii_uppercase()),
                         };
                         if !ok {
@@ -608,7 +609,7 @@ fn references(ctx: &mut Ctx<'_>, defs: &Defs) {
                 check_name(ctx, c, "SURFACE", &defs.surfaces, "surface", "KD-E012");
                 if let Some(v) = c.get("REF NODE").filter(|v| !v.is_empty()) {
                     let ok = match parse_id(v) {
-                        Some(id) => defs.nodes.contains(&id),
+                        Some(id) => defs.nodes.contains(id),
                         None => defs.nsets.contains(&v.to_ascii_uppercase()),
                     };
                     if !ok {
@@ -696,7 +697,7 @@ fn elements(ctx: &mut Ctx<'_>, defs: &Defs) {
                 if f == "0" {
                     continue;
                 }
-                let ok = parse_id(f).map(|id| defs.nodes.contains(&id)).unwrap_or(false);
+                let ok = parse_id(f).map(|id| defs.nodes.contains(id)).unwrap_or(false);
                 if !ok {
                     missing += 1;
                     if missing == 1 {

@@ -2,6 +2,7 @@
 //! aspect ratios, coincident and unused nodes, and `*FLUID CAVITY` surfaces (closed,
 //! consistently oriented, enclosing a positive volume).
 
+use super::ids::IdMap;
 use super::{Ctx, Severity};
 use crate::inp::{Model, Span};
 use std::collections::{HashMap, HashSet};
@@ -185,12 +186,13 @@ fn edges(kind: &str) -> &'static [(usize, usize)] {
 /// Run the mesh rules; returns the measured cavities.
 pub fn run(ctx: &mut Ctx<'_>) -> Vec<Cavity> {
     let Some(m) = ctx.model else { return Vec::new() };
-    elements(ctx, m);
-    nodes(ctx, m);
+    let index = IdMap::of(m.nodes().iter().map(|n| n.id));
+    elements(ctx, m, &index);
+    nodes(ctx, m, &index);
     cavities(ctx, m)
 }
 
-fn elements(ctx: &mut Ctx<'_>, m: &Model) {
+fn elements(ctx: &mut Ctx<'_>, m: &Model, index: &IdMap) {
     // Per *ELEMENT card: count and worst element, for inverted, degenerate and stretched elements.
     let mut bad: HashMap<(u32, u32, u8), (usize, u64, f64)> = HashMap::new();
     let mut x: Vec<P> = Vec::with_capacity(20);
@@ -200,7 +202,7 @@ fn elements(ctx: &mut Ctx<'_>, m: &Model) {
         }
         x.clear();
         for n in &e.nodes {
-            match m.node(*n) {
+            match index.get(*n).and_then(|i| m.nodes().get(i)) {
                 Some(p) => x.push(p.xyz),
                 None => break,
             }
@@ -263,10 +265,15 @@ fn dist(a: Option<&P>, b: Option<&P>) -> f64 {
     }
 }
 
-fn nodes(ctx: &mut Ctx<'_>, m: &Model) {
-    let mut used: HashSet<u64> = HashSet::with_capacity(m.nodes().len());
+fn nodes(ctx: &mut Ctx<'_>, m: &Model, index: &IdMap) {
+    // used[i]: node i of Model::nodes() is on an element.
+    let mut used = vec![false; m.nodes().len()];
     for e in m.elements() {
-        used.extend(e.nodes.iter().copied());
+        for &n in &e.nodes {
+            if let Some(u) = index.get(n).and_then(|i| used.get_mut(i)) {
+                *u = true;
+            }
+        }
     }
     // Coincident nodes of the mesh: same cell of a grid 1e-6 of the model size (pairs straddling
     // a cell boundary are missed; the usual case, an unmerged copy, falls in one cell).
@@ -280,9 +287,10 @@ fn nodes(ctx: &mut Ctx<'_>, m: &Model) {
     let size = (0..3).map(|a| (hi[a] - lo[a]).max(0.0)).fold(0.0, f64::max);
     if size.is_finite() && size > 0.0 {
         let tol = size * 1e-6;
-        let mut cells: HashMap<[i64; 3], u64> = HashMap::with_capacity(used.len());
+        let mut cells: HashMap<[i64; 3], u64, super::ids::IdBuild> = HashMap::default();
+        cells.reserve(m.nodes().len());
         let (mut count, mut first) = (0usize, None);
-        for n in m.nodes().iter().filter(|n| used.contains(&n.id)) {
+        for n in m.nodes().iter().zip(&used).filter(|(_, u)| **u).map(|(n, _)| n) {
             let k = [0, 1, 2].map(|a| ((n.xyz[a] - lo[a]) / tol).round() as i64);
             if let Some(&other) = cells.get(&k) {
                 count += 1;
@@ -328,7 +336,7 @@ fn nodes(ctx: &mut Ctx<'_>, m: &Model) {
         }
     }
     let unused: Vec<&crate::inp::Node> =
-        m.nodes().iter().filter(|n| !used.contains(&n.id) && !referenced.contains(&n.id)).collect();
+        m.nodes().iter().zip(&used).filter(|(n, u)| !**u && !referenced.contains(&n.id)).map(|(n, _)| n).collect();
     if let Some(f) = unused.first() {
         ctx.push("KD-I205", Severity::Info, ctx.deck.location(f.span), format!("{} node(s) belong to no element and are not referred to by any card (first: node {}); they are carried along unused", unused.len(), f.id));
     }

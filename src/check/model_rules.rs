@@ -37,7 +37,9 @@ pub fn elset_ids<'m>(m: &'m Model, name: &str) -> &'m [u64] {
 }
 
 fn sections(ctx: &mut Ctx<'_>, m: &Model) {
-    let mut covered: HashMap<u64, usize> = HashMap::with_capacity(m.elements().len());
+    let index = super::ids::IdMap::of(m.elements().iter().map(|e| e.id));
+    // covered[i]: 1 + the section of element i of Model::elements(), 0 when none.
+    let mut covered: Vec<u32> = vec![0; m.elements().len()];
     for (si, s) in m.sections.iter().enumerate() {
         let kind = s.kind.as_str();
         let wants_material = matches!(kind, "SOLID SECTION" | "MEMBRANE SECTION")
@@ -53,12 +55,11 @@ fn sections(ctx: &mut Ctx<'_>, m: &Model) {
         }
         let mut twice = None;
         for &e in elset_ids(m, &s.elset) {
-            if let Some(&prev) = covered.get(&e) {
-                if prev != si {
-                    twice.get_or_insert((e, prev));
-                }
-            } else {
-                covered.insert(e, si);
+            let Some(slot) = index.get(e).and_then(|i| covered.get_mut(i)) else { continue };
+            if *slot == 0 {
+                *slot = si as u32 + 1;
+            } else if *slot != si as u32 + 1 {
+                twice.get_or_insert((e, *slot as usize - 1));
             }
         }
         if let Some((e, prev)) = twice {
@@ -76,8 +77,8 @@ fn sections(ctx: &mut Ctx<'_>, m: &Model) {
     }
     // One finding per *ELEMENT card, naming the first element without a section.
     let mut by_card: HashMap<(u32, u32), (usize, u64, String)> = HashMap::new();
-    for e in m.elements() {
-        if needs_section(&e.kind) && !covered.contains_key(&e.id) {
+    for (e, c) in m.elements().iter().zip(&covered) {
+        if needs_section(&e.kind) && *c == 0 {
             let k = by_card.entry((e.span.file, e.span.line)).or_insert((0, e.id, e.kind.clone()));
             k.0 += 1;
         }

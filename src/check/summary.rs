@@ -40,9 +40,12 @@ impl Summary {
         match model {
             Some(m) => {
                 s.nodes = m.nodes().len();
+                // Count by borrowed type name: a String per element would cost a million allocations.
+                let mut per: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
                 for e in m.elements() {
-                    *s.elements.entry(e.kind.clone()).or_default() += 1;
+                    *per.entry(e.kind.as_str()).or_default() += 1;
                 }
+                s.elements = per.into_iter().map(|(k, n)| (k.to_string(), n)).collect();
                 s.nsets = m.nsets.len();
                 s.elsets = m.elsets.len();
                 s.surfaces = m.surfaces.len();
