@@ -1,0 +1,76 @@
+//! `kdfem check` from the command line: exit codes, the JSON report, `--vks`, `--solve`.
+
+use std::path::Path;
+use std::process::Command;
+
+fn kdfem(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr),
+    )
+}
+
+const CLEAN: &str = "*NODE, NSET=N\n1, 0., 0., 0.\n2, 1., 0., 0.\n3, 0., 1., 0.\n4, 0., 0., 1.\n*ELEMENT, TYPE=C3D4, ELSET=E\n1, 1, 2, 3, 4\n*MATERIAL, NAME=M\n*ELASTIC\n100., 0.3\n*SOLID SECTION, ELSET=E, MATERIAL=M\n*STEP\n*STATIC\n*BOUNDARY\nN, 1, 3\n*END STEP\n";
+
+#[test]
+fn clean_deck_exits_0_and_broken_deck_exits_3_with_a_json_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let ok = dir.path().join("ok.inp");
+    std::fs::write(&ok, CLEAN).unwrap();
+    let (code, text) = kdfem(&["check", ok.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    // The summary comes first: nodes, then elements per type.
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[2].contains("nodes: 4") && lines[3].contains("1 C3D4"), "{text}");
+
+    let bad = dir.path().join("bad.inp");
+    std::fs::write(&bad, CLEAN.replace("1, 1, 2, 3, 4", "1, 1, 2, 3, 44")).unwrap();
+    let report = dir.path().join("r.json");
+    let (code, text) = kdfem(&["check", bad.to_str().unwrap(), "--report", report.to_str().unwrap()]);
+    assert_eq!(code, 3, "{text}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(v["schema"], "kdfem-check/1");
+    assert_eq!(v["counts"]["error"], 1);
+    let d = &v["diagnostics"][0];
+    assert_eq!(d["code"], "KD-E020");
+    assert_eq!(d["line"], 7);
+    assert_eq!(d["column"], CLEAN.lines().nth(6).unwrap().rfind('4').unwrap() + 1);
+    assert!(Path::new(d["file"].as_str().unwrap()).ends_with("bad.inp"));
+    assert_eq!(v["summary"]["nodes"], 4);
+}
+
+#[test]
+fn solve_is_not_available_yet() {
+    let dir = tempfile::tempdir().unwrap();
+    let ok = dir.path().join("ok.inp");
+    std::fs::write(&ok, CLEAN).unwrap();
+    let (code, text) = kdfem(&["check", ok.to_str().unwrap(), "--solve"]);
+    assert_eq!(code, 3);
+    assert!(text.contains("not available yet"), "{text}");
+}
+
+#[test]
+fn vks_comparison_on_a_golden_deck() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let deck = root.join("tests/golden/sample_flexion_djr_txt.calculix.inp");
+    let vks = root.join("fixtures/sample_flexion_djr.txt");
+    let (code, text) =
+        kdfem(&["check", deck.to_str().unwrap(), "--dialect", "calculix", "--vks", vks.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("max |ΔT| (m)") && text.contains("L4L5"), "{text}");
+    // A deck without RP motions: the comparison says it compared nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let ok = dir.path().join("ok.inp");
+    std::fs::write(&ok, CLEAN).unwrap();
+    let (code, text) = kdfem(&["check", ok.to_str().unwrap(), "--vks", vks.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(text.contains("KD-W402"), "{text}");
+}
+
+#[test]
+fn unknown_dialect_is_a_usage_error() {
+    let (code, text) = kdfem(&["check", "x.inp", "--dialect", "nastran"]);
+    assert_ne!(code, 0);
+    assert!(text.contains("nastran"), "{text}");
+}
