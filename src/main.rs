@@ -19,7 +19,7 @@ struct Cli {
 enum Tissue {
     /// Rigid vertebrae only.
     None,
-    /// The L4L5 disc (not yet available).
+    /// The L4L5 disc (SPEC §6.2).
     L4l5Disc,
     /// The lumbar canal (not yet available).
     Canal,
@@ -79,7 +79,7 @@ enum Command {
     Check(cli::check::CheckArgs),
     /// ESN → translate with tissue → check, into one folder.
     Pipeline(cli::pipeline::PipelineArgs),
-    /// Translate the shipped sample MSD output (default subject, flexion 0° → −30°) into ./out.
+    /// The pipeline on the embedded default subject (flexion 0° → −30°, L4L5 disc) into ./out.
     Demo {
         /// Output folder.
         #[arg(short, long, default_value = "out")]
@@ -91,8 +91,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Translate { input, format, mesh, stl_units, tissue, dialect, output } => {
-            if tissue != Tissue::None {
-                eprintln!("kdfem: --tissue l4l5-disc and canal are not available yet; use --tissue none");
+            if tissue == Tissue::Canal {
+                eprintln!("kdfem: --tissue canal is not available yet; use --tissue none or l4l5-disc");
                 return ExitCode::from(2);
             }
             let (Ok(format), Ok(dialect)) = (format.parse(), dialect.parse()) else {
@@ -107,12 +107,17 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            cli::translate(&cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, output })
+            let t = if tissue == Tissue::L4l5Disc {
+                kdfem::translate::Tissue::L4L5Disc(Default::default())
+            } else {
+                kdfem::translate::Tissue::None
+            };
+            cli::translate_tissue(&cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, output }, &t)
                 .map(Report::from)
         }
         Command::Kinematics { from, to, step, output } => cli::kinematics(from, to, step, &output).map(Report::from),
         Command::Replay { deck, vks } => cli::replay(&deck, vks.as_deref()).map(Report::from),
-        Command::Demo { output } => cli::demo(&output).map(Report::from),
+        Command::Demo { output } => cli::demo(&output),
         Command::Esn(a) => cli::esn::run(&a),
         Command::Check(a) => cli::check::run(&a),
         Command::Pipeline(a) => cli::pipeline::run(&a),

@@ -9,8 +9,11 @@ use crate::error::{Error, Result};
 use crate::inp::{self, Deck, Dialect};
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
+use crate::tissue::disc::{fortran, DiscModel};
 use crate::translate::mesh::{for_dialect, from_stl, read_prelim, segment_of_name, PrelimMesh};
-use crate::translate::{replay as replay_deck, translate as translate_history, TranslateOptions};
+use crate::translate::{
+    replay as replay_deck, translate as translate_history, translate_with_tissue, Tissue, TranslateOptions,
+};
 use crate::{fsio, Location};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -141,19 +144,57 @@ pub fn fill_initial_poses(h: &mut VksHistory) {
 
 /// Read the MSD output and the meshes and build the deck `kdfem translate` writes (`output` unused).
 pub fn build_deck(a: &TranslateArgs) -> Result<(Deck, VksHistory)> {
+    build_deck_with_tissue(a, &Tissue::None).map(|(d, h, _)| (d, h))
+}
+
+/// [`build_deck`] with a soft-tissue model; also returns the disc that was built.
+pub fn build_deck_with_tissue(a: &TranslateArgs, tissue: &Tissue) -> Result<(Deck, VksHistory, Option<DiscModel>)> {
     let mut h = msd_io::read_path(&a.input, a.format)?;
     fill_initial_poses(&mut h);
     let mesh = load_mesh(&a.mesh, a.stl_scale, a.dialect)?;
     let opts = TranslateOptions { dialect: a.dialect, source: a.input.clone(), endplates: default_endplates(), mesh };
-    let deck = translate_history(&h, &opts)?;
-    Ok((deck, h))
+    let (deck, disc) = translate_with_tissue(&h, &opts, tissue)?;
+    Ok((deck, h, disc))
 }
 
 /// `kdfem translate`: read the MSD output, build the deck, write it; returns the summary.
 pub fn translate(a: &TranslateArgs) -> Result<String> {
-    let (deck, h) = build_deck(a)?;
+    translate_tissue(a, &Tissue::None)
+}
+
+/// The `UANISOHYPER_INV` file written next to an abaqus deck with the disc: `<stem>_uanisohyper_inv.f`.
+pub fn fortran_path(deck: &Path) -> PathBuf {
+    let stem = deck.file_stem().and_then(|s| s.to_str()).unwrap_or("deck");
+    deck.with_file_name(format!("{stem}_{}", fortran::FILE_NAME))
+}
+
+/// `kdfem translate --tissue …`: as [`translate`], plus the disc's Fortran file (abaqus dialect).
+pub fn translate_tissue(a: &TranslateArgs, tissue: &Tissue) -> Result<String> {
+    let (deck, h, disc) = build_deck_with_tissue(a, tissue)?;
     write_deck(&deck, a.dialect, &a.output)?;
-    Ok(summary_of(&deck, &h, &a.output, a.dialect))
+    let mut s = summary_of(&deck, &h, &a.output, a.dialect);
+    if let Some(d) = &disc {
+        s.push_str(&disc_summary(d, &a.output, a.dialect)?);
+    }
+    Ok(s)
+}
+
+/// Write the disc's side files (the Fortran for abaqus) and describe the disc.
+fn disc_summary(d: &DiscModel, deck: &Path, dialect: Dialect) -> Result<String> {
+    let mut s = String::new();
+    let (h, w) = d.height_wedge;
+    let _ = write!(
+        s,
+        "\n  disc: L4L5, {} elements, centre height {h:.2} mm, wedge {w:.2}°\n  {}",
+        d.mesh.hexes.len(),
+        d.pressure_source
+    );
+    if dialect == Dialect::Abaqus {
+        let f = fortran_path(deck);
+        fsio::write_atomic(&f, fortran::uanisohyper_source(&d.af).as_bytes())?;
+        let _ = write!(s, "\n  annulus UANISOHYPER_INV: {} (abaqus job=… user={})", f.display(), f.display());
+    }
+    Ok(s)
 }
 
 /// `kdfem kinematics`: the default subject's DJR kinematics as MSD output text.
@@ -211,8 +252,18 @@ pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
     Ok(s.trim_end().to_string())
 }
 
-/// `kdfem demo`: the shipped sample translated into both dialects under `dir`.
-pub fn demo(dir: &Path) -> Result<String> {
+/// `kdfem demo`: the pipeline on the embedded default subject, flexion 0° → −30°, into `dir`.
+pub fn demo(dir: &Path) -> Result<Report> {
+    pipeline::run(&pipeline::PipelineArgs {
+        subject: None,
+        activity: "flexion".into(),
+        tissue: "l4l5-disc".into(),
+        output: dir.to_path_buf(),
+    })
+}
+
+/// The shipped sample translated into both dialects under `dir`, without tissue (kinematics only).
+pub fn demo_kinematics(dir: &Path) -> Result<String> {
     let sample = dir.join("sample_flexion_djr.txt");
     fsio::write_atomic(&sample, SAMPLE_MSD.as_bytes())?;
     let h = msd_io::read_str(SAMPLE_MSD, &sample, Format::Auto)?;

@@ -3,12 +3,14 @@
 use super::chain::{Chain, VertebraPose};
 use super::mesh::PrelimMesh;
 use super::numfmt::num;
-use super::vertebra_mesh::vertebral_body;
+use super::vertebra_mesh::{vertebral_body, HexMesh};
 use super::MM_PER_M;
 use crate::anatomy::Segment;
 use crate::error::Result;
 use crate::inp::{Card, Deck, Dialect};
 use crate::kinematics::{matrix_to_rotvec, Pose, VksHistory};
+use crate::tissue::disc::cards::{disc_cards, DiscCards, Master, Masters};
+use crate::tissue::disc::{self, DiscModel, DiscOptions};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -121,8 +123,27 @@ struct RpMotion {
     rot: Vec<Vector3<f64>>,
 }
 
+/// Soft tissue merged into the deck.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub enum Tissue {
+    /// Rigid vertebrae only.
+    #[default]
+    None,
+    /// The L4L5 disc of SPEC §6.2.
+    L4L5Disc(DiscOptions),
+}
+
 /// Translate a VKS history into a kinematics-driven deck (rigid vertebrae, no soft tissue).
 pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
+    translate_with_tissue(h, opts, &Tissue::None).map(|(d, _)| d)
+}
+
+/// Translate with a soft-tissue model; also returns the disc that was built, if any.
+pub fn translate_with_tissue(
+    h: &VksHistory,
+    opts: &TranslateOptions,
+    tissue: &Tissue,
+) -> Result<(Deck, Option<DiscModel>)> {
     if let Err(msg) = h.validate() {
         return Err(crate::Error::invalid(crate::Location::new(&opts.source, 0, 0), msg));
     }
@@ -159,7 +180,20 @@ pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
     let mut deck = Deck::new();
     header(&mut deck, h, opts, single);
     let ids = opts.mesh.as_ref().map(|m| Numbering::above(m.max_node, m.max_element)).unwrap_or_default();
-    geometry(&mut deck, &chain, &reference, opts, &ids);
+    let mut with_disc = None;
+    let mut opts_here = std::borrow::Cow::Borrowed(opts);
+    if let Tissue::L4L5Disc(d) = tissue {
+        let (model, cards, o) = disc_for_deck(h, &chain, &reference, opts, &ids, d)?;
+        disc_header(&mut deck, h, &model, single);
+        deck.cards.extend(cards.mesh.iter().cloned());
+        opts_here = std::borrow::Cow::Owned(o);
+        with_disc = Some((model, cards));
+    }
+    let extra = with_disc.as_ref().map(|(_, c)| c.rigid_nsets.clone()).unwrap_or_default();
+    geometry(&mut deck, &chain, &reference, &opts_here, &ids, &extra);
+    if let Some((_, cards)) = &with_disc {
+        deck.cards.extend(cards.model.iter().cloned());
+    }
     for m in &motions {
         for dof in 1..=6 {
             let values: Vec<f64> = if dof <= 3 {
@@ -170,8 +204,117 @@ pub fn translate(h: &VksHistory, opts: &TranslateOptions) -> Result<Deck> {
             deck.push(amplitude(&amplitude_name(m.segment, dof), &times, &values));
         }
     }
-    steps(&mut deck, &chain, &times, opts.dialect, single, &ids);
-    Ok(deck)
+    steps(&mut deck, &chain, &times, opts.dialect, single, &ids, with_disc.as_ref().map(|(_, c)| c));
+    Ok((deck, with_disc.map(|(m, _)| m)))
+}
+
+/// Build the disc between L5's superior node and L4 in the reference configuration, its cards, and
+/// the options with the L4/L5 parametric bodies given the disc's outline (so the ties conform).
+fn disc_for_deck(
+    h: &VksHistory,
+    chain: &Chain,
+    reference: &[VertebraPose],
+    opts: &TranslateOptions,
+    ids: &Numbering,
+    d: &DiscOptions,
+) -> Result<(DiscModel, DiscCards, TranslateOptions)> {
+    let at = crate::Location::new(&opts.source, 0, 0);
+    let pos = |s: Segment| chain.vertebrae.iter().position(|v| v.segment == s);
+    let (Some(i5), Some(i4)) = (pos(Segment::L5), pos(Segment::L4)) else {
+        return Err(crate::Error::invalid(at, "--tissue l4l5-disc needs the L4L5 unit in the history"));
+    };
+    let Some(lower) = reference[i5].superior else {
+        return Err(crate::Error::invalid(at, "--tissue l4l5-disc: L5 has no superior surface node"));
+    };
+    let Some(model) = disc::build(h, &lower, d) else {
+        return Err(crate::Error::invalid(at, "--tissue l4l5-disc: unit L4L5 has no initial surface-node poses"));
+    };
+    let mut o = opts.clone();
+    let has_prelim = |s: Segment| opts.mesh.as_ref().is_some_and(|m| m.elsets.contains_key(&s));
+    let surface_only = |s: Segment| {
+        opts.mesh.as_ref().is_some_and(|m| m.surface_only.get(&s) == Some(&true)) && opts.dialect == Dialect::Calculix
+    };
+    let parametric = |s: Segment| !has_prelim(s) || surface_only(s);
+    o.endplates.insert(Segment::L5, (d.bottom.width / MM_PER_M, d.bottom.depth / MM_PER_M));
+    o.endplates.insert(Segment::L4, (d.top.width / MM_PER_M, d.top.depth / MM_PER_M));
+    let axis = model.mesh.axis.1;
+    let faces = |s: Segment, i: usize, towards: f64| -> (Master, Master) {
+        if !parametric(s) {
+            let n = format!("VERT_{}", s.label());
+            return (Master::Elset(n.clone()), Master::Elset(n));
+        }
+        let pose = &reference[i];
+        let (w, dd) = o.endplates.get(&s).copied().unwrap_or(DEFAULT_ENDPLATE);
+        let body = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, dd);
+        let base = ids.body(s) + 1;
+        let (mut end, mut side) = (Vec::new(), Vec::new());
+        for (e, f, n) in free_faces(&body) {
+            let c = n.dot(&axis) * towards;
+            if c > 0.7 {
+                end.push((base + e as u64, f));
+            } else if c.abs() < 0.7 {
+                side.push((base + e as u64, f));
+            }
+        }
+        (Master::Faces(end), Master::Faces(side))
+    };
+    let (l5_top, l5_side) = faces(Segment::L5, i5, 1.0);
+    let (l4_bottom, l4_side) = faces(Segment::L4, i4, -1.0);
+    let masters = Masters { l5_top, l5_side, l4_bottom, l4_side };
+    let cards = disc_cards(&model, opts.dialect, ids.rp_base + 1000, &masters);
+    Ok((model, cards, o))
+}
+
+/// Free faces of a hexahedral mesh: (element, face id, outward unit normal).
+fn free_faces(m: &HexMesh) -> Vec<(usize, u8, Vector3<f64>)> {
+    use crate::tissue::disc::mesh::HEX_FACES;
+    let mut count: BTreeMap<[usize; 4], usize> = BTreeMap::new();
+    let key = |h: &[usize; 8], f: &[usize; 4]| {
+        let mut k = f.map(|i| h[i]);
+        k.sort_unstable();
+        k
+    };
+    for h in &m.hexes {
+        for f in &HEX_FACES {
+            *count.entry(key(h, f)).or_insert(0) += 1;
+        }
+    }
+    let mut out = Vec::new();
+    for (e, h) in m.hexes.iter().enumerate() {
+        for (k, f) in HEX_FACES.iter().enumerate() {
+            if count.get(&key(h, f)) == Some(&1) {
+                let p = f.map(|i| m.nodes[h[i]]);
+                let n = (p[2] - p[0]).cross(&(p[3] - p[1]));
+                out.push((e, k as u8 + 1, n.normalize()));
+            }
+        }
+    }
+    out
+}
+
+fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool) {
+    let Some(heading) = deck.cards.first_mut() else { return };
+    let (height, wedge) = model.height_wedge;
+    let mut lines = vec![
+        format!(
+            "tissue: L4L5 disc (SPEC 6.2) from the initial L4L5 pose: centre height {height:.3} mm; wedge {wedge:.3} deg; {} elements",
+            model.mesh.hexes.len()
+        ),
+        model.pressure_source.clone(),
+    ];
+    if !single {
+        let same = |u: crate::anatomy::Unit| {
+            let (Some(p), Some(v)) = (h.initial.get(&u), h.vks(u, 0)) else { return true };
+            let r = p.lower.relative(&p.upper);
+            (r.t - v.t).norm() < 1e-9 && (r.r - v.r).norm() < 1e-9
+        };
+        if !same(crate::anatomy::Unit::L4L5) {
+            lines.push("note: the first frame's L4L5 VKS differs from the initial pose: the disc is stress-free at the initial shape".into());
+        }
+    }
+    for l in lines {
+        heading.push_line([l.replace(',', ";")]);
+    }
 }
 
 fn header(deck: &mut Deck, h: &VksHistory, opts: &TranslateOptions, single: bool) {
@@ -214,7 +357,14 @@ fn frame_points(axes: &Matrix3<f64>) -> Vec<String> {
     [x[0], x[1], x[2], y[0], y[1], y[2]].iter().map(|v| num(*v)).collect()
 }
 
-fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &TranslateOptions, ids: &Numbering) {
+fn geometry(
+    deck: &mut Deck,
+    chain: &Chain,
+    reference: &[VertebraPose],
+    opts: &TranslateOptions,
+    ids: &Numbering,
+    extra: &[(Segment, String)],
+) {
     let ccx = opts.dialect == Dialect::Calculix;
     let prelim = opts.mesh.as_ref();
     if let Some(m) = prelim {
@@ -328,6 +478,9 @@ fn geometry(deck: &mut Deck, chain: &Chain, reference: &[VertebraPose], opts: &T
             if has_sup {
                 all.push_line([format!("SN_{lbl}_SUP")]);
             }
+            for (_, n) in extra.iter().filter(|(s, _)| *s == v.segment) {
+                all.push_line([n]);
+            }
             deck.push(all);
         }
         bodies.push((v.segment, elset.unwrap_or_default(), has_sup.then(|| format!("SN_{lbl}_SUP"))));
@@ -367,7 +520,15 @@ fn amplitude(name: &str, times: &[f64], values: &[f64]) -> Card {
     c
 }
 
-fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single: bool, ids: &Numbering) {
+fn steps(
+    deck: &mut Deck,
+    chain: &Chain,
+    times: &[f64],
+    dialect: Dialect,
+    single: bool,
+    ids: &Numbering,
+    tissue: Option<&DiscCards>,
+) {
     let ccx = dialect == Dialect::Calculix;
     let period = times.last().copied().unwrap_or(1.0).max(1e-9);
     let dt = times.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(period);
@@ -392,10 +553,28 @@ fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single
     let mut hold = Card::new("BOUNDARY");
     hold_all(&mut hold);
     deck.push(hold);
+    if let Some(t) = tissue {
+        deck.cards.extend(t.step1.iter().cloned());
+    }
     deck.push(Card::new("END STEP"));
     // Step 2: the motion (or the quasi-static ramp to a posture).
     deck.push(step(if single { "Quasi-static-posture" } else { "Motion" }));
-    deck.push(Card::new("STATIC").line([num(dt), num(period), num(dt * 1e-4), num(dt)]));
+    if tissue.is_some() {
+        // Soft tissue needs a gentler start than rigid bodies alone; ccx aborts (no cutback) when a
+        // trial iterate over-stretches a fibre.
+        deck.push(Card::new("STATIC").line([num(dt / 10.0), num(period), num(dt * 1e-5), num(dt / 4.0)]));
+    } else {
+        deck.push(Card::new("STATIC").line([num(dt), num(period), num(dt * 1e-4), num(dt)]));
+    }
+    if let (Some(t), Some(base)) = (tissue, chain.vertebrae.first()) {
+        if t.release_in_step2 {
+            // OP=NEW drops the cavity-pressure BC of step 1, so the cavity keeps its fluid and its
+            // pressure follows; the base vertebra's hold is restated, the others get their amplitudes.
+            let mut b = Card::new("BOUNDARY").param("OP", "NEW");
+            b.push_line([ids.rp(base.segment).to_string(), "1".into(), "6".into(), "0.".into()]);
+            deck.push(b);
+        }
+    }
     for v in &chain.vertebrae[1..] {
         for dof in 1..=6 {
             let (node, d) = if ccx && dof > 3 { (ids.rot(v.segment), dof - 3) } else { (ids.rp(v.segment), dof) };
@@ -415,6 +594,9 @@ fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], dialect: Dialect, single
     } else {
         deck.push(Card::new("OUTPUT").flag("FIELD").param("VARIABLE", "PRESELECT"));
         deck.push(Card::new("OUTPUT").flag("HISTORY").param("VARIABLE", "PRESELECT"));
+    }
+    if let Some(t) = tissue {
+        deck.cards.extend(t.step2.iter().cloned());
     }
     deck.push(Card::new("END STEP"));
 }

@@ -1,0 +1,107 @@
+//! The parametric L4L5 disc of SPEC §6.2 (dissertation chapter 3): endplates, annulus (AF),
+//! nucleus (NP), ALL and PLL between the L4 and L5 surface nodes, with its deck cards.
+//!
+//! - [`geometry`]: table 3.1 outline and thickness; [`mesh`]: the structured hexahedral mesh;
+//! - [`energy`]: the annulus strain energy in `UANISOHYPER_INV` form ([`energy::af_energy`]);
+//! - [`fortran`]: the filled `UANISOHYPER_INV` source; [`cards`]: the deck cards per dialect;
+//! - [`pressure`]: the ccx nucleus pressure per increment from the `.dat`.
+
+pub mod cards;
+pub mod energy;
+pub mod fortran;
+pub mod geometry;
+pub mod mesh;
+pub mod pressure;
+
+use crate::anatomy::Unit;
+use crate::kinematics::{Pose, VksHistory};
+use energy::AfParams;
+use geometry::Outline;
+use mesh::{disc_mesh, DiscMesh, MeshOptions};
+
+/// Nucleus pressure used when the MSD output carries none: Wilke et al. 1999, standing, L4L5 (MPa).
+pub const WILKE_STANDING_MPA: f64 = 0.5;
+
+/// Millimetres per metre (the disc is built in deck units).
+const MM: f64 = 1000.0;
+
+/// How to build the disc.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DiscOptions {
+    /// Mesh density and ligament layers.
+    pub mesh: MeshOptions,
+    /// Outline at the L5 (inferior) endplate.
+    pub bottom: Outline,
+    /// Outline at the L4 (superior) endplate.
+    pub top: Outline,
+    /// Annulus material.
+    pub af: AfParams,
+    /// Initial nucleus pressure (MPa); `None` = from the history (standing frame), else the default.
+    pub pressure_mpa: Option<f64>,
+}
+
+impl Default for DiscOptions {
+    fn default() -> Self {
+        DiscOptions {
+            mesh: MeshOptions::default(),
+            bottom: Outline::L5,
+            top: Outline::L4,
+            af: AfParams::default(),
+            pressure_mpa: None,
+        }
+    }
+}
+
+/// A built disc: its mesh, materials and initial nucleus pressure with where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiscModel {
+    /// The mesh (mm, global).
+    pub mesh: DiscMesh,
+    /// Annulus material.
+    pub af: AfParams,
+    /// Initial nucleus pressure (MPa).
+    pub pressure_mpa: f64,
+    /// Where the pressure came from (a sentence for the deck header and the summary).
+    pub pressure_source: String,
+    /// Disc height at the centre (mm) and wedge angle (degrees) of the initial relative pose.
+    pub height_wedge: (f64, f64),
+}
+
+/// The initial nucleus pressure (MPa) and its provenance: the L4L5 pressure of the history's standing
+/// frame (input angle 0, else the first frame of a motion), or [`WILKE_STANDING_MPA`].
+pub fn standing_pressure(h: &VksHistory) -> (f64, String) {
+    let series = h.units.get(&Unit::L4L5).and_then(|s| s.pressure.as_ref());
+    let standing = match &h.input_angle_deg {
+        Some(a) => a.iter().position(|x| x.abs() < 1e-9),
+        None if h.len() > 1 => Some(0),
+        None => None,
+    };
+    match (series, standing) {
+        (Some(p), Some(k)) if p.get(k).is_some_and(|v| v.is_finite() && *v > 0.0) => {
+            let mpa = p[k] * 1e-6;
+            (mpa, format!("nucleus pressure {mpa} MPa = the MSD output's L4L5 pressure at frame {} (standing)", k + 1))
+        }
+        _ => (
+            WILKE_STANDING_MPA,
+            format!(
+                "nucleus pressure {WILKE_STANDING_MPA} MPa = default (Wilke et al. 1999 in vivo standing L4L5): the MSD output has no L4L5 pressure at a standing frame"
+            ),
+        ),
+    }
+}
+
+/// Build the disc on `lower` (L5 superior node pose in the deck's reference configuration, m) with
+/// the shape of the history's initial L4L5 relative pose, so wedge and height come from the VKS.
+pub fn build(h: &VksHistory, lower: &Pose, opts: &DiscOptions) -> Option<DiscModel> {
+    let init = h.initial.get(&Unit::L4L5)?;
+    let rel = init.lower.relative(&init.upper);
+    let upper = lower.then(&rel);
+    let mm = |p: &Pose| Pose { r: p.r * MM, axes: p.axes };
+    let mesh = disc_mesh(&mm(lower), &mm(&upper), &opts.bottom, &opts.top, &opts.mesh);
+    let (pressure_mpa, pressure_source) = match opts.pressure_mpa {
+        Some(p) => (p, format!("nucleus pressure {p} MPa (given)")),
+        None => standing_pressure(h),
+    };
+    let wedge = rel.r.norm().to_degrees();
+    Some(DiscModel { mesh, af: opts.af, pressure_mpa, pressure_source, height_wedge: (rel.t.y * MM, wedge) })
+}
