@@ -284,7 +284,8 @@ fn free_faces(m: &HexMesh) -> Vec<(usize, u8, Vector3<f64>)> {
         for (k, f) in HEX_FACES.iter().enumerate() {
             if count.get(&key(h, f)) == Some(&1) {
                 let p = f.map(|i| m.nodes[h[i]]);
-                let n = (p[2] - p[0]).cross(&(p[3] - p[1]));
+                // ABAQUS's face order turns into the element: the outward normal is the opposite.
+                let n = -(p[2] - p[0]).cross(&(p[3] - p[1]));
                 out.push((e, k as u8 + 1, n.normalize()));
             }
         }

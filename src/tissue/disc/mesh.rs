@@ -100,7 +100,7 @@ pub fn face_id(hex: &[usize; 8], quad: [usize; 4]) -> Option<u8> {
         .map(|i| i as u8 + 1)
 }
 
-/// The four nodes of a face, ordered so that their normal points out of the element.
+/// The four nodes of a face in ABAQUS's order, whose right-hand normal points into the element.
 pub fn face_nodes(hex: &[usize; 8], id: u8) -> [usize; 4] {
     HEX_FACES[(id as usize).clamp(1, 6) - 1].map(|i| hex[i])
 }
@@ -452,14 +452,14 @@ fn ligaments(mesh: &mut DiscMesh, pl: &Plane, fr: &Frame, n: usize, n_e: usize, 
     }
 }
 
-/// Triangles of the cavity surface oriented out of the fluid (reverse of the element normals).
+/// Triangles of the cavity surface oriented out of the fluid.
 pub fn cavity_triangles(mesh: &DiscMesh) -> Vec<[usize; 3]> {
     let mut t = Vec::with_capacity(2 * mesh.cavity.len());
     for &(e, f) in &mesh.cavity {
+        // The face order's normal points into the tissue element, i.e. out of the fluid.
         let q = face_nodes(&mesh.hexes[e], f);
-        // Element normals point into the fluid; the fluid's outward normal is the opposite.
-        t.push([q[0], q[2], q[1]]);
-        t.push([q[0], q[3], q[2]]);
+        t.push([q[0], q[1], q[2]]);
+        t.push([q[0], q[2], q[3]]);
     }
     t
 }
