@@ -54,7 +54,7 @@ pub struct TranslateArgs {
 }
 
 /// Endplate outlines of the default subject for the parametric bodies.
-fn default_endplates() -> std::collections::BTreeMap<crate::anatomy::Segment, (f64, f64)> {
+pub(crate) fn default_endplates() -> std::collections::BTreeMap<crate::anatomy::Segment, (f64, f64)> {
     default_geometry().shapes.iter().map(|(s, v)| (*s, (v.width, v.depth))).collect()
 }
 
@@ -118,7 +118,7 @@ fn summary_of(deck: &Deck, h: &VksHistory, out: &Path, dialect: Dialect) -> Stri
 }
 
 /// Write a deck atomically in the given dialect.
-fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<()> {
+pub(crate) fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<()> {
     let text = inp::write(deck, dialect)?;
     fsio::write_atomic(path, text.as_bytes())
 }

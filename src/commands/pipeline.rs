@@ -1,7 +1,19 @@
-//! `kdfem pipeline`: ESN → MSD output text → translate with tissue → check (issue 4).
+//! `kdfem pipeline`: kinematics → MSD output text → translate with the disc (both dialects) → ccx
+//! run of the calculix deck when ccx is available → summary, all in one folder (issue 4).
+//!
+//! The ESN solver is not in the crate yet: [`pipeline_history`] produces DJR kinematics (rhythm + SN
+//! driver, no muscles) and is the one function to swap for `crate::msd::solve(...)` when it lands.
 
+use super::{fill_initial_poses, fortran_path, write_deck, Report};
 use crate::error::{Error, Result};
-use crate::Location;
+use crate::inp::Dialect;
+use crate::kinematics::sn_djr::djr_flexion_history;
+use crate::kinematics::VksHistory;
+use crate::msd_io::{self, Format};
+use crate::tissue::disc::{fortran, pressure, DiscOptions};
+use crate::translate::{translate_with_tissue, Tissue, TranslateOptions};
+use crate::{fsio, Location};
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Arguments of `kdfem pipeline` (DESIGN.md command-line contract).
@@ -21,10 +33,158 @@ pub struct PipelineArgs {
     pub output: PathBuf,
 }
 
+/// Placeholder thorax-pelvis angles (deg) of the load postures until the ESN solves them with their
+/// 20 kg loads: SPEC §4 gives −30° for the squat; chest and extended are upright-ish [placeholder].
+pub const POSTURE_ANGLES_DEG: [(&str, f64); 4] =
+    [("standing", 0.0), ("chest", -5.0), ("extended", -10.0), ("squat", -30.0)];
+
+/// Where the kinematics come from, said in the summary.
+pub const KINEMATICS_NOTE: &str = "kinematics: DJR placeholder (rhythm + SN driver, no muscles, no loads); \
+the ESN solver replaces `pipeline_history` when it lands (a one-function change)";
+
+/// The VKS history of an activity: flexion 0° → −30° in 1° frames, or a single posture (load postures
+/// and standing; the translator ramps standing → posture quasi-statically over 60 s).
+pub fn pipeline_history(activity: &str) -> Result<VksHistory> {
+    // HOOK(esn): replace the body with `crate::msd::solve(subject, activity, …)` when it exists.
+    let mut h = match activity {
+        "flexion" => djr_flexion_history(0.0, -30.0, 1.0),
+        a => match POSTURE_ANGLES_DEG.iter().find(|(n, _)| *n == a) {
+            Some((_, deg)) => {
+                let mut h = djr_flexion_history(*deg, *deg, 0.0);
+                h.notes.push(format!(
+                    "load posture `{a}`: DJR placeholder kinematics at θ_TP = {deg}° without the 20 kg load (ESN pending)"
+                ));
+                h
+            }
+            None => {
+                return Err(Error::invalid(
+                    Location::new("--activity", 0, 0),
+                    format!("unknown activity `{a}` (expected flexion, standing, chest, extended or squat)"),
+                ))
+            }
+        },
+    };
+    h.meta.insert("activity".into(), activity.into());
+    Ok(h)
+}
+
 /// Run `kdfem pipeline`.
-pub fn run(_args: &PipelineArgs) -> Result<super::Report> {
-    Err(Error::invalid(
-        Location::new("kdfem pipeline", 0, 0),
-        "the pipeline needs the ESN solver and the disc model, not available yet",
-    ))
+pub fn run(args: &PipelineArgs) -> Result<Report> {
+    if args.subject.is_some() {
+        return Ok(Report {
+            text: "kdfem pipeline: --subject needs the ESN solver (not available yet); omit it for the default subject"
+                .into(),
+            exit: 2,
+        });
+    }
+    let tissue = match args.tissue.as_str() {
+        "l4l5-disc" => Tissue::L4L5Disc(DiscOptions::default()),
+        "none" => Tissue::None,
+        "canal" => {
+            return Ok(Report { text: "kdfem pipeline: --tissue canal is not available yet".into(), exit: 2 });
+        }
+        t => {
+            return Ok(Report {
+                text: format!("kdfem pipeline: unknown --tissue `{t}` (expected none, l4l5-disc or canal)"),
+                exit: 2,
+            })
+        }
+    };
+    let dir = &args.output;
+    let act = args.activity.as_str();
+    // 1. Kinematics → MSD output text (the file the translator reads, as from AnyBody).
+    let h = pipeline_history(act)?;
+    let msd = dir.join(format!("msd_{act}.txt"));
+    msd_io::write_anybody_file(&h, &msd)?;
+    // 2. Translate from the text, both dialects.
+    let mut h = msd_io::read_path(&msd, Format::Auto)?;
+    fill_initial_poses(&mut h);
+    let mut s = String::new();
+    let _ = writeln!(s, "kdfem pipeline: default subject, activity `{act}`, tissue {}", args.tissue);
+    let _ = writeln!(s, "  {KINEMATICS_NOTE}");
+    let _ = writeln!(s, "  MSD output text: {}", msd.display());
+    let tag = if matches!(tissue, Tissue::None) { "kinematics" } else { "l4l5" };
+    let mut json = serde_json::Map::new();
+    json.insert("activity".into(), act.into());
+    json.insert("msd_output".into(), msd.display().to_string().into());
+    let mut ccx_deck = None;
+    for dialect in [Dialect::Abaqus, Dialect::Calculix] {
+        let d = if dialect == Dialect::Abaqus { "abaqus" } else { "calculix" };
+        let out = dir.join(format!("{tag}_{act}_{d}.inp"));
+        let opts = TranslateOptions { dialect, source: msd.clone(), ..Default::default() };
+        let opts = TranslateOptions { endplates: super::default_endplates(), ..opts };
+        // The calculix variant uses the coarse mesh: at refine 2 ccx stopped at 14.4 s of the 31 s
+        // flexion (exit 201, measured), at refine 1 it runs to the end (tests/disc_ccx.rs).
+        let t = match (&tissue, dialect) {
+            (Tissue::L4L5Disc(o), Dialect::Calculix) => {
+                let mut o = *o;
+                o.mesh.refine = 1;
+                Tissue::L4L5Disc(o)
+            }
+            (t, _) => t.clone(),
+        };
+        let (deck, disc) = translate_with_tissue(&h, &opts, &t)?;
+        write_deck(&deck, dialect, &out)?;
+        let _ = writeln!(s, "  {d} deck: {} ({} frames)", out.display(), h.len());
+        json.insert(format!("{d}_deck"), out.display().to_string().into());
+        if let Some(m) = &disc {
+            if dialect == Dialect::Abaqus {
+                let f = fortran_path(&out);
+                fsio::write_atomic(&f, fortran::uanisohyper_source(&m.af).as_bytes())?;
+                let _ = writeln!(s, "  annulus UANISOHYPER_INV (Fortran): {}", f.display());
+                json.insert("fortran".into(), f.display().to_string().into());
+                let _ = writeln!(s, "  {}", m.pressure_source);
+                json.insert("initial_pressure_mpa".into(), m.pressure_mpa.into());
+                json.insert("pressure_source".into(), m.pressure_source.clone().into());
+            }
+        }
+        if dialect == Dialect::Calculix {
+            ccx_deck = Some(out);
+        }
+    }
+    // 3. Check. HOOK(check): run `kdfem check` (crate::commands::check) on both decks here when the
+    // checker lands; until then the calculix deck is cross-checked by ccx itself when it is installed.
+    let _ = writeln!(s, "  check: `kdfem check` not wired yet (HOOK(check) in src/commands/pipeline.rs)");
+    // A ccx run of the 31-frame deck takes minutes on a shared 2-core machine, so it is opt-in.
+    match (crate::ccx::find(), ccx_deck, std::env::var("KDFEM_PIPELINE_CCX").as_deref()) {
+        (_, Some(deck), r) if r != Ok("1") => {
+            let _ = writeln!(
+                s,
+                "  ccx: not run (set KDFEM_PIPELINE_CCX=1 to run it here, or `ccx -i {}`)",
+                deck.with_extension("").display()
+            );
+        }
+        (Some(ccx), Some(deck), _) if !matches!(tissue, Tissue::None) => {
+            let run = crate::ccx::run(&ccx, &deck)?;
+            let csv = deck.with_extension("np_pressure.csv");
+            let rows = pressure::write_pressure_csv(&run.dat, &csv)?;
+            let ok = run.status == 0 && run.errors.is_empty() && run.ignored.is_empty();
+            let _ = writeln!(
+                s,
+                "  ccx: exit {}, {} errors, {} ignored cards; nucleus pressure per increment: {} ({} rows{})",
+                run.status,
+                run.errors.len(),
+                run.ignored.len(),
+                csv.display(),
+                rows.len(),
+                rows.last().map(|r| format!(", last {:.4} MPa at t = {} s", r.1, r.0)).unwrap_or_default()
+            );
+            json.insert("ccx_ok".into(), ok.into());
+            json.insert("ccx_pressure_csv".into(), csv.display().to_string().into());
+        }
+        (None, _, _) => {
+            let _ = writeln!(s, "  ccx: not installed, the calculix deck was not run");
+        }
+        _ => {}
+    }
+    for n in &h.notes {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    let report = dir.join("pipeline_report.json");
+    let text = serde_json::to_string_pretty(&serde_json::Value::Object(json)).unwrap_or_default();
+    fsio::write_atomic(&report, text.as_bytes())?;
+    let summary = dir.join("pipeline_summary.txt");
+    let _ = write!(s, "  report: {} (summary: {})", report.display(), summary.display());
+    fsio::write_atomic(&summary, s.as_bytes())?;
+    Ok(Report { text: s, exit: 0 })
 }
