@@ -7,6 +7,7 @@ pub mod anatomy;
 pub mod ccx;
 pub mod commands;
 pub mod error;
+pub mod fe;
 pub mod fsio;
 pub mod inp;
 pub mod kinematics;

@@ -1,0 +1,31 @@
+//! The reduced nonlinear FE solver behind `kdfem check --solve` (DESIGN.md "The reduced FE checker").
+//!
+//! A static implicit, total-Lagrangian Newton solver on its own [`FeModel`]: C3D8 (mean dilatation) and C3D4
+//! solids; neo-Hooke (the NLGEOM stand-in for linear elasticity), Yeoh + two-family fibres and Ogden N=3
+//! materials; prescribed displacements; rigid bodies driven by reference-point motions (rotation vectors);
+//! penalty ties; follower pressure loads; thermal expansion; fluid cavities with the pressure as a Lagrange
+//! multiplier. Linear systems are factorised by faer's sparse LU. See docs/fe.md.
+
+// Tensor algebra reads best with explicit component indices.
+#![allow(clippy::needless_range_loop)]
+
+pub mod ad;
+pub mod cavity;
+pub mod element;
+pub mod error;
+pub mod linear;
+pub mod material;
+pub mod mesh;
+pub mod model;
+pub mod results;
+pub mod solver;
+
+pub use element::ElementKind;
+pub use error::FeError;
+pub use material::{FibreLaw, Material};
+pub use model::{
+    Amplitude, Cavity, CavityControl, CavityMode, Dof, Element, ElementSet, FeModel, Prescribed, PressureLoad,
+    RigidBody, Step, Tie,
+};
+pub use results::{CavityResult, IncrementResult, RigidReaction, SetStrain, Solution};
+pub use solver::{solve, SolverOptions};

@@ -1,0 +1,222 @@
+//! The solver's own model: nodes, elements, materials, constraints and steps (0-based indices throughout).
+
+use crate::fe::element::ElementKind;
+use crate::fe::material::Material;
+
+/// A finite element model the solver can run.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct FeModel {
+    /// Reference node positions (mm).
+    pub nodes: Vec<[f64; 3]>,
+    /// User labels of the nodes (for messages); empty means label = index + 1.
+    pub node_labels: Vec<u64>,
+    /// Solid elements.
+    pub elements: Vec<Element>,
+    /// Materials referenced by index from the elements.
+    pub materials: Vec<Material>,
+    /// Isotropic thermal expansion coefficient per material (empty or 0: none).
+    pub expansion: Vec<f64>,
+    /// Named element sets (for strain output).
+    pub element_sets: Vec<ElementSet>,
+    /// Fluid cavities.
+    pub cavities: Vec<Cavity>,
+    /// Rigid bodies (their slave nodes follow the reference point).
+    pub rigid_bodies: Vec<RigidBody>,
+    /// Tie constraints, enforced by a penalty.
+    pub ties: Vec<Tie>,
+    /// Load steps, run in order.
+    pub steps: Vec<Step>,
+}
+
+/// One solid element.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Element {
+    /// Topology.
+    pub kind: ElementKind,
+    /// Node indices (Abaqus order).
+    pub nodes: Vec<usize>,
+    /// Material index.
+    pub material: usize,
+    /// User label (for messages).
+    pub label: u64,
+    /// Fibre directions in the reference configuration (unit vectors; empty if none).
+    pub directions: Vec<[f64; 3]>,
+}
+
+/// A named group of elements.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ElementSet {
+    /// Name.
+    pub name: String,
+    /// Element indices.
+    pub elements: Vec<usize>,
+}
+
+/// A fluid cavity bounded by triangles whose normals point out of the fluid.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Cavity {
+    /// Name.
+    pub name: String,
+    /// Boundary triangles (node indices).
+    pub triangles: Vec<[usize; 3]>,
+}
+
+/// A rigid body: its nodes move as x = X_rp + u + R(φ)(X − X_rp).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RigidBody {
+    /// Name (the reference node label in decks).
+    pub name: String,
+    /// Reference point position.
+    pub ref_point: [f64; 3],
+    /// Slave node indices.
+    pub nodes: Vec<usize>,
+}
+
+/// Slave node tied to a point of a master face: u_s = Σ w_m u_m.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Tie {
+    /// Slave node.
+    pub slave: usize,
+    /// Master nodes and interpolation weights (sum 1).
+    pub masters: Vec<(usize, f64)>,
+}
+
+/// A piecewise-linear amplitude over step time (or total time).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Amplitude {
+    /// (time, factor) pairs with increasing time.
+    pub points: Vec<(f64, f64)>,
+    /// Evaluate at total time instead of step time.
+    pub total_time: bool,
+}
+
+impl Amplitude {
+    /// Factor at time t (constant beyond the ends).
+    pub fn at(&self, t: f64) -> f64 {
+        let p = &self.points;
+        match (p.first(), p.last()) {
+            (Some(f), _) if t <= f.0 => f.1,
+            (_, Some(l)) if t >= l.0 => l.1,
+            _ => {
+                for w in p.windows(2) {
+                    if t <= w[1].0 {
+                        let s = if w[1].0 > w[0].0 { (t - w[0].0) / (w[1].0 - w[0].0) } else { 1.0 };
+                        return w[0].1 + s * (w[1].1 - w[0].1);
+                    }
+                }
+                0.0
+            }
+        }
+    }
+}
+
+/// What a prescribed value acts on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+pub enum Dof {
+    /// Displacement component `dir` (0..3) of a node.
+    Node {
+        /// Node index.
+        node: usize,
+        /// 0 = x, 1 = y, 2 = z.
+        dir: usize,
+    },
+    /// Reference-point DOF of a rigid body: 0..3 translation, 3..6 rotation-vector components (rad).
+    Rigid {
+        /// Body index.
+        body: usize,
+        /// 0..6.
+        dof: usize,
+    },
+}
+
+/// A prescribed value; without an amplitude it ramps linearly over the step from the value it had before.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Prescribed {
+    /// Target DOF.
+    pub dof: Dof,
+    /// Magnitude (value at the end of the step, or scale of the amplitude).
+    pub value: f64,
+    /// Optional amplitude: value(t) = magnitude × amplitude(t).
+    pub amplitude: Option<Amplitude>,
+}
+
+/// How a cavity is driven in a step.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub enum CavityMode {
+    /// Volume ramps to this value (mm³); the pressure is the Lagrange multiplier.
+    Volume(f64),
+    /// Volume ramps to this multiple of the reference (undeformed) volume.
+    VolumeRatio(f64),
+    /// Pressure ramps to this value (MPa); the volume follows.
+    Pressure(f64),
+    /// The fluid mass (volume, incompressible fluid) is held at its step-start value.
+    HoldMass,
+}
+
+/// Control of one cavity in a step (a cavity without one holds its fluid mass).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CavityControl {
+    /// Cavity index.
+    pub cavity: usize,
+    /// Mode.
+    pub mode: CavityMode,
+}
+
+/// Follower pressure on faces (triangles or quads, normals pointing out of the loaded body).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PressureLoad {
+    /// Faces.
+    pub faces: Vec<Vec<usize>>,
+    /// Magnitude (MPa, positive pushes against the normal).
+    pub value: f64,
+    /// Optional amplitude; without one the load ramps from 0 over the step.
+    pub amplitude: Option<Amplitude>,
+}
+
+/// A load step.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Step {
+    /// Name.
+    pub name: String,
+    /// Step time.
+    pub duration: f64,
+    /// First increment size (step time).
+    pub initial_increment: f64,
+    /// Smallest increment before giving up.
+    pub min_increment: f64,
+    /// Largest increment.
+    pub max_increment: f64,
+    /// Prescribed values (new or changed in this step; earlier ones persist).
+    pub prescribed: Vec<Prescribed>,
+    /// Cavity controls.
+    pub cavities: Vec<CavityControl>,
+    /// Pressure loads active in this step.
+    pub pressures: Vec<PressureLoad>,
+    /// Nodal temperatures at the end of the step (node, T); ramped from the previous value (initially 0).
+    pub temperatures: Vec<(usize, f64)>,
+}
+
+impl Step {
+    /// A step of unit duration with `n` equal increments and nothing prescribed.
+    pub fn new(name: &str, n: usize) -> Self {
+        let dt = 1.0 / n.max(1) as f64;
+        Step {
+            name: name.into(),
+            duration: 1.0,
+            initial_increment: dt,
+            min_increment: dt * 1e-5,
+            max_increment: dt,
+            prescribed: Vec::new(),
+            cavities: Vec::new(),
+            pressures: Vec::new(),
+            temperatures: Vec::new(),
+        }
+    }
+}
+
+impl FeModel {
+    /// Label of node `i` for messages.
+    pub fn node_label(&self, i: usize) -> u64 {
+        self.node_labels.get(i).copied().unwrap_or(i as u64 + 1)
+    }
+}

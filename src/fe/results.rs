@@ -1,0 +1,148 @@
+//! Per-increment results and their writers (CSV, JSON, VTU).
+
+use crate::error::Result;
+use crate::fe::element::ElementKind;
+use crate::fe::model::FeModel;
+use crate::fsio::write_atomic;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Pressure and volume of one cavity.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CavityResult {
+    /// Cavity name.
+    pub name: String,
+    /// Pressure (MPa).
+    pub pressure: f64,
+    /// Volume (mm³).
+    pub volume: f64,
+}
+
+/// Reaction wrench of a rigid body about its current reference point.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RigidReaction {
+    /// Body name.
+    pub name: String,
+    /// Force (N).
+    pub force: [f64; 3],
+    /// Moment (N·mm).
+    pub moment: [f64; 3],
+}
+
+/// Largest principal logarithmic strain over an element set (element-mean C).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SetStrain {
+    /// Set name.
+    pub name: String,
+    /// max over elements of ½ ln λ²_max.
+    pub max_principal_log_strain: f64,
+}
+
+/// Results of one converged increment.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct IncrementResult {
+    /// 1-based step.
+    pub step: usize,
+    /// Step name.
+    pub step_name: String,
+    /// 1-based increment within the step.
+    pub increment: usize,
+    /// Step time.
+    pub time: f64,
+    /// Total time.
+    pub total_time: f64,
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// Cavities.
+    pub cavities: Vec<CavityResult>,
+    /// Rigid-body reactions.
+    pub reactions: Vec<RigidReaction>,
+    /// Strain extrema per element set.
+    pub strains: Vec<SetStrain>,
+}
+
+/// Everything a solve produced.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct Solution {
+    /// One entry per converged increment.
+    pub increments: Vec<IncrementResult>,
+    /// Final nodal displacements.
+    pub displacements: Vec<[f64; 3]>,
+    /// Displacements per converged increment (only with `SolverOptions::keep_fields`).
+    #[serde(skip)]
+    pub fields: Vec<Vec<[f64; 3]>>,
+}
+
+impl Solution {
+    /// The cavity CSV: `step,increment,time,cavity,pressure_mpa,volume_mm3`, one row per increment and cavity.
+    pub fn cavity_csv(&self) -> String {
+        let mut s = String::from("step,increment,time,cavity,pressure_mpa,volume_mm3\n");
+        for r in &self.increments {
+            for c in &r.cavities {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{:.9e},{:.9e}",
+                    r.step, r.increment, r.total_time, c.name, c.pressure, c.volume
+                );
+            }
+        }
+        s
+    }
+
+    /// JSON of the per-increment results.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&self.increments).unwrap_or_else(|_| "[]".into())
+    }
+
+    /// Write `<stem>.cavity.csv` and `<stem>.json` atomically.
+    pub fn write(&self, stem: &Path) -> Result<()> {
+        let with = |ext: &str| {
+            let mut p = stem.as_os_str().to_owned();
+            p.push(ext);
+            std::path::PathBuf::from(p)
+        };
+        write_atomic(&with(".cavity.csv"), self.cavity_csv().as_bytes())?;
+        write_atomic(&with(".json"), self.to_json().as_bytes())
+    }
+}
+
+/// ParaView VTU (ASCII) of the model deformed by `u` with the displacement as point data.
+pub fn vtu(model: &FeModel, u: &[[f64; 3]]) -> String {
+    let mut s = String::new();
+    let ne = model.elements.len();
+    let _ = write!(
+        s,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n\
+         <UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{ne}\">\n<Points>\n\
+         <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+        model.nodes.len()
+    );
+    for x in &model.nodes {
+        let _ = writeln!(s, "{} {} {}", x[0], x[1], x[2]);
+    }
+    s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    for e in &model.elements {
+        let ids: Vec<String> = e.nodes.iter().map(|n| n.to_string()).collect();
+        let _ = writeln!(s, "{}", ids.join(" "));
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    let mut off = 0;
+    for e in &model.elements {
+        off += e.nodes.len();
+        let _ = writeln!(s, "{off}");
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for e in &model.elements {
+        let _ = writeln!(s, "{}", if e.kind == ElementKind::Hex8 { 12 } else { 10 });
+    }
+    s.push_str(
+        "</DataArray>\n</Cells>\n<PointData Vectors=\"U\">\n\
+         <DataArray type=\"Float64\" Name=\"U\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+    );
+    for (i, _) in model.nodes.iter().enumerate() {
+        let d = u.get(i).copied().unwrap_or([0.0; 3]);
+        let _ = writeln!(s, "{} {} {}", d[0], d[1], d[2]);
+    }
+    s.push_str("</DataArray>\n</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}

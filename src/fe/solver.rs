@@ -1,0 +1,862 @@
+//! Static implicit Newton solver (total Lagrangian) with line search and automatic cutbacks.
+
+use crate::fe::cavity;
+use crate::fe::element::{self, Precomputed, MAX_NODES};
+use crate::fe::error::FeError;
+use crate::fe::linear::Pattern;
+use crate::fe::model::{CavityMode, Dof, FeModel, Prescribed, Step};
+use crate::fe::results::{CavityResult, IncrementResult, RigidReaction, SetStrain, Solution};
+use crate::kinematics::rotvec_to_matrix;
+use nalgebra::Vector3;
+use std::collections::BTreeMap;
+
+/// Tuning of the nonlinear solution.
+#[derive(Clone, Debug)]
+pub struct SolverOptions {
+    /// Newton iterations per increment before a cutback.
+    pub max_iterations: usize,
+    /// Relative force tolerance (residual norm / reference force norm).
+    pub force_tol: f64,
+    /// Relative cavity volume tolerance (|V − V_target| / V_reference).
+    pub volume_tol: f64,
+    /// Cutback factor on a failed increment.
+    pub cutback: f64,
+    /// Backtracking line search.
+    pub line_search: bool,
+    /// Keep the displacement field of every converged increment in the solution.
+    pub keep_fields: bool,
+    /// Tie penalty stiffness (N/mm); 0 chooses 1000 × (largest shear modulus) × (mean element size).
+    pub tie_penalty: f64,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            max_iterations: 20,
+            force_tol: 1e-7,
+            volume_tol: 1e-9,
+            cutback: 0.25,
+            line_search: true,
+            keep_fields: false,
+            tie_penalty: 0.0,
+        }
+    }
+}
+
+const NONE: usize = usize::MAX;
+
+/// Fixed data of a model prepared for solving.
+struct Prepared<'a> {
+    model: &'a FeModel,
+    pre: Vec<Precomputed>,
+    rigid_of: Vec<usize>,
+    tie_k: f64,
+    /// Reference cavity volumes.
+    v_ref: Vec<f64>,
+    /// Floor of the force tolerance (N).
+    f_floor: f64,
+}
+
+/// Mutable solution state.
+#[derive(Clone)]
+struct State {
+    u: Vec<f64>,
+    p: Vec<f64>,
+    rp: Vec<[f64; 6]>,
+    temp: Vec<f64>,
+}
+
+/// Per-step drivers.
+struct Drivers {
+    /// (dof, start value, prescription).
+    prescribed: Vec<(Dof, f64, Prescribed)>,
+    /// Per cavity: Some((V_start, V_end)) if volume-controlled, else None.
+    vol_ctrl: Vec<Option<(f64, f64)>>,
+    /// Per cavity: (p_start, p_end) when pressure-controlled.
+    p_ctrl: Vec<Option<(f64, f64)>>,
+    temp_start: Vec<f64>,
+    temp_end: Vec<f64>,
+}
+
+/// Equation numbering and sparsity for one step.
+struct System {
+    eq: Vec<usize>,
+    /// Equation index of each cavity's multiplier (NONE if pressure-controlled).
+    p_eq: Vec<usize>,
+    pattern: Pattern,
+    /// Per element: slot in the value array of each local (row, col), NONE if either DOF is not free.
+    slots: Vec<Vec<usize>>,
+}
+
+struct Assembled {
+    r: Vec<f64>,
+    rv: Vec<f64>,
+    values: Vec<f64>,
+    f_ref: f64,
+    c_mean: Vec<[f64; 6]>,
+}
+
+/// Solve every step of `model`.
+pub fn solve(model: &FeModel, opts: &SolverOptions) -> Result<Solution, FeError> {
+    let prep = prepare(model, opts)?;
+    let nn = model.nodes.len();
+    let mut st = State {
+        u: vec![0.0; 3 * nn],
+        p: vec![0.0; model.cavities.len()],
+        rp: vec![[0.0; 6]; model.rigid_bodies.len()],
+        temp: vec![0.0; nn],
+    };
+    let mut active: BTreeMap<Dof, Prescribed> = BTreeMap::new();
+    let mut sol = Solution::default();
+    let mut total_time = 0.0;
+    for (si, step) in model.steps.iter().enumerate() {
+        let drivers = drivers(&prep, step, &st, &mut active)?;
+        let sys = system(&prep, &drivers, &active)?;
+        run_step(&prep, opts, si, step, &drivers, sys, &mut st, &mut sol, total_time)?;
+        total_time += step.duration;
+    }
+    sol.displacements = st.u.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    Ok(sol)
+}
+
+fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Prepared<'a>, FeError> {
+    let nn = model.nodes.len();
+    let bad = |m: String| FeError::Model(m);
+    let mut pre = Vec::with_capacity(model.elements.len());
+    let mut size = 0.0;
+    for e in &model.elements {
+        if e.nodes.len() != e.kind.nodes() {
+            return Err(bad(format!(
+                "element {}: {:?} needs {} nodes, has {}",
+                e.label,
+                e.kind,
+                e.kind.nodes(),
+                e.nodes.len()
+            )));
+        }
+        if e.material >= model.materials.len() {
+            return Err(bad(format!("element {}: material index {} out of range", e.label, e.material)));
+        }
+        let mut x0 = Vec::with_capacity(e.nodes.len());
+        for &n in &e.nodes {
+            x0.push(
+                *model.nodes.get(n).ok_or_else(|| bad(format!("element {}: node index {n} out of range", e.label)))?,
+            );
+        }
+        let p = element::precompute(e.kind, &x0).ok_or_else(|| {
+            bad(format!("element {}: inverted or degenerate in the reference configuration", e.label))
+        })?;
+        size += p.v0.cbrt();
+        pre.push(p);
+    }
+    let mut rigid_of = vec![NONE; nn];
+    for (b, body) in model.rigid_bodies.iter().enumerate() {
+        for &n in &body.nodes {
+            let slot =
+                rigid_of.get_mut(n).ok_or_else(|| bad(format!("rigid body {}: node {n} out of range", body.name)))?;
+            if *slot != NONE && *slot != b {
+                return Err(bad(format!("node {} belongs to two rigid bodies", model.node_label(n))));
+            }
+            *slot = b;
+        }
+    }
+    for c in &model.cavities {
+        if c.triangles.iter().flatten().any(|&n| n >= nn) {
+            return Err(bad(format!("cavity {}: node index out of range", c.name)));
+        }
+    }
+    for t in &model.ties {
+        if t.slave >= nn || t.masters.iter().any(|m| m.0 >= nn) {
+            return Err(bad("tie: node index out of range".into()));
+        }
+    }
+    let mean_size = if model.elements.is_empty() { 1.0 } else { size / model.elements.len() as f64 };
+    let mu_max = model.materials.iter().map(|m| m.shear_modulus().abs()).fold(0.0, f64::max).max(1e-12);
+    let tie_k = if opts.tie_penalty > 0.0 { opts.tie_penalty } else { 1e3 * mu_max * mean_size };
+    let v_ref = model.cavities.iter().map(|c| cavity::volume(&model.nodes, &c.triangles)).collect();
+    let f_floor = 1e-12 * mu_max * mean_size * mean_size * (nn.max(1) as f64).sqrt();
+    Ok(Prepared { model, pre, rigid_of, tie_k, v_ref, f_floor })
+}
+
+fn current_value(st: &State, dof: Dof) -> f64 {
+    match dof {
+        Dof::Node { node, dir } => st.u[3 * node + dir],
+        Dof::Rigid { body, dof } => st.rp[body][dof],
+    }
+}
+
+fn drivers(
+    prep: &Prepared,
+    step: &Step,
+    st: &State,
+    active: &mut BTreeMap<Dof, Prescribed>,
+) -> Result<Drivers, FeError> {
+    let m = prep.model;
+    let mut prescribed = Vec::new();
+    for p in &step.prescribed {
+        let ok = match p.dof {
+            Dof::Node { node, dir } => node < m.nodes.len() && dir < 3,
+            Dof::Rigid { body, dof } => body < m.rigid_bodies.len() && dof < 6,
+        };
+        if !ok {
+            return Err(FeError::Model(format!("step {}: prescribed {:?} is out of range", step.name, p.dof)));
+        }
+        active.insert(p.dof, p.clone());
+    }
+    for (dof, p) in active.iter() {
+        let start = current_value(st, *dof);
+        // A prescription carried over from an earlier step holds its value (no amplitude, no ramp).
+        let carried = !step.prescribed.iter().any(|q| q.dof == *dof);
+        let q = if carried { Prescribed { dof: *dof, value: start, amplitude: None } } else { p.clone() };
+        prescribed.push((*dof, start, q));
+    }
+    let v_now: Vec<f64> = (0..m.cavities.len()).map(|c| cavity_volume(prep, st, c)).collect();
+    let mut vol_ctrl: Vec<Option<(f64, f64)>> = v_now.iter().map(|&v| Some((v, v))).collect();
+    let mut p_ctrl = vec![None; m.cavities.len()];
+    for c in &step.cavities {
+        let i = c.cavity;
+        if i >= m.cavities.len() {
+            return Err(FeError::Model(format!("step {}: cavity index {i} out of range", step.name)));
+        }
+        match c.mode {
+            CavityMode::Volume(v) => vol_ctrl[i] = Some((v_now[i], v)),
+            CavityMode::VolumeRatio(r) => vol_ctrl[i] = Some((v_now[i], r * prep.v_ref[i])),
+            CavityMode::HoldMass => vol_ctrl[i] = Some((v_now[i], v_now[i])),
+            CavityMode::Pressure(p) => {
+                vol_ctrl[i] = None;
+                p_ctrl[i] = Some((st.p[i], p));
+            }
+        }
+    }
+    let mut temp_end = st.temp.clone();
+    for &(n, t) in &step.temperatures {
+        *temp_end
+            .get_mut(n)
+            .ok_or_else(|| FeError::Model(format!("step {}: temperature node out of range", step.name)))? = t;
+    }
+    Ok(Drivers { prescribed, vol_ctrl, p_ctrl, temp_start: st.temp.clone(), temp_end })
+}
+
+fn cavity_volume(prep: &Prepared, st: &State, c: usize) -> f64 {
+    let x = positions(prep.model, &st.u);
+    cavity::volume(&x, &prep.model.cavities[c].triangles)
+}
+
+fn positions(m: &FeModel, u: &[f64]) -> Vec<[f64; 3]> {
+    m.nodes.iter().enumerate().map(|(i, x)| [x[0] + u[3 * i], x[1] + u[3 * i + 1], x[2] + u[3 * i + 2]]).collect()
+}
+
+fn system(prep: &Prepared, d: &Drivers, _active: &BTreeMap<Dof, Prescribed>) -> Result<System, FeError> {
+    let m = prep.model;
+    let nn = m.nodes.len();
+    let mut fixed = vec![false; 3 * nn];
+    for (n, &b) in prep.rigid_of.iter().enumerate() {
+        if b != NONE {
+            fixed[3 * n..3 * n + 3].iter_mut().for_each(|f| *f = true);
+        }
+    }
+    for (dof, _, _) in &d.prescribed {
+        if let Dof::Node { node, dir } = dof {
+            fixed[3 * node + dir] = true;
+        }
+    }
+    let mut eq = vec![NONE; 3 * nn];
+    let mut n_free = 0;
+    for (g, f) in fixed.iter().enumerate() {
+        if !f {
+            eq[g] = n_free;
+            n_free += 1;
+        }
+    }
+    let mut p_eq = vec![NONE; m.cavities.len()];
+    let mut n = n_free;
+    for (c, v) in d.vol_ctrl.iter().enumerate() {
+        if v.is_some() {
+            p_eq[c] = n;
+            n += 1;
+        }
+    }
+    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+    let couple = |nodes: &[usize], cols: &mut Vec<Vec<usize>>| {
+        for &a in nodes {
+            for i in 0..3 {
+                let r = eq[3 * a + i];
+                if r == NONE {
+                    continue;
+                }
+                for &b in nodes {
+                    for j in 0..3 {
+                        let c = eq[3 * b + j];
+                        if c != NONE {
+                            cols[c].push(r);
+                        }
+                    }
+                }
+            }
+        }
+    };
+    for e in &m.elements {
+        couple(&e.nodes, &mut cols);
+    }
+    for t in &m.ties {
+        let mut nodes = vec![t.slave];
+        nodes.extend(t.masters.iter().map(|x| x.0));
+        couple(&nodes, &mut cols);
+    }
+    for (ci, c) in m.cavities.iter().enumerate() {
+        for t in &c.triangles {
+            couple(t, &mut cols);
+        }
+        if p_eq[ci] != NONE {
+            for &a in c.triangles.iter().flatten() {
+                for i in 0..3 {
+                    let r = eq[3 * a + i];
+                    if r != NONE {
+                        cols[p_eq[ci]].push(r);
+                        cols[r].push(p_eq[ci]);
+                    }
+                }
+            }
+            // Explicit zero on the diagonal keeps the pattern square for the symbolic LU.
+            cols[p_eq[ci]].push(p_eq[ci]);
+        }
+    }
+    let mut pressure_faces: Vec<&Vec<usize>> = Vec::new();
+    for s in &m.steps {
+        pressure_faces.extend(s.pressures.iter().flat_map(|p| p.faces.iter()));
+    }
+    for f in pressure_faces {
+        if f.iter().any(|&a| a >= nn) {
+            return Err(FeError::Model("pressure load: node index out of range".into()));
+        }
+        couple(f, &mut cols);
+    }
+    for (i, c) in cols.iter_mut().enumerate() {
+        if c.is_empty() {
+            c.push(i);
+        }
+    }
+    let pattern = Pattern::new(n, cols).map_err(FeError::Model)?;
+    let slots = m
+        .elements
+        .iter()
+        .map(|e| {
+            let dofs: Vec<usize> = e.nodes.iter().flat_map(|&a| (0..3).map(move |i| 3 * a + i)).collect();
+            let mut s = Vec::with_capacity(dofs.len() * dofs.len());
+            for &gr in &dofs {
+                for &gc in &dofs {
+                    let (r, c) = (eq[gr], eq[gc]);
+                    s.push(if r == NONE || c == NONE { NONE } else { pattern.slot(r, c).unwrap_or(NONE) });
+                }
+            }
+            s
+        })
+        .collect();
+    Ok(System { eq, p_eq, pattern, slots })
+}
+
+/// Fraction of the step's ramp reached at step time t.
+fn ramp(step: &Step, t: f64) -> f64 {
+    if step.duration > 0.0 {
+        (t / step.duration).clamp(0.0, 1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Impose the prescribed values, rigid motions and temperatures of step time t.
+fn impose(prep: &Prepared, step: &Step, d: &Drivers, t: f64, t_total: f64, st: &mut State) {
+    let m = prep.model;
+    let s = ramp(step, t);
+    for (dof, start, p) in &d.prescribed {
+        let v = match &p.amplitude {
+            Some(a) => p.value * a.at(if a.total_time { t_total } else { t }),
+            None => start + s * (p.value - start),
+        };
+        match *dof {
+            Dof::Node { node, dir } => st.u[3 * node + dir] = v,
+            Dof::Rigid { body, dof } => st.rp[body][dof] = v,
+        }
+    }
+    for (b, body) in m.rigid_bodies.iter().enumerate() {
+        let q = st.rp[b];
+        let r = rotvec_to_matrix(&Vector3::new(q[3], q[4], q[5]));
+        let x_rp = Vector3::from(body.ref_point);
+        for &n in &body.nodes {
+            let x0 = Vector3::from(m.nodes[n]);
+            let x = x_rp + Vector3::new(q[0], q[1], q[2]) + r * (x0 - x_rp);
+            for i in 0..3 {
+                st.u[3 * n + i] = x[i] - x0[i];
+            }
+        }
+    }
+    for (i, tv) in st.temp.iter_mut().enumerate() {
+        *tv = d.temp_start[i] + s * (d.temp_end[i] - d.temp_start[i]);
+    }
+    for (c, pc) in d.p_ctrl.iter().enumerate() {
+        if let Some((p0, p1)) = pc {
+            st.p[c] = p0 + s * (p1 - p0);
+        }
+    }
+}
+
+/// Residual (all DOFs), cavity residuals and tangent values; Err(element index) if an element inverts.
+fn assemble(
+    prep: &Prepared,
+    step: &Step,
+    sys: &System,
+    st: &State,
+    v_target: &[f64],
+    s: f64,
+) -> Result<Assembled, usize> {
+    let m = prep.model;
+    let x = positions(m, &st.u);
+    let mut r = vec![0.0; 3 * m.nodes.len()];
+    let mut values = vec![0.0; sys.pattern.nnz()];
+    let mut c_mean = Vec::with_capacity(m.elements.len());
+    let mut f_sq = 0.0;
+    let mut xe = [[0.0; 3]; MAX_NODES];
+    for (ei, e) in m.elements.iter().enumerate() {
+        let n = e.nodes.len();
+        let mut tsum = 0.0;
+        for (a, &g) in e.nodes.iter().enumerate() {
+            xe[a] = x[g];
+            tsum += st.temp[g];
+        }
+        let alpha = m.expansion.get(e.material).copied().unwrap_or(0.0);
+        let theta = 1.0 + alpha * tsum / n as f64;
+        let out = element::respond(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, theta, true)
+            .ok_or(ei)?;
+        c_mean.push(out.c_mean);
+        let slots = &sys.slots[ei];
+        let nd = 3 * n;
+        for (a, &g) in e.nodes.iter().enumerate() {
+            for i in 0..3 {
+                r[3 * g + i] += out.f[3 * a + i];
+                f_sq += out.f[3 * a + i] * out.f[3 * a + i];
+            }
+        }
+        for i in 0..nd {
+            for j in 0..nd {
+                let sl = slots[i * nd + j];
+                if sl != NONE {
+                    values[sl] += out.k[i][j];
+                }
+            }
+        }
+    }
+    let add = |values: &mut Vec<f64>, gr: usize, gc: usize, v: f64| {
+        let (er, ec) = (sys.eq[gr], sys.eq[gc]);
+        if er != NONE && ec != NONE {
+            if let Some(sl) = sys.pattern.slot(er, ec) {
+                values[sl] += v;
+            }
+        }
+    };
+    for t in &m.ties {
+        let mut terms = vec![(t.slave, 1.0)];
+        terms.extend(t.masters.iter().map(|&(n, w)| (n, -w)));
+        for i in 0..3 {
+            let gap: f64 = terms.iter().map(|&(n, c)| c * st.u[3 * n + i]).sum();
+            for &(a, ca) in &terms {
+                r[3 * a + i] += prep.tie_k * ca * gap;
+                for &(b, cb) in &terms {
+                    add(&mut values, 3 * a + i, 3 * b + i, prep.tie_k * ca * cb);
+                }
+            }
+        }
+    }
+    let mut rv = vec![0.0; m.cavities.len()];
+    for (ci, c) in m.cavities.iter().enumerate() {
+        let g = cavity::gradient(&x, &c.triangles);
+        let p = st.p[ci];
+        let mut pg = 0.0;
+        for (k, gk) in g.iter().enumerate() {
+            r[k] -= p * gk;
+            pg += (p * gk) * (p * gk);
+        }
+        f_sq = f_sq.max(pg);
+        for (a, b, h) in cavity::hessian(&x, &c.triangles) {
+            for i in 0..3 {
+                for j in 0..3 {
+                    add(&mut values, 3 * a + i, 3 * b + j, -p * h[i][j]);
+                }
+            }
+        }
+        let pe = sys.p_eq[ci];
+        if pe != NONE {
+            rv[ci] = -(cavity::volume(&x, &c.triangles) - v_target[ci]);
+            for (k, gk) in g.iter().enumerate() {
+                let e = sys.eq[k];
+                if e != NONE {
+                    if let Some(sl) = sys.pattern.slot(e, pe) {
+                        values[sl] -= gk;
+                    }
+                    if let Some(sl) = sys.pattern.slot(pe, e) {
+                        values[sl] -= gk;
+                    }
+                }
+            }
+        }
+    }
+    for load in &step.pressures {
+        let p = match &load.amplitude {
+            Some(a) => load.value * a.at(s * step.duration),
+            None => load.value * s,
+        };
+        for face in &load.faces {
+            for (nodes, f, k) in face_load(&x, face, p) {
+                for (ai, &na) in nodes.iter().enumerate() {
+                    for i in 0..3 {
+                        r[3 * na + i] += f[ai][i];
+                        for (bi, &nb) in nodes.iter().enumerate() {
+                            for j in 0..3 {
+                                add(&mut values, 3 * na + i, 3 * nb + j, k[ai][bi][i][j]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(Assembled { r, rv, values, f_ref: f_sq.sqrt(), c_mean })
+}
+
+/// Nodal forces p ∫ N_a n da of a follower pressure on a flat triangle or a bilinear quadrilateral (2×2 Gauss),
+/// with their derivatives: returns (nodes, force per node, ∂f_a/∂x_b blocks).
+#[allow(clippy::type_complexity)]
+fn face_load(x: &[[f64; 3]], face: &[usize], p: f64) -> Vec<(Vec<usize>, Vec<[f64; 3]>, Vec<Vec<[[f64; 3]; 3]>>)> {
+    let (pts, shape): (Vec<([f64; 2], f64)>, fn([f64; 2]) -> (Vec<f64>, Vec<[f64; 2]>)) = match face.len() {
+        4 => {
+            let g = 1.0 / 3f64.sqrt();
+            (vec![([-g, -g], 1.0), ([g, -g], 1.0), ([g, g], 1.0), ([-g, g], 1.0)], |q| {
+                let s = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+                let n = s.iter().map(|c| 0.25 * (1.0 + c[0] * q[0]) * (1.0 + c[1] * q[1])).collect();
+                let d =
+                    s.iter().map(|c| [0.25 * c[0] * (1.0 + c[1] * q[1]), 0.25 * c[1] * (1.0 + c[0] * q[0])]).collect();
+                (n, d)
+            })
+        }
+        3 => (vec![([1.0 / 3.0, 1.0 / 3.0], 0.5)], |q| {
+            (vec![1.0 - q[0] - q[1], q[0], q[1]], vec![[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
+        }),
+        _ => return Vec::new(),
+    };
+    let n = face.len();
+    let mut f = vec![[0.0; 3]; n];
+    let mut k = vec![vec![[[0.0; 3]; 3]; n]; n];
+    for (q, w) in pts {
+        let (nn, dn) = shape(q);
+        let mut t1 = [0.0; 3];
+        let mut t2 = [0.0; 3];
+        for (b, &node) in face.iter().enumerate() {
+            for i in 0..3 {
+                t1[i] += dn[b][0] * x[node][i];
+                t2[i] += dn[b][1] * x[node][i];
+            }
+        }
+        let nrm = cavity::cross(&t1, &t2);
+        let (s1, s2) = (skew(&t1), skew(&t2));
+        for a in 0..n {
+            for i in 0..3 {
+                f[a][i] += p * w * nn[a] * nrm[i];
+                for b in 0..n {
+                    for j in 0..3 {
+                        k[a][b][i][j] += p * w * nn[a] * (-dn[b][0] * s2[i][j] + dn[b][1] * s1[i][j]);
+                    }
+                }
+            }
+        }
+    }
+    vec![(face.to_vec(), f, k)]
+}
+
+fn skew(v: &[f64; 3]) -> [[f64; 3]; 3] {
+    [[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]]
+}
+
+/// Normalised error (≤ 1 means converged), free-residual norm and its tolerance.
+fn error_measure(prep: &Prepared, opts: &SolverOptions, sys: &System, a: &Assembled) -> (f64, f64, f64) {
+    let mut rn = 0.0;
+    for (g, &e) in sys.eq.iter().enumerate() {
+        if e != NONE {
+            rn += a.r[g] * a.r[g];
+        }
+    }
+    let rn = rn.sqrt();
+    let tol = opts.force_tol * a.f_ref + prep.f_floor;
+    let mut err = rn / tol;
+    for (c, &pe) in sys.p_eq.iter().enumerate() {
+        if pe != NONE {
+            let vt = opts.volume_tol * prep.v_ref[c].abs().max(1e-300);
+            err = err.max(a.rv[c].abs() / vt);
+        }
+    }
+    (err, rn, tol)
+}
+
+fn worst_node(prep: &Prepared, sys: &System, a: &Assembled) -> u64 {
+    let mut best = (0.0, 0);
+    for (g, &e) in sys.eq.iter().enumerate() {
+        if e != NONE && a.r[g].abs() >= best.0 {
+            best = (a.r[g].abs(), g / 3);
+        }
+    }
+    prep.model.node_label(best.1)
+}
+
+/// Unknown vector update: displacements of free DOFs and cavity multipliers.
+fn apply(sys: &System, st: &mut State, base: &State, dx: &[f64], s: f64) {
+    for (g, &e) in sys.eq.iter().enumerate() {
+        if e != NONE {
+            st.u[g] = base.u[g] + s * dx[e];
+        }
+    }
+    for (c, &pe) in sys.p_eq.iter().enumerate() {
+        if pe != NONE {
+            st.p[c] = base.p[c] + s * dx[pe];
+        }
+    }
+}
+
+struct Failure {
+    reason: String,
+    residual: f64,
+    tolerance: f64,
+    worst_node: u64,
+    worst_element: Option<u64>,
+}
+
+/// Newton iterations of one increment; on success returns the converged assembly and the iteration count.
+fn newton(
+    prep: &Prepared,
+    opts: &SolverOptions,
+    step: &Step,
+    sys: &mut System,
+    st: &mut State,
+    v_target: &[f64],
+    s: f64,
+) -> Result<(Assembled, usize), Failure> {
+    let label = |ei: usize| prep.model.elements[ei].label;
+    let inverted = |ei: usize| Failure {
+        reason: format!("element {} inverted (J ≤ 0)", label(ei)),
+        residual: f64::NAN,
+        tolerance: f64::NAN,
+        worst_node: prep.model.elements[ei].nodes.first().map(|&n| prep.model.node_label(n)).unwrap_or(0),
+        worst_element: Some(label(ei)),
+    };
+    let mut a = assemble(prep, step, sys, st, v_target, s).map_err(inverted)?;
+    for it in 0..=opts.max_iterations {
+        let (err, rn, tol) = error_measure(prep, opts, sys, &a);
+        if !err.is_finite() {
+            return Err(Failure {
+                reason: "non-finite residual".into(),
+                residual: rn,
+                tolerance: tol,
+                worst_node: worst_node(prep, sys, &a),
+                worst_element: None,
+            });
+        }
+        if err <= 1.0 {
+            return Ok((a, it));
+        }
+        if it == opts.max_iterations {
+            return Err(Failure {
+                reason: format!("{} iterations without convergence", opts.max_iterations),
+                residual: rn,
+                tolerance: tol,
+                worst_node: worst_node(prep, sys, &a),
+                worst_element: None,
+            });
+        }
+        let mut rhs = vec![0.0; sys.pattern.dim()];
+        for (g, &e) in sys.eq.iter().enumerate() {
+            if e != NONE {
+                rhs[e] = -a.r[g];
+            }
+        }
+        for (c, &pe) in sys.p_eq.iter().enumerate() {
+            if pe != NONE {
+                rhs[pe] = -a.rv[c];
+            }
+        }
+        let values = std::mem::take(&mut a.values);
+        sys.pattern.solve(&values, &mut rhs).map_err(|reason| Failure {
+            reason,
+            residual: rn,
+            tolerance: tol,
+            worst_node: worst_node(prep, sys, &a),
+            worst_element: None,
+        })?;
+        let base = st.clone();
+        let mut best: Option<(f64, f64, Assembled)> = None;
+        let mut last_bad = None;
+        let mut step_len = 1.0;
+        for _ in 0..if opts.line_search { 5 } else { 1 } {
+            apply(sys, st, &base, &rhs, step_len);
+            match assemble(prep, step, sys, st, v_target, s) {
+                Ok(trial) => {
+                    let (e2, _, _) = error_measure(prep, opts, sys, &trial);
+                    let better = best.as_ref().map(|b| e2 < b.0).unwrap_or(true);
+                    if better {
+                        best = Some((e2, step_len, trial));
+                    }
+                    if e2 < (1.0 - 1e-4 * step_len) * err {
+                        break;
+                    }
+                }
+                Err(ei) => last_bad = Some(ei),
+            }
+            step_len *= 0.5;
+        }
+        match best {
+            Some((_, sl, trial)) => {
+                apply(sys, st, &base, &rhs, sl);
+                a = trial;
+            }
+            None => return Err(inverted(last_bad.unwrap_or(0))),
+        }
+    }
+    unreachable!("the loop returns at max_iterations")
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_step(
+    prep: &Prepared,
+    opts: &SolverOptions,
+    si: usize,
+    step: &Step,
+    d: &Drivers,
+    mut sys: System,
+    st: &mut State,
+    sol: &mut Solution,
+    total0: f64,
+) -> Result<(), FeError> {
+    let mut t = 0.0;
+    let mut dt = step.initial_increment.min(step.duration).max(step.min_increment);
+    let mut inc = 0;
+    while t < step.duration * (1.0 - 1e-12) {
+        let t_new = (t + dt).min(step.duration);
+        let saved = st.clone();
+        impose(prep, step, d, t_new, total0 + t_new, st);
+        let s = ramp(step, t_new);
+        let v_target: Vec<f64> = d.vol_ctrl.iter().map(|v| v.map(|(a, b)| a + s * (b - a)).unwrap_or(0.0)).collect();
+        match newton(prep, opts, step, &mut sys, st, &v_target, s) {
+            Ok((a, iters)) => {
+                inc += 1;
+                t = t_new;
+                sol.increments.push(record(prep, si, step, inc, t, total0 + t, iters, st, &a));
+                if opts.keep_fields {
+                    sol.fields.push(st.u.chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
+                }
+                if iters <= 4 {
+                    dt = (dt * 1.5).min(step.max_increment);
+                }
+            }
+            Err(f) => {
+                *st = saved;
+                if dt <= step.min_increment * (1.0 + 1e-9) {
+                    return Err(FeError::Diverged {
+                        step: si + 1,
+                        step_name: step.name.clone(),
+                        increment: inc + 1,
+                        time: t,
+                        dt,
+                        reason: f.reason,
+                        residual: f.residual,
+                        tolerance: f.tolerance,
+                        worst_node: f.worst_node,
+                        worst_element: f.worst_element,
+                    });
+                }
+                dt = (dt * opts.cutback).max(step.min_increment);
+            }
+        }
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn record(
+    prep: &Prepared,
+    si: usize,
+    step: &Step,
+    inc: usize,
+    t: f64,
+    total: f64,
+    iterations: usize,
+    st: &State,
+    a: &Assembled,
+) -> IncrementResult {
+    let m = prep.model;
+    let x = positions(m, &st.u);
+    let cavities = m
+        .cavities
+        .iter()
+        .enumerate()
+        .map(|(c, cav)| CavityResult {
+            name: cav.name.clone(),
+            pressure: st.p[c],
+            volume: cavity::volume(&x, &cav.triangles),
+        })
+        .collect();
+    let reactions = m
+        .rigid_bodies
+        .iter()
+        .enumerate()
+        .map(|(b, body)| {
+            let q = st.rp[b];
+            let xr = [body.ref_point[0] + q[0], body.ref_point[1] + q[1], body.ref_point[2] + q[2]];
+            let mut f = [0.0; 3];
+            let mut mo = [0.0; 3];
+            for &n in &body.nodes {
+                let rn = [a.r[3 * n], a.r[3 * n + 1], a.r[3 * n + 2]];
+                let arm: [f64; 3] = std::array::from_fn(|i| x[n][i] - xr[i]);
+                let c = cavity::cross(&arm, &rn);
+                for i in 0..3 {
+                    f[i] += rn[i];
+                    mo[i] += c[i];
+                }
+            }
+            RigidReaction { name: body.name.clone(), force: f, moment: mo }
+        })
+        .collect();
+    let strain_of = |ei: usize| max_log_strain(&a.c_mean[ei]);
+    let mut strains: Vec<SetStrain> = m
+        .element_sets
+        .iter()
+        .map(|s| SetStrain {
+            name: s.name.clone(),
+            max_principal_log_strain: s
+                .elements
+                .iter()
+                .filter(|&&e| e < a.c_mean.len())
+                .map(|&e| strain_of(e))
+                .fold(f64::NEG_INFINITY, f64::max),
+        })
+        .collect();
+    if strains.is_empty() && !a.c_mean.is_empty() {
+        strains.push(SetStrain {
+            name: "ALL".into(),
+            max_principal_log_strain: (0..a.c_mean.len()).map(strain_of).fold(f64::NEG_INFINITY, f64::max),
+        });
+    }
+    IncrementResult {
+        step: si + 1,
+        step_name: step.name.clone(),
+        increment: inc,
+        time: t,
+        total_time: total,
+        iterations,
+        cavities,
+        reactions,
+        strains,
+    }
+}
+
+/// Largest principal logarithmic strain ½ ln(λ²_max) of a (mean) right Cauchy-Green tensor.
+pub fn max_log_strain(c: &[f64; 6]) -> f64 {
+    let m = nalgebra::Matrix3::new(c[0], c[3], c[5], c[3], c[1], c[4], c[5], c[4], c[2]);
+    let e = m.symmetric_eigenvalues();
+    0.5 * e.max().max(1e-300).ln()
+}
