@@ -8,6 +8,7 @@ pub mod ccx;
 pub mod check;
 pub mod commands;
 pub mod error;
+pub mod fe;
 pub mod fsio;
 pub mod inp;
 pub mod kinematics;
