@@ -88,11 +88,11 @@ fn fortran_matches_rust_energy_and_derivatives() {
         for (s, (u, ui1, ui2)) in SETS.iter().zip(&f) {
             let r = af_energy(s, &p);
             assert!(close(*u, r.u, 1e-14, 1e-300), "U at {s:?}: fortran {u} rust {}", r.u);
-            for i in 0..N_INV {
-                assert!(close(ui1[i], r.ui1[i], 1e-14, 1e-300), "UI1({}) at {s:?}", i + 1);
+            for (i, (f, r)) in ui1.iter().zip(&r.ui1).enumerate() {
+                assert!(close(*f, *r, 1e-14, 1e-300), "UI1({}) at {s:?}", i + 1);
             }
-            for k in 0..45 {
-                assert!(close(ui2[k], r.ui2[k], 1e-14, 1e-300), "UI2({}) at {s:?}", k + 1);
+            for (k, (f, r)) in ui2.iter().zip(&r.ui2).enumerate() {
+                assert!(close(*f, *r, 1e-14, 1e-300), "UI2({}) at {s:?}", k + 1);
             }
         }
         // Central differences of the Fortran energy give its own first derivatives.

@@ -186,10 +186,9 @@ fn plane(n: usize, n_t: usize, n_r: usize) -> Plane {
     }
     // The core boundary, sorted by angle from anterior: ring 0.
     let mut boundary: Vec<(f64, usize)> = Vec::new();
-    for i in 0..=n {
-        for j in 0..=n {
+    for (i, row) in core_id.iter().enumerate() {
+        for (j, &id) in row.iter().enumerate() {
             if i == 0 || j == 0 || i == n || j == n {
-                let id = core_id[i][j];
                 if let PlaneNode::Core(u, v) = nodes[id] {
                     boundary.push((v.atan2(u).rem_euclid(std::f64::consts::TAU), id));
                 }
@@ -433,7 +432,7 @@ fn ligaments(mesh: &mut DiscMesh, pl: &Plane, fr: &Frame, n: usize, n_e: usize, 
                 let on_bone = l == 0 || l == levels;
                 // Faces over the endplate rims stay free: their nodes touch the bone-level nodes,
                 // and a node may not be both a contact/tie slave and part of a rigid body (ccx).
-                let on_rim = !on_bone && (l - 1 < n_e || l - 1 >= n_e + n_h);
+                let on_rim = !on_bone && (l - 1 < n_e || l > n_e + n_h);
                 let lists = match part {
                     Part::All => (&mut mesh.all_disc, &mut mesh.all_bone),
                     _ => (&mut mesh.pll_disc, &mut mesh.pll_bone),
