@@ -8,7 +8,8 @@ C    + a3/b3 (exp(b3(I4-1)**2) - 1) + a3/b3 (exp(b3(I6-1)**2) - 1)
 C    + (J-1)**2/D1 (only when D1 > 0)
 C  Fibre terms act in tension only (I4, I6 > 1).
 C  Invariant order (ABAQUS, nFibers = 2, nInv = 9):
-C    aInv = [I1b, I2b, J, I4(11), I5(11), I4(12), I5(12), I4(22), I5(22)]
+C    aInv = [I1b, I2b, J, I4(11), I5(11), I4(12), I5(12),
+C            I4(22), I5(22)]
 C  so I4 = aInv(4) and I6 = aInv(8). PROPS (PROPERTIES=6) override the
 C  filled constants: C10, C20, C30, a3, b3, D1.
 C ======================================================================
