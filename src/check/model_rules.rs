@@ -436,6 +436,7 @@ const OUTPUT_ROOTS: &[&str] = &[
     "CV",
     "CA",
     "LOCALDIR",
+    "PRESSONLY",
     "CSTRESSETOS",
     "CEAVG",
     "ERV",
