@@ -10,6 +10,7 @@ pub mod error;
 pub mod fsio;
 pub mod inp;
 pub mod kinematics;
+pub mod msd;
 pub mod msd_io;
 pub mod tissue;
 pub mod translate;

@@ -401,3 +401,32 @@ pub fn lordosis_t12_s1(g: &SubjectGeometry) -> Option<f64> {
     let t12 = g.surface_nodes.get(&Unit::T12L1)?.upper;
     Some(sagittal_angle(&t12.axes) - sagittal_angle(&s1.axes))
 }
+
+/// Every MyoTorso body frame (`sacrum`, `lumbar5` … `lumbar1`, `torso`, `Abdomen`) in global coordinates at
+/// the skeleton's reference configuration (the sacrum frame is global), composed from the embedded body chain.
+///
+/// The muscle via points of `lumbar_muscles.csv` are given in these frames.
+pub fn myotorso_reference_frames() -> Result<BTreeMap<String, Pose>> {
+    let bodies = read_bodies()?;
+    let file = Path::new("fixtures/subject/lumbar_bodies.csv");
+    let mut out = BTreeMap::new();
+    for name in ["sacrum", "lumbar5", "lumbar4", "lumbar3", "lumbar2", "lumbar1", "torso", "Abdomen"] {
+        // Walk up to the sacrum; the chain is short and acyclic in the shipped data (guarded anyway).
+        let mut acc = Rigid::identity();
+        let mut cur = name.to_string();
+        let mut steps = 0;
+        while cur != "sacrum" {
+            let Some((parent, rel)) = bodies.get(&cur) else {
+                return Err(Error::invalid(Location::new(file, 0, 0), format!("body `{cur}` missing")));
+            };
+            acc = rel.then(&acc);
+            cur = parent.clone();
+            steps += 1;
+            if steps > 16 {
+                return Err(Error::invalid(Location::new(file, 0, 0), format!("body chain of `{name}` loops")));
+            }
+        }
+        out.insert(name.to_string(), acc.pose(&Pose::identity()));
+    }
+    Ok(out)
+}

@@ -1,6 +1,8 @@
 //! Spinal levels, units and segments (SPEC §1), and the default subject's geometry.
 
 pub mod geometry;
+pub mod muscles;
+pub mod subject;
 use std::fmt;
 use std::str::FromStr;
 

@@ -1,8 +1,10 @@
 //! `kdfem esn`: the ESN (or DJR) musculoskeletal solve writing MSD output text (issue 3).
 
+use crate::anatomy::subject::Subject;
 use crate::error::{Error, Result};
+use crate::msd::{solve, Activity, Criterion, Model, SolveOptions};
 use crate::Location;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `kdfem esn` (DESIGN.md command-line contract).
 #[derive(Debug, Clone, clap::Args)]
@@ -33,7 +35,64 @@ pub struct EsnArgs {
     pub output: PathBuf,
 }
 
-/// Run `kdfem esn`.
-pub fn run(_args: &EsnArgs) -> Result<super::Report> {
-    Err(Error::invalid(Location::new("kdfem esn", 0, 0), "the ESN/DJR musculoskeletal solver is not available yet; `kdfem kinematics` writes the DJR kinematics without muscles"))
+/// Run `kdfem esn`: solve, then write the MSD text, `<stem>.report.json` and `<stem>.<figure>.svg` beside it.
+///
+/// Nothing is written unless the whole solve succeeds; every file is written atomically.
+pub fn run(args: &EsnArgs) -> Result<super::Report> {
+    let usage = |m: String| Error::invalid(Location::new("kdfem esn", 0, 0), m);
+    let subject = match &args.subject {
+        Some(p) => Subject::from_file(p)?,
+        None => Subject::default_subject(),
+    };
+    let model: Model = args.model.parse().map_err(usage)?;
+    let criterion: Criterion = args.criterion.parse().map_err(usage)?;
+    let activity = match args.activity.as_str() {
+        "flexion" => Activity::flexion(args.from, args.to, args.step),
+        "standing" => Activity::standing(),
+        "chest" | "extended" => {
+            Activity::load_posture(&args.activity, -30.0).ok_or_else(|| usage("activity".into()))?
+        }
+        "squat" => Activity::load_posture("squat", args.to).ok_or_else(|| usage("activity".into()))?,
+        other if other.ends_with(".json") => Activity::from_file(Path::new(other))?,
+        other => {
+            return Err(usage(format!(
+            "unknown activity `{other}`; expected flexion, standing, chest, extended, squat or an activity .json file"
+        )))
+        }
+    };
+    if !(args.step.is_finite() && args.step > 0.0) && args.activity == "flexion" {
+        return Err(usage(format!("--step {} must be a positive number of degrees", args.step)));
+    }
+    let res = solve(&subject, &activity, model, criterion, &SolveOptions::default())?;
+    let json =
+        serde_json::to_string_pretty(&res.report).map_err(|e| usage(format!("cannot serialise the report: {e}")))?;
+    let stem = args.output.with_extension("");
+    let side = |suffix: &str| -> PathBuf {
+        let mut s = stem.clone().into_os_string();
+        s.push(suffix);
+        PathBuf::from(s)
+    };
+    let plots = crate::msd::plot::figures(&res.report);
+    crate::msd_io::write_anybody_file(&res.history, &args.output)?;
+    crate::fsio::write_atomic(&side(".report.json"), json.as_bytes())?;
+    for (name, svg) in &plots {
+        crate::fsio::write_atomic(&side(&format!(".{name}.svg")), svg.as_bytes())?;
+    }
+    let mut text = format!(
+        "kdfem esn: {} model, {} criterion, activity {}, {} frames -> {}\n",
+        res.report.model,
+        res.report.criterion,
+        res.report.activity,
+        res.report.frames.len(),
+        args.output.display()
+    );
+    for f in &res.report.frames {
+        if let Some(u) = f.units.get("L4L5") {
+            text.push_str(&format!(
+                "  θ_TP {:>6.1}°  L4L5 pressure {:.3} MPa  compression {:.0} N  shear {:.0} N  (iterations {})\n",
+                f.angle_deg, u.pressure_mpa, u.compression_n, u.shear_n, f.iterations
+            ));
+        }
+    }
+    Ok(text.into())
 }

@@ -1,0 +1,372 @@
+//! The reduced lumbar musculoskeletal model at the standing posture (global = sacrum frame, metres):
+//! segments with masses, surface nodes, joints, muscle paths; configurations and the equilibrium equations.
+//!
+//! [choice]s (docs/esn.md):
+//! - **ESN surface nodes.** S_lower is the geometric node (lower vertebra's superior endplate centre, endplate
+//!   frame). S_upper is placed on the upper vertebra at S_lower + h0·y with S_lower's axes, at standing, so that
+//!   the standing skeleton *is* the zero-load state (VKS (0, h0, 0; 0)). MyoTorso's standing discs are thinner
+//!   than h0 (L4L5 5.79 vs 7.36 mm) and wedged (L5Sacrum −10.8°): measured from the geometric nodes the discs
+//!   would start 1.6 mm pre-compressed (≈ 11 kN) and 10° pre-bent. The geometric endplate frames are kept for
+//!   the pressure (eqs. 2.20-2.23 need the endplate normals).
+//! - **Gravity** points along −y of the thorax's standing frame turned back to MyoTorso's upright neutral, i.e.
+//!   the trunk is upright at θ_TP = 0 and the sacrum (ground) carries the 14.2° standing offset of eq. 2.9.
+//! - **Masses.** L1-L5 from the MyoTorso bodies × mass scale; thorax = de Leva head + neck + upper trunk + middle
+//!   trunk − the modelled L1-L3 (they lie in the middle trunk), at the MyoTorso `torso` centre of mass; the arms
+//!   (de Leva) are a separate point mass on the thorax whose position is an activity parameter.
+
+use super::activity::BodyPoint;
+use crate::anatomy::geometry::{build_subject, myotorso_reference_frames, zero_load_height, SubjectBuild};
+use crate::anatomy::muscles::{default_fascicles, Fascicle};
+use crate::anatomy::subject::Subject;
+use crate::anatomy::{Segment, Unit};
+use crate::error::{Error, Location, Result};
+use crate::kinematics::{NodePair, Pose, Vks};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+/// Movable segments, in equation order (6 equations each: force, moment about the segment's lower node).
+pub const BODIES: [Segment; 6] = [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
+
+/// Gravitational acceleration (m/s²).
+pub const G: f64 = 9.81;
+
+/// Index of a segment in [`BODIES`], `None` for the ground (sacrum, pelvis).
+pub fn body_index(s: Segment) -> Option<usize> {
+    BODIES.iter().position(|&b| b == s)
+}
+
+/// A rigid displacement from the standing posture: `x ↦ rot·x + t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rigid {
+    /// Rotation.
+    pub rot: Matrix3<f64>,
+    /// Translation (m).
+    pub t: Vector3<f64>,
+}
+
+impl Rigid {
+    /// No displacement.
+    pub fn identity() -> Self {
+        Rigid { rot: Matrix3::identity(), t: Vector3::zeros() }
+    }
+    /// Image of a point.
+    pub fn point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rot * p + self.t
+    }
+    /// Image of a pose.
+    pub fn pose(&self, p: &Pose) -> Pose {
+        Pose { r: self.point(&p.r), axes: self.rot * p.axes }
+    }
+    /// The displacement taking pose `from` onto pose `to`.
+    pub fn between(from: &Pose, to: &Pose) -> Rigid {
+        let rot = to.axes * from.axes.transpose();
+        Rigid { rot, t: to.r - rot * from.r }
+    }
+}
+
+/// One straight muscle segment joining two segments (standing global coordinates of its end points).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strand {
+    /// Segment at the first point.
+    pub a: Segment,
+    /// First point (standing, m).
+    pub pa: Vector3<f64>,
+    /// Segment at the second point.
+    pub b: Segment,
+    /// Second point (standing, m).
+    pub pb: Vector3<f64>,
+}
+
+/// A fascicle of the model: strength and the strands that cross between segments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Muscle {
+    /// Fascicle name.
+    pub name: String,
+    /// Group name.
+    pub group: String,
+    /// Subject-scaled strength N (N).
+    pub strength: f64,
+    /// The strands joining different segments (a path's strands within one segment exert no net load).
+    pub strands: Vec<Strand>,
+}
+
+/// The assembled model of one subject at standing.
+#[derive(Debug, Clone)]
+pub struct MsModel {
+    /// ESN surface nodes at standing ([choice] in the module doc).
+    pub nodes: BTreeMap<Unit, NodePair>,
+    /// Geometric endplate nodes at standing (endplate centres and frames).
+    pub endplates: BTreeMap<Unit, NodePair>,
+    /// DJR joint (J_lower) at standing.
+    pub joints: BTreeMap<Unit, Pose>,
+    /// Zero-load disc height per disc unit (m).
+    pub h0: BTreeMap<Unit, f64>,
+    /// Disc mid cross-section area per disc unit (m²).
+    pub area: BTreeMap<Unit, f64>,
+    /// Mass (kg) and standing centre of mass per movable segment.
+    pub masses: BTreeMap<Segment, (f64, Vector3<f64>)>,
+    /// Mass of both arms (kg), carried by the thorax at an activity-given point.
+    pub arms_mass: f64,
+    /// The T12L1 upper node at standing: origin of activity positions on the thorax.
+    pub thorax_origin: Vector3<f64>,
+    /// Unit vector of gravity (global).
+    pub gravity_dir: Vector3<f64>,
+    /// Muscles.
+    pub muscles: Vec<Muscle>,
+    /// Thorax-pelvis rotation of the standing posture relative to MyoTorso's neutral (rotation matrix).
+    pub thorax_standing_rot: Matrix3<f64>,
+}
+
+fn cached_build() -> Result<&'static SubjectBuild> {
+    static B: OnceLock<std::result::Result<SubjectBuild, String>> = OnceLock::new();
+    B.get_or_init(|| build_subject().map_err(|e| e.to_string()))
+        .as_ref()
+        .map_err(|m| Error::invalid(Location::new("fixtures/subject", 0, 0), m.clone()))
+}
+
+impl MsModel {
+    /// Assemble the model of `subject` on the MyoTorso skeleton and muscles (module doc).
+    pub fn new(subject: &Subject) -> Result<MsModel> {
+        let build = cached_build()?;
+        let fascicles = default_fascicles()?;
+        let frames = myotorso_reference_frames()?;
+        let std_nodes = &build.standing.surface_nodes;
+        let ref_nodes = &build.reference.surface_nodes;
+        let err = |m: &str| Error::invalid(Location::new("fixtures/subject", 0, 0), m.to_string());
+        // Standing displacement of each bone from the reference configuration.
+        let mut disp: BTreeMap<Segment, Rigid> = BTreeMap::new();
+        disp.insert(Segment::Sacrum, Rigid::identity());
+        for u in Unit::DISCS {
+            let (s, r) = (
+                std_nodes.get(&u).ok_or_else(|| err("node missing"))?,
+                ref_nodes.get(&u).ok_or_else(|| err("node missing"))?,
+            );
+            disp.insert(u.upper(), Rigid::between(&r.upper, &s.upper));
+        }
+        let mut nodes = BTreeMap::new();
+        let mut h0 = BTreeMap::new();
+        let mut area = BTreeMap::new();
+        let shape_area = |s: Segment| build.standing.shapes.get(&s).map(|v| v.width * v.depth).unwrap_or(0.0);
+        let a45 = 0.5 * (shape_area(Segment::L4) + shape_area(Segment::L5));
+        for u in Unit::DISCS {
+            let geo = std_nodes[&u];
+            let h = zero_load_height(u).ok_or_else(|| err("no h0"))?;
+            let upper = Pose { r: geo.lower.r + geo.lower.axes.column(1) * h, axes: geo.lower.axes };
+            nodes.insert(u, NodePair { upper, lower: geo.lower });
+            h0.insert(u, h);
+            // Other discs scale the given L4L5 area by their endplates' width × depth (a [choice]).
+            let au = 0.5 * (shape_area(u.upper()) + shape_area(u.lower()));
+            let ratio = if a45 > 0.0 && au > 0.0 { au / a45 } else { 1.0 };
+            area.insert(u, subject.l4l5_disc_area_m2 * ratio);
+        }
+        let thorax_standing_rot = disp[&Segment::Thorax].rot;
+        let gravity_dir = thorax_standing_rot * -Vector3::y();
+        // Masses (bodies CSV via the MyoTorso frames).
+        let body_name = |s: Segment| match s {
+            Segment::L5 => "lumbar5",
+            Segment::L4 => "lumbar4",
+            Segment::L3 => "lumbar3",
+            Segment::L2 => "lumbar2",
+            Segment::L1 => "lumbar1",
+            _ => "torso",
+        };
+        let inertials = lumbar_inertials()?;
+        let ms = subject.mass_scale();
+        let mut masses = BTreeMap::new();
+        let mut l1_l3 = 0.0;
+        for s in BODIES {
+            let name = body_name(s);
+            let (m, com) = inertials.get(name).copied().ok_or_else(|| err("body inertial missing"))?;
+            let f = frames.get(name).ok_or_else(|| err("body frame missing"))?;
+            let com_std = disp[&s].point(&(f.r + f.axes * com));
+            let mass = if s == Segment::Thorax { 0.0 } else { m * ms };
+            if matches!(s, Segment::L1 | Segment::L2 | Segment::L3) {
+                l1_l3 += mass;
+            }
+            masses.insert(s, (mass, com_std));
+        }
+        let hat = subject.head_trunk_mass() - l1_l3;
+        if let Some(t) = masses.get_mut(&Segment::Thorax) {
+            t.0 = hat;
+        }
+        // Muscles: points in standing global, lumbar/thorax attachments scaled in depth (x) and width (z).
+        let sf = subject.strength_factor();
+        let muscles =
+            fascicles.iter().map(|fa| muscle_of(fa, &frames, &disp, subject, sf)).collect::<Result<Vec<_>>>()?;
+        Ok(MsModel {
+            nodes,
+            endplates: std_nodes.clone(),
+            joints: build.standing.joints.clone(),
+            h0,
+            area,
+            masses,
+            arms_mass: subject.arms_mass(),
+            thorax_origin: std_nodes[&Unit::T12L1].upper.r,
+            gravity_dir,
+            muscles,
+            thorax_standing_rot,
+        })
+    }
+
+    /// Segment displacements for the VKS of the six disc units (caudal to cranial chain from the sacrum).
+    pub fn config_from_vks(&self, vks: &BTreeMap<Unit, Vks>) -> BTreeMap<Segment, Rigid> {
+        let mut g = BTreeMap::new();
+        g.insert(Segment::Sacrum, Rigid::identity());
+        for u in Unit::DISCS {
+            let n = self.nodes[&u];
+            let lower = g[&u.lower()].pose(&n.lower);
+            let v = vks.get(&u).copied().unwrap_or_default();
+            let upper = lower.then(&v);
+            g.insert(u.upper(), Rigid::between(&n.upper, &upper));
+        }
+        g
+    }
+
+    /// A point given in the thorax's standing frame relative to the T12L1 upper node, in standing global.
+    pub fn thorax_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.thorax_origin + self.thorax_standing_rot * p
+    }
+
+    /// Generalised load vector (36) of gravity and external point loads at configuration `g`.
+    pub fn external_loads(&self, g: &BTreeMap<Segment, Rigid>, loads: &[BodyPoint]) -> DVector<f64> {
+        let mut w = DVector::zeros(36);
+        for (s, (m, c)) in &self.masses {
+            add_force(&mut w, g, &self.nodes, *s, &g[s].point(c), &(self.gravity_dir * (m * G)));
+        }
+        for l in loads {
+            let p = g[&Segment::Thorax].point(&self.thorax_point(&l.position));
+            add_force(&mut w, g, &self.nodes, Segment::Thorax, &p, &(self.gravity_dir * (l.mass_kg * G)));
+        }
+        w
+    }
+
+    /// Muscle matrix (36 × muscles): generalised load per unit *activity* (column × strength).
+    pub fn muscle_matrix(&self, g: &BTreeMap<Segment, Rigid>) -> DMatrix<f64> {
+        let mut a = DMatrix::zeros(36, self.muscles.len());
+        for (i, m) in self.muscles.iter().enumerate() {
+            let mut col = DVector::zeros(36);
+            for s in &m.strands {
+                let pa = g[&s.a].point(&s.pa);
+                let pb = g[&s.b].point(&s.pb);
+                let Some(e) = (pb - pa).try_normalize(1e-12) else { continue };
+                add_force(&mut col, g, &self.nodes, s.a, &pa, &(e * m.strength));
+                add_force(&mut col, g, &self.nodes, s.b, &pb, &(-e * m.strength));
+            }
+            a.set_column(i, &col);
+        }
+        a
+    }
+
+    /// Generalised load of a force pair: `f` on `upper` and −`f` on `lower`, both at `p` (global).
+    pub fn pair_force(
+        &self,
+        g: &BTreeMap<Segment, Rigid>,
+        unit: Unit,
+        p: &Vector3<f64>,
+        f: &Vector3<f64>,
+    ) -> DVector<f64> {
+        let mut w = DVector::zeros(36);
+        add_force(&mut w, g, &self.nodes, unit.upper(), p, f);
+        add_force(&mut w, g, &self.nodes, unit.lower(), p, &-f);
+        w
+    }
+
+    /// Generalised load of a moment pair: `m` on `upper`, −`m` on `lower`.
+    pub fn pair_moment(&self, unit: Unit, m: &Vector3<f64>) -> DVector<f64> {
+        let mut w = DVector::zeros(36);
+        for (s, sign) in [(unit.upper(), 1.0), (unit.lower(), -1.0)] {
+            if let Some(b) = body_index(s) {
+                for k in 0..3 {
+                    w[6 * b + 3 + k] += sign * m[k];
+                }
+            }
+        }
+        w
+    }
+}
+
+/// Add force `f` at point `p` on segment `s` to the generalised vector (moment about the segment's lower node).
+fn add_force(
+    w: &mut DVector<f64>,
+    g: &BTreeMap<Segment, Rigid>,
+    nodes: &BTreeMap<Unit, NodePair>,
+    s: Segment,
+    p: &Vector3<f64>,
+    f: &Vector3<f64>,
+) {
+    let Some(b) = body_index(s) else { return };
+    let o = reference_point(g, nodes, s);
+    let m = (p - o).cross(f);
+    for k in 0..3 {
+        w[6 * b + k] += f[k];
+        w[6 * b + 3 + k] += m[k];
+    }
+}
+
+/// The moment reference point of a movable segment: its S_upper node of the unit below (current position).
+pub fn reference_point(g: &BTreeMap<Segment, Rigid>, nodes: &BTreeMap<Unit, NodePair>, s: Segment) -> Vector3<f64> {
+    let u = match s {
+        Segment::L5 => Unit::L5Sacrum,
+        Segment::L4 => Unit::L4L5,
+        Segment::L3 => Unit::L3L4,
+        Segment::L2 => Unit::L2L3,
+        Segment::L1 => Unit::L1L2,
+        _ => Unit::T12L1,
+    };
+    g.get(&s).map(|r| r.point(&nodes[&u].upper.r)).unwrap_or_else(Vector3::zeros)
+}
+
+/// Mass and local centre of mass of the MyoTorso bodies (kg, m) from the embedded bodies CSV.
+fn lumbar_inertials() -> Result<BTreeMap<String, (f64, Vector3<f64>)>> {
+    let text = include_str!("../../fixtures/subject/lumbar_bodies.csv");
+    let file = "fixtures/subject/lumbar_bodies.csv";
+    let mut rdr = csv::Reader::from_reader(text.as_bytes());
+    let h = rdr.headers().map_err(|e| Error::syntax(Location::new(file, 1, 0), e.to_string()))?.clone();
+    let col = |n: &str| {
+        h.iter()
+            .position(|x| x == n)
+            .ok_or_else(|| Error::syntax(Location::new(file, 1, 0), format!("missing column `{n}`")))
+    };
+    let (cb, cm, cx, cy, cz) = (col("body")?, col("mass_kg")?, col("com_x")?, col("com_y")?, col("com_z")?);
+    let mut out = BTreeMap::new();
+    for (i, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::syntax(Location::new(file, i + 2, 0), e.to_string()))?;
+        let num = |c: usize| rec.get(c).and_then(|s| s.trim().parse::<f64>().ok()).unwrap_or(0.0);
+        out.insert(rec.get(cb).unwrap_or("").to_string(), (num(cm), Vector3::new(num(cx), num(cy), num(cz))));
+    }
+    Ok(out)
+}
+
+/// Build one model muscle: via points to standing global, subject scaling, strands between segments.
+fn muscle_of(
+    fa: &Fascicle,
+    frames: &BTreeMap<String, Pose>,
+    disp: &BTreeMap<Segment, Rigid>,
+    subject: &Subject,
+    sf: f64,
+) -> Result<Muscle> {
+    let mut pts = Vec::new();
+    for p in &fa.points {
+        let f = frames.get(&p.body).ok_or_else(|| {
+            Error::invalid(
+                Location::new("fixtures/subject/lumbar_muscles.csv", 0, 0),
+                format!("no frame for body `{}`", p.body),
+            )
+        })?;
+        let (dx, dz) = if p.body == "sacrum" {
+            (subject.depth_width_scale(), subject.depth_width_scale())
+        } else {
+            (subject.lumbar_depth_scale, subject.lumbar_width_scale)
+        };
+        let local = Vector3::new(p.local.x * dx, p.local.y, p.local.z * dz);
+        let d = disp.get(&p.segment).copied().unwrap_or_else(Rigid::identity);
+        pts.push((p.segment, d.point(&(f.r + f.axes * local))));
+    }
+    let strands = pts
+        .windows(2)
+        .filter(|w| w[0].0 != w[1].0)
+        .map(|w| Strand { a: w[0].0, pa: w[0].1, b: w[1].0, pb: w[1].1 })
+        .collect();
+    Ok(Muscle { name: fa.name.clone(), group: fa.group.clone(), strength: fa.strength * sf, strands })
+}

@@ -1,0 +1,128 @@
+//! Minimal SVG line charts (pressure, compression, shear, rotation share vs the thorax-pelvis angle).
+
+use std::fmt::Write as _;
+
+/// One named series of (x, y) points.
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+}
+
+const COLOURS: [&str; 7] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
+
+/// An SVG line chart with axes, tick labels and a legend.
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
+    let (w, h, l, r, t, b) = (640.0, 400.0, 70.0, 150.0, 40.0, 50.0);
+    let pts = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for p in pts {
+        x0 = x0.min(p.0);
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1);
+        y1 = y1.max(p.1);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    if x1 - x0 < 1e-12 {
+        x1 = x0 + 1.0;
+    }
+    if y1 - y0 < 1e-12 {
+        y1 = y0 + 1.0;
+    }
+    let sx = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
+    let sy = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(o, r#"<text x="{}" y="20" text-anchor="middle" font-size="14">{}</text>"#, w / 2.0, esc(title));
+    let _ = writeln!(
+        o,
+        r#"<rect x="{l}" y="{t}" width="{}" height="{}" fill="none" stroke="black"/>"#,
+        w - l - r,
+        h - t - b
+    );
+    for i in 0..=4 {
+        let fx = x0 + (x1 - x0) * i as f64 / 4.0;
+        let fy = y0 + (y1 - y0) * i as f64 / 4.0;
+        let _ = writeln!(o, r#"<text x="{:.1}" y="{}" text-anchor="middle">{fx:.3}</text>"#, sx(fx), h - b + 16.0);
+        let _ = writeln!(o, r#"<text x="{}" y="{:.1}" text-anchor="end">{fy:.4}</text>"#, l - 4.0, sy(fy) + 4.0);
+    }
+    let _ =
+        writeln!(o, r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#, (l + w - r) / 2.0, h - 10.0, esc(x_label));
+    let _ = writeln!(
+        o,
+        r#"<text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">{}</text>"#,
+        h / 2.0,
+        h / 2.0,
+        esc(y_label)
+    );
+    for (k, s) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        let path: Vec<String> = s
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .map(|p| format!("{:.2},{:.2}", sx(p.0), sy(p.1)))
+            .collect();
+        let _ = writeln!(o, r#"<polyline fill="none" stroke="{c}" stroke-width="1.5" points="{}"/>"#, path.join(" "));
+        let ly = t + 14.0 + 16.0 * k as f64;
+        let _ = writeln!(
+            o,
+            r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{c}" stroke-width="2"/>"#,
+            w - r + 8.0,
+            w - r + 28.0
+        );
+        let _ = writeln!(o, r#"<text x="{}" y="{}">{}</text>"#, w - r + 32.0, ly + 4.0, esc(&s.label));
+    }
+    o.push_str("</svg>\n");
+    o
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// The standard figures of a report: (file suffix, SVG).
+pub fn figures(r: &super::EsnReport) -> Vec<(String, String)> {
+    let units = ["L5Sacrum", "L4L5", "L3L4", "L2L3", "L1L2", "T12L1"];
+    let pick = |f: &dyn Fn(&super::UnitFrame) -> f64| -> Vec<Series> {
+        units
+            .iter()
+            .map(|u| Series {
+                label: (*u).to_string(),
+                points: r.frames.iter().filter_map(|fr| fr.units.get(*u).map(|x| (fr.angle_deg, f(x)))).collect(),
+            })
+            .collect()
+    };
+    let x = "thorax-pelvis angle (deg)";
+    let mut out = vec![
+        ("pressure".to_string(), line_chart("IVD pressure", x, "MPa", &pick(&|u| u.pressure_mpa))),
+        ("compression".to_string(), line_chart("Compression F_y", x, "N", &pick(&|u| u.compression_n))),
+        ("shear".to_string(), line_chart("Shear F_x", x, "N", &pick(&|u| u.shear_n))),
+        ("rotation".to_string(), line_chart("Sagittal rotation R_z", x, "deg", &pick(&|u| u.r[2].to_degrees()))),
+        (
+            "share".to_string(),
+            line_chart("Share of the L1-sacrum sagittal rotation", x, "fraction", &pick(&|u| u.sagittal_share)),
+        ),
+    ];
+    let groups: Vec<String> =
+        r.frames.first().map(|f| f.muscle_force_by_group_n.keys().cloned().collect()).unwrap_or_default();
+    let gs: Vec<Series> = groups
+        .iter()
+        .map(|g| Series {
+            label: g.clone(),
+            points: r
+                .frames
+                .iter()
+                .map(|f| (f.angle_deg, f.muscle_force_by_group_n.get(g).copied().unwrap_or(0.0)))
+                .collect(),
+        })
+        .collect();
+    out.push(("muscles".to_string(), line_chart("Muscle force by group", x, "N", &gs)));
+    out
+}

@@ -1,0 +1,472 @@
+//! DJR inverse dynamics and the ESN force-dependent kinematics (SPEC §2.3, §3.5).
+//!
+//! Unknowns per frame: muscle activities a ≥ 0 and, for DJR, the 18 joint reaction forces; for ESN the 36 VKS
+//! components q of the six discs. Equations: the 6 × 6 equilibrium equations of L5 … thorax (force, moment about
+//! each segment's lower surface node) and, for ESN, the thorax-pelvis driver (3 rotation equations, no reaction).
+//!
+//! ESN Newton ([choice], equivalent at convergence to AnyBody's FDK "reaction − elastic force → 0" in every disc
+//! DOF): at q_k, minimise the criterion over (a, Δq) subject to A(q_k) a + w(q_k) + J Δq = 0 and D Δq = −d(q_k),
+//! where w = gravity + external + elastic loads, J = ∂(A a_k + w)/∂q (finite differences, elastic tangent and
+//! geometric terms) and D = ∂d/∂q. The linear equalities are polished to rounding after each clarabel solve.
+//! Iteration stops when every residual (N, N·m) and the driver error (rad) are below the tolerance.
+
+use super::activity::{Activity, BodyPoint};
+use super::model::{reference_point, MsModel, Rigid, BODIES};
+use super::recruit::{polish, recruit, RecruitError, Recruited};
+use super::report::{EsnReport, FrameReport, UnitFrame};
+use super::stiffness::elastic_wrench;
+use super::{Criterion, EsnResult, Model, SolveOptions};
+use crate::anatomy::geometry::SubjectGeometry;
+use crate::anatomy::subject::Subject;
+use crate::anatomy::{Segment, Unit};
+use crate::error::{Error, Location, Result};
+use crate::kinematics::djr::rhythm_c;
+use crate::kinematics::rotation::matrix_to_rotvec;
+use crate::kinematics::sn_djr::SnDjrOffsets;
+use crate::kinematics::{UnitSeries, Vks, VksHistory};
+use nalgebra::{DMatrix, DVector, Vector3};
+use std::collections::BTreeMap;
+
+/// Nucleus load-sharing correction of eqs. 2.21 and 2.23.
+pub const LOAD_SHARING: f64 = 1.54;
+const DOF_NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
+
+fn fail(msg: String) -> Error {
+    Error::invalid(Location::new("kdfem esn", 0, 0), msg)
+}
+
+/// Solve `activity` for `subject` with `model` and `criterion` (module doc); no partial result on error.
+pub fn solve(
+    subject: &Subject,
+    activity: &Activity,
+    model: Model,
+    criterion: Criterion,
+    opts: &SolveOptions,
+) -> Result<EsnResult> {
+    activity.check(std::path::Path::new("activity"))?;
+    if !(opts.tolerance.is_finite() && opts.tolerance > 0.0) || opts.max_iterations == 0 {
+        return Err(fail("tolerance must be positive and max_iterations at least 1".into()));
+    }
+    let ms = MsModel::new(subject)?;
+    let geo = SubjectGeometry { surface_nodes: ms.nodes.clone(), joints: ms.joints.clone(), shapes: BTreeMap::new() };
+    let offsets: BTreeMap<Unit, SnDjrOffsets> =
+        Unit::DISCS.iter().filter_map(|&u| SnDjrOffsets::measure(&geo, u).map(|o| (u, o))).collect();
+    let djr_vks = |deg: f64| -> BTreeMap<Unit, Vks> {
+        offsets.iter().map(|(&u, o)| (u, o.vks(&Vector3::new(0.0, 0.0, rhythm_c(u) * deg.to_radians())))).collect()
+    };
+    let mut frames = Vec::new();
+    let mut series: BTreeMap<Unit, UnitSeries> = BTreeMap::new();
+    let mut q_prev: Option<(f64, BTreeMap<Unit, Vks>)> = None;
+    for (fi, fr) in activity.frames.iter().enumerate() {
+        let mut loads = vec![BodyPoint { mass_kg: ms.arms_mass, position: fr.arms_com() }];
+        if fr.hand_load_kg > 0.0 {
+            loads.push(BodyPoint { mass_kg: fr.hand_load_kg, position: fr.hands() });
+        }
+        let target = djr_vks(fr.angle_deg);
+        let sol = match model {
+            Model::Djr => djr_frame(&ms, &target, &loads, criterion, opts, fi)?,
+            Model::Esn => {
+                // Start: the SN driver at the first frame, then the previous solution moved by the driver's change.
+                let start = match &q_prev {
+                    None => target.clone(),
+                    Some((a, q)) => {
+                        let da = djr_vks(*a);
+                        q.iter()
+                            .map(|(u, v)| (*u, Vks { t: v.t + target[u].t - da[u].t, r: v.r + target[u].r - da[u].r }))
+                            .collect()
+                    }
+                };
+                let s = esn_frame(&ms, &target, start, &loads, criterion, opts, fi, fr.angle_deg)?;
+                q_prev = Some((fr.angle_deg, s.vks.clone()));
+                s
+            }
+        };
+        frames.push(frame_report(&ms, fr.angle_deg, fr.hand_load_kg, &sol));
+        for u in Unit::DISCS {
+            let e = series.entry(u).or_default();
+            let uf = &sol.units[&u];
+            e.vks.push(sol.vks[&u]);
+            e.force.get_or_insert_with(Vec::new).push(uf.0);
+            e.moment.get_or_insert_with(Vec::new).push(uf.1);
+            e.pressure.get_or_insert_with(Vec::new).push(uf.2);
+        }
+    }
+    fill_shares(&mut frames);
+    let model_name = match model {
+        Model::Esn => "esn",
+        Model::Djr => "djr",
+    };
+    let crit = match criterion {
+        Criterion::Cubic => "cubic",
+        Criterion::Quadratic => "quadratic",
+        Criterion::MinMax => "minmax",
+    };
+    let notes = notes(model);
+    let mut meta = BTreeMap::new();
+    meta.insert("subject".to_string(), subject.name.clone());
+    meta.insert("model".to_string(), model_name.to_string());
+    meta.insert("criterion".to_string(), crit.to_string());
+    meta.insert("activity".to_string(), activity.name.clone());
+    meta.insert("source".to_string(), "kdfem esn (SPEC §2-§4)".to_string());
+    let history = VksHistory {
+        times: (0..activity.frames.len()).map(|i| i as f64).collect(),
+        input_angle_deg: Some(activity.frames.iter().map(|f| f.angle_deg).collect()),
+        units: series,
+        initial: ms.nodes.clone(),
+        meta,
+        notes: notes.clone(),
+    };
+    let report = EsnReport {
+        model: model_name.into(),
+        criterion: crit.into(),
+        activity: activity.name.clone(),
+        subject: subject.name.clone(),
+        options: opts.clone(),
+        frames,
+        notes,
+    };
+    Ok(EsnResult { history, report })
+}
+
+fn notes(model: Model) -> Vec<String> {
+    let mut n = vec![
+        "reduced lumbar model: MyoTorso skeleton and 210 fascicles, sacrum fixed (no hips, no legs), no ligaments, \
+         no facet joints, no intra-abdominal pressure"
+            .to_string(),
+        "ESN upper surface nodes placed h0 above the lower node at standing (standing = zero-load state), docs/esn.md"
+            .to_string(),
+        "flexion/extension moment: constant terms of table 2.2 removed so M(0) = 0 (blend choice)".to_string(),
+    ];
+    if model == Model::Djr {
+        n.push("DJR: force/moment columns are the joint reaction on the upper segment (no moment)".into());
+    }
+    n
+}
+
+/// A solved frame.
+struct FrameSol {
+    vks: BTreeMap<Unit, Vks>,
+    /// Per unit: force and moment in the lower node frame, pressure (Pa).
+    units: BTreeMap<Unit, (Vector3<f64>, Vector3<f64>, f64)>,
+    activity: DVector<f64>,
+    iterations: usize,
+    ip_iterations: u32,
+    residual: f64,
+}
+
+fn why(e: RecruitError, frame: usize) -> Error {
+    match e {
+        RecruitError::Infeasible => fail(format!(
+            "frame {frame}: no non-negative muscle forces balance the load (recruitment infeasible: the muscles \
+             cannot produce the moments required, e.g. a load beyond what this lumbar model can hold)"
+        )),
+        RecruitError::Solver(s) => fail(format!("frame {frame}: the recruitment solver stopped ({s})")),
+    }
+}
+
+fn weights(a: &DVector<f64>, free: usize) -> DVector<f64> {
+    DVector::from_iterator(a.len() + free, a.iter().map(|v| v.abs() + 1e-9).chain(std::iter::repeat(1.0).take(free)))
+}
+
+fn hstack(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + b.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((0, a.ncols()), b.shape()).copy_from(b);
+    m
+}
+
+fn djr_frame(
+    ms: &MsModel,
+    vks: &BTreeMap<Unit, Vks>,
+    loads: &[BodyPoint],
+    criterion: Criterion,
+    opts: &SolveOptions,
+    frame: usize,
+) -> Result<FrameSol> {
+    let g = ms.config_from_vks(vks);
+    let a = ms.muscle_matrix(&g);
+    let mut b_mat = DMatrix::zeros(36, 18);
+    for (k, u) in Unit::DISCS.iter().enumerate() {
+        let p = g[&u.lower()].point(&ms.joints[u].r);
+        for d in 0..3 {
+            b_mat.set_column(3 * k + d, &ms.pair_force(&g, *u, &p, &Vector3::ith(d, 1.0)));
+        }
+    }
+    let w = external(ms, &g, loads, opts);
+    let rhs = -w;
+    let Recruited { activity, free, iterations } = recruit(&a, &b_mat, &rhs, criterion).map_err(|e| why(e, frame))?;
+    let m = hstack(&a, &b_mat);
+    let x0 = DVector::from_iterator(228, activity.iter().chain(free.iter()).copied());
+    let x = polish(&m, &x0, &rhs, &weights(&activity, 18));
+    let residual = (&m * &x - &rhs).amax();
+    let act = x.rows(0, 210).map(|v| v.max(0.0));
+    let mut units = BTreeMap::new();
+    for (k, u) in Unit::DISCS.iter().enumerate() {
+        let f = Vector3::new(x[210 + 3 * k], x[211 + 3 * k], x[212 + 3 * k]);
+        let lower = g[&u.lower()].pose(&ms.nodes[u].lower);
+        let ep_u = g[&u.upper()].pose(&ms.endplates[u].upper).axes.column(1).into_owned();
+        let ep_l = g[&u.lower()].pose(&ms.endplates[u].lower).axes.column(1).into_owned();
+        let p = LOAD_SHARING * (f.dot(&ep_u).abs() + f.dot(&ep_l).abs()) / (2.0 * ms.area[u]);
+        units.insert(*u, (lower.axes.transpose() * f, Vector3::zeros(), p));
+    }
+    Ok(FrameSol { vks: vks.clone(), units, activity: act, iterations: 1, ip_iterations: iterations, residual })
+}
+
+fn external(ms: &MsModel, g: &BTreeMap<Segment, Rigid>, loads: &[BodyPoint], opts: &SolveOptions) -> DVector<f64> {
+    if opts.gravity {
+        ms.external_loads(g, loads)
+    } else {
+        DVector::zeros(36)
+    }
+}
+
+fn q_to_vks(q: &DVector<f64>) -> BTreeMap<Unit, Vks> {
+    Unit::DISCS
+        .iter()
+        .enumerate()
+        .map(|(k, &u)| {
+            let t = Vector3::new(q[6 * k], q[6 * k + 1], q[6 * k + 2]);
+            let r = Vector3::new(q[6 * k + 3], q[6 * k + 4], q[6 * k + 5]);
+            (u, Vks { t, r })
+        })
+        .collect()
+}
+
+fn vks_to_q(v: &BTreeMap<Unit, Vks>) -> DVector<f64> {
+    let mut q = DVector::zeros(36);
+    for (k, u) in Unit::DISCS.iter().enumerate() {
+        let x = v.get(u).copied().unwrap_or_default();
+        for d in 0..3 {
+            q[6 * k + d] = x.t[d];
+            q[6 * k + 3 + d] = x.r[d];
+        }
+    }
+    q
+}
+
+/// Per unit: elastic force and moment in the lower node frame.
+type UnitWrenches = BTreeMap<Unit, (Vector3<f64>, Vector3<f64>)>;
+
+/// Elastic loads (36) and the per-unit wrench in the lower frame; Err names the unit and DOF out of range.
+fn elastic(
+    ms: &MsModel,
+    g: &BTreeMap<Segment, Rigid>,
+    v: &BTreeMap<Unit, Vks>,
+) -> std::result::Result<(DVector<f64>, UnitWrenches), String> {
+    let mut w = DVector::zeros(36);
+    let mut per = BTreeMap::new();
+    for u in Unit::DISCS {
+        let x = v[&u];
+        let (f, m) = elastic_wrench(&x.t, &x.r, ms.h0[&u]).map_err(|e| format!("unit {u}: {e}"))?;
+        let lower = g[&u.lower()].pose(&ms.nodes[&u].lower);
+        let upper = g[&u.upper()].pose(&ms.nodes[&u].upper);
+        w += ms.pair_force(g, u, &upper.r, &(lower.axes * f));
+        w += ms.pair_moment(u, &(lower.axes * m));
+        per.insert(u, (f, m));
+    }
+    Ok((w, per))
+}
+
+struct Eval {
+    a: DMatrix<f64>,
+    r: DVector<f64>,
+    d: Vector3<f64>,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn esn_frame(
+    ms: &MsModel,
+    target: &BTreeMap<Unit, Vks>,
+    start: BTreeMap<Unit, Vks>,
+    loads: &[BodyPoint],
+    criterion: Criterion,
+    opts: &SolveOptions,
+    frame: usize,
+    angle: f64,
+) -> Result<FrameSol> {
+    let target_rot = ms.config_from_vks(target)[&Segment::Thorax].rot;
+    let eval = |q: &DVector<f64>, act: &DVector<f64>| -> std::result::Result<Eval, String> {
+        let v = q_to_vks(q);
+        let g = ms.config_from_vks(&v);
+        let a = ms.muscle_matrix(&g);
+        let (e, _) = elastic(ms, &g, &v)?;
+        let r = &a * act + external(ms, &g, loads, opts) + e;
+        let d = matrix_to_rotvec(&(g[&Segment::Thorax].rot * target_rot.transpose()));
+        Ok(Eval { a, r, d })
+    };
+    let out_of_range = |m: String| fail(format!("frame {frame} (θ_TP = {angle}°): {m}; no equilibrium found"));
+    let mut q = vks_to_q(&start);
+    let mut act = DVector::zeros(ms.muscles.len());
+    let mut ip = 0u32;
+    let mut last: Option<Eval> = None;
+    let mut prev_r = f64::INFINITY;
+    for it in 1..=opts.max_iterations {
+        let ev = eval(&q, &act).map_err(out_of_range)?;
+        let worst = ev.r.amax().max(ev.d.amax());
+        if std::env::var_os("KDFEM_DEBUG").is_some() {
+            eprintln!(
+                "frame {frame} it {it}: residual {:.3e} at {} driver {:.3e} max act {:.3} q {:.5}",
+                ev.r.amax(),
+                ev.r.iamax(),
+                ev.d.amax(),
+                act.amax(),
+                q.transpose()
+            );
+        }
+        if it > 1 && worst < opts.tolerance {
+            return Ok(finish(ms, &q, &act, ev.r.amax(), it - 1, ip));
+        }
+        // Jacobians by forward differences at fixed activities.
+        let mut j = DMatrix::zeros(36, 36);
+        let mut dmat = DMatrix::zeros(3, 36);
+        for c in 0..36 {
+            let h = if c % 6 < 3 { 1e-8 } else { 1e-7 };
+            let mut qh = q.clone();
+            qh[c] += h;
+            let eh = eval(&qh, &act).map_err(out_of_range)?;
+            j.set_column(c, &((&eh.r - &ev.r) / h));
+            dmat.set_column(c, &((eh.d - ev.d) / h));
+        }
+        // Eliminate Δq = −J⁻¹(A a + base) (base = loads at q_k without the muscles); the driver D Δq = −d then
+        // leaves 3 equalities on the activities: (D J⁻¹ A) a = d − D J⁻¹ base.
+        let base = &ev.r - &ev.a * &act;
+        let lu = j.clone().lu();
+        let (Some(ja), Some(jb)) = (lu.solve(&ev.a), lu.solve(&base)) else {
+            return Err(fail(format!(
+                "frame {frame} (θ_TP = {angle}°): the disc stiffness matrix is singular at this configuration; \
+                 no equilibrium found"
+            )));
+        };
+        let lhs = &dmat * &ja;
+        let rhs = DVector::from_column_slice((ev.d - &dmat * &jb).as_slice());
+        let rec = recruit(&lhs, &DMatrix::zeros(3, 0), &rhs, criterion).map_err(|e| why(e, frame))?;
+        ip += rec.iterations;
+        let x = polish(&lhs, &rec.activity, &rhs, &weights(&rec.activity, 0));
+        // Under-relaxed activities when the residual stops falling fast: J carries the muscles' geometric
+        // stiffness at a_k, so full updates of a can make the (a, q) fixed point oscillate; half steps converge.
+        // The mix is projected back onto the driver equalities so that Δq still satisfies the driver.
+        let fresh = x.map(|v| v.max(0.0));
+        let now_r = ev.r.amax();
+        let relax = it > 1 && now_r > 0.3 * prev_r;
+        prev_r = now_r;
+        act = if !relax {
+            fresh
+        } else {
+            let mixed = (&act + &fresh) * 0.5;
+            polish(&lhs, &mixed, &rhs, &weights(&mixed, 0)).map(|v| v.max(0.0))
+        };
+        let mut dq = -(&ja * &act + &jb);
+        // Damping: at most 0.5 mm and 1° per step (the moment polynomials are stiff far from the start).
+        let mut scale: f64 = 1.0;
+        for c in 0..36 {
+            let lim = if c % 6 < 3 { 5e-4 } else { 1f64.to_radians() };
+            if dq[c].abs() > lim {
+                scale = scale.min(lim / dq[c].abs());
+            }
+        }
+        dq *= scale;
+        // Backtracking: the stiffness kinks (θz = 0, T_x = 0) and the re-recruited muscles can make a full step
+        // overshoot; halve it until the residual drops below the current one (at most four times).
+        let now = ev.r.amax() + ev.d.amax() * 1e3;
+        let mut alpha = 1.0;
+        for _ in 0..4 {
+            let trial = &q + &dq * alpha;
+            match eval(&trial, &act) {
+                Ok(e) if e.r.amax() + e.d.amax() * 1e3 < now => break,
+                _ => alpha *= 0.5,
+            }
+        }
+        q += dq * alpha;
+        last = Some(ev);
+    }
+    // No convergence: name the largest residual.
+    let ev = eval(&q, &act).map_err(out_of_range)?;
+    let (k, val) = ev.r.iter().enumerate().fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1.abs() { (i, *v) } else { b });
+    let seg = BODIES[k / 6];
+    let unit = Unit::DISCS.iter().find(|u| u.upper() == seg).copied().unwrap_or(Unit::T12L1);
+    let hint = if last.is_some() && act.amax() > 1.0 {
+        " (muscle activities above 1: the muscles are too weak for the load)"
+    } else {
+        " (Newton stalled: the disc stiffness is too low for the load, or the step limit is too tight)"
+    };
+    Err(fail(format!(
+        "frame {frame} (θ_TP = {angle}°): no equilibrium after {} iterations; largest residual {val:.3e} in {} of {} \
+         (the disc unit below it is {unit}), driver error {:.2e} rad{hint}",
+        opts.max_iterations,
+        DOF_NAMES[k % 6],
+        seg.label(),
+        ev.d.amax()
+    )))
+}
+
+fn finish(ms: &MsModel, q: &DVector<f64>, act: &DVector<f64>, residual: f64, iterations: usize, ip: u32) -> FrameSol {
+    let v = q_to_vks(q);
+    let g = ms.config_from_vks(&v);
+    let mut units = BTreeMap::new();
+    // elastic() succeeded at this q in the last evaluation, so the wrench is in range.
+    if let Ok((_, per)) = elastic(ms, &g, &v) {
+        for (u, (f, m)) in per {
+            let lower = g[&u.lower()].pose(&ms.nodes[&u].lower);
+            let upper = g[&u.upper()].pose(&ms.nodes[&u].upper);
+            // Eq. 2.22: F_E in S_upper's frame; eq. 2.23.
+            let f_up = upper.axes.transpose() * (lower.axes * f);
+            let p = LOAD_SHARING * (f.y.abs() + f_up.y.abs()) / (2.0 * ms.area[&u]);
+            units.insert(u, (f, m, p));
+        }
+    }
+    let _ = reference_point;
+    FrameSol { vks: v, units, activity: act.clone(), iterations, ip_iterations: ip, residual }
+}
+
+fn frame_report(ms: &MsModel, angle: f64, load: f64, s: &FrameSol) -> FrameReport {
+    let mut by_group: BTreeMap<String, f64> = BTreeMap::new();
+    for (m, a) in ms.muscles.iter().zip(s.activity.iter()) {
+        *by_group.entry(m.group.clone()).or_default() += a * m.strength;
+    }
+    let units = s
+        .units
+        .iter()
+        .map(|(u, (f, m, p))| {
+            let v = s.vks[u];
+            let uf = UnitFrame {
+                t: v.t.into(),
+                r: v.r.into(),
+                force: (*f).into(),
+                moment: (*m).into(),
+                compression_n: f.y,
+                shear_n: f.x,
+                pressure_mpa: p / 1e6,
+                sagittal_share: 0.0,
+            };
+            (u.name().to_string(), uf)
+        })
+        .collect();
+    FrameReport {
+        angle_deg: angle,
+        hand_load_kg: load,
+        units,
+        muscle_force_by_group_n: by_group,
+        max_activity: s.activity.amax(),
+        iterations: s.iterations,
+        ip_iterations: s.ip_iterations,
+        residual: s.residual,
+    }
+}
+
+/// Each unit's share of the change of the summed sagittal rotation (L1-sacrum: the five lumbar discs).
+fn fill_shares(frames: &mut [FrameReport]) {
+    let lumbar = ["L5Sacrum", "L4L5", "L3L4", "L2L3", "L1L2"];
+    let Some(first) = frames.first().cloned() else { return };
+    for f in frames.iter_mut() {
+        let d: BTreeMap<&str, f64> = lumbar
+            .iter()
+            .map(|n| (*n, f.units.get(*n).map_or(0.0, |u| u.r[2]) - first.units.get(*n).map_or(0.0, |u| u.r[2])))
+            .collect();
+        let total: f64 = d.values().sum();
+        for n in lumbar {
+            if let Some(u) = f.units.get_mut(n) {
+                u.sagittal_share = if total.abs() > 1e-9 { d[n] / total } else { 0.0 };
+            }
+        }
+    }
+}
