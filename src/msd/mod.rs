@@ -74,11 +74,13 @@ pub struct SolveOptions {
     pub max_iterations: usize,
     /// Gravity on (false: the zero-gravity checks).
     pub gravity: bool,
+    /// Replace the left fascicles by mirror images of the right ones (the shipped set is slightly asymmetric).
+    pub mirror_muscles: bool,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { tolerance: 1e-6, max_iterations: 40, gravity: true }
+        SolveOptions { tolerance: 1e-6, max_iterations: 60, gravity: true, mirror_muscles: false }
     }
 }
 

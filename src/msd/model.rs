@@ -128,8 +128,29 @@ fn cached_build() -> Result<&'static SubjectBuild> {
 impl MsModel {
     /// Assemble the model of `subject` on the MyoTorso skeleton and muscles (module doc).
     pub fn new(subject: &Subject) -> Result<MsModel> {
+        MsModel::with_symmetry(subject, false)
+    }
+
+    /// As [`MsModel::new`]; with `mirror` every left fascicle is replaced by the mirror image (z → −z) of its
+    /// right twin. The shipped MyoTorso set is not left-right symmetric (via points differ by up to 56 mm and
+    /// strengths by up to 42 N between twins), so only the mirrored set gives an exactly symmetric model.
+    pub fn with_symmetry(subject: &Subject, mirror: bool) -> Result<MsModel> {
         let build = cached_build()?;
-        let fascicles = default_fascicles()?;
+        let mut fascicles = default_fascicles()?;
+        if mirror {
+            let rights: BTreeMap<String, Fascicle> = fascicles
+                .iter()
+                .filter_map(|f| f.name.strip_suffix("_r").map(|b| (b.to_string(), f.clone())))
+                .collect();
+            for f in fascicles.iter_mut() {
+                let Some(r) = f.name.strip_suffix("_l").and_then(|b| rights.get(b)) else { continue };
+                f.strength = r.strength;
+                f.points = r.points.clone();
+                for p in f.points.iter_mut() {
+                    p.local.z = -p.local.z;
+                }
+            }
+        }
         let frames = myotorso_reference_frames()?;
         let std_nodes = &build.standing.surface_nodes;
         let ref_nodes = &build.reference.surface_nodes;

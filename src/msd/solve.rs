@@ -47,7 +47,7 @@ pub fn solve(
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0) || opts.max_iterations == 0 {
         return Err(fail("tolerance must be positive and max_iterations at least 1".into()));
     }
-    let ms = MsModel::new(subject)?;
+    let ms = MsModel::with_symmetry(subject, opts.mirror_muscles)?;
     let geo = SubjectGeometry { surface_nodes: ms.nodes.clone(), joints: ms.joints.clone(), shapes: BTreeMap::new() };
     let offsets: BTreeMap<Unit, SnDjrOffsets> =
         Unit::DISCS.iter().filter_map(|&u| SnDjrOffsets::measure(&geo, u).map(|o| (u, o))).collect();
@@ -303,18 +303,8 @@ fn esn_frame(
     for it in 1..=opts.max_iterations {
         let ev = eval(&q, &act).map_err(out_of_range)?;
         let worst = ev.r.amax().max(ev.d.amax());
-        if std::env::var_os("KDFEM_DEBUG").is_some() {
-            eprintln!(
-                "frame {frame} it {it}: residual {:.3e} at {} driver {:.3e} max act {:.3} q {:.5}",
-                ev.r.amax(),
-                ev.r.iamax(),
-                ev.d.amax(),
-                act.amax(),
-                q.transpose()
-            );
-        }
-        if it > 1 && worst < opts.tolerance {
-            return Ok(finish(ms, &q, &act, ev.r.amax(), it - 1, ip));
+        if worst < opts.tolerance {
+            return Ok(finish(ms, &q, &act, ev.r.amax(), it, ip));
         }
         // Jacobians by forward differences at fixed activities.
         let mut j = DMatrix::zeros(36, 36);

@@ -1,0 +1,161 @@
+//! ESN and DJR solvers (issue 3): zero-load state, symmetry, equilibrium residuals, rhythm, pressure, bad input.
+
+use kdfem::anatomy::subject::Subject;
+use kdfem::anatomy::Unit;
+use kdfem::kinematics::rotvec_to_matrix;
+use kdfem::msd::{solve, Activity, Criterion, Model, SolveOptions};
+use std::path::Path;
+
+fn run(model: Model, act: &Activity, gravity: bool) -> kdfem::msd::EsnResult {
+    run_opts(model, act, SolveOptions { gravity, ..SolveOptions::default() })
+}
+
+fn run_opts(model: Model, act: &Activity, opts: SolveOptions) -> kdfem::msd::EsnResult {
+    solve(&Subject::default_subject(), act, model, Criterion::Cubic, &opts).unwrap()
+}
+
+/// Table 2.2 zero-load heights (m), typed from the SPEC.
+const H0: [(Unit, f64); 6] = [
+    (Unit::L5Sacrum, 0.00896),
+    (Unit::L4L5, 0.00736),
+    (Unit::L3L4, 0.00906),
+    (Unit::L2L3, 0.00868),
+    (Unit::L1L2, 0.00741),
+    (Unit::T12L1, 0.00671),
+];
+
+#[test]
+fn zero_gravity_no_load_sits_at_zero_load_height_with_zero_rotation() {
+    let r = run(Model::Esn, &Activity::standing(), false);
+    for (u, h0) in H0 {
+        let v = r.history.vks(u, 0).unwrap();
+        assert!((v.t.y - h0).abs() < 1e-9 && v.t.x.abs() < 1e-9 && v.t.z.abs() < 1e-9, "{u}: {:?}", v.t);
+        assert!(v.r.norm() < 1e-9, "{u}: {:?}", v.r);
+        let p = r.history.units[&u].pressure.as_ref().unwrap()[0];
+        assert!(p.abs() < 1e-3, "{u}: pressure {p} Pa");
+    }
+}
+
+#[test]
+fn djr_rotations_are_rhythm_times_input() {
+    // c = table 2.1 z coefficient / 3.93863456, typed from the SPEC.
+    let c = [
+        (Unit::L5Sacrum, 0.2276759),
+        (Unit::L4L5, 0.4020500),
+        (Unit::L3L4, 0.5784718),
+        (Unit::L2L3, 0.7462112),
+        (Unit::L1L2, 0.9131695),
+        (Unit::T12L1, 1.0),
+    ];
+    let r = run(Model::Djr, &Activity::flexion(10.0, -30.0, 20.0), true);
+    for (i, a) in [10.0f64, -10.0, -30.0].iter().enumerate() {
+        for (u, k) in c {
+            let v = r.history.vks(u, i).unwrap();
+            let expect = k / 3.93863456 * a.to_radians();
+            assert!((v.r.z - expect).abs() < 1e-12, "{u} at {a}°: {} vs {expect}", v.r.z);
+            assert!(v.r.x.abs() < 1e-12 && v.r.y.abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn every_segment_is_in_equilibrium_at_the_solution() {
+    for (model, act) in [
+        (Model::Djr, Activity::flexion(25.0, -30.0, 27.5)),
+        (Model::Esn, Activity::flexion(5.0, -5.0, 5.0)),
+        (Model::Djr, Activity::load_posture("extended", -30.0).unwrap()),
+    ] {
+        let r = run(model, &act, true);
+        for f in &r.report.frames {
+            assert!(f.residual < 1e-6, "{model:?} at {}°: residual {}", f.angle_deg, f.residual);
+        }
+    }
+}
+
+#[test]
+fn left_right_symmetric_case_has_no_lateral_or_axial_components() {
+    for (model, act) in
+        [(Model::Djr, Activity::flexion(0.0, -30.0, 30.0)), (Model::Esn, Activity::flexion(0.0, -5.0, 5.0))]
+    {
+        let r = run_opts(model, &act, SolveOptions { mirror_muscles: true, ..SolveOptions::default() });
+        for (u, s) in &r.history.units {
+            for (i, v) in s.vks.iter().enumerate() {
+                // Rotations to 5e-5 rad (0.003°): the soft lateral-bending stiffness amplifies the ≈1e-5 activity accuracy.
+                assert!(
+                    v.t.z.abs() < 1e-6 && v.r.x.abs() < 5e-5 && v.r.y.abs() < 5e-5,
+                    "{model:?} {u} frame {i}: {v:?}"
+                );
+                let f = s.force.as_ref().unwrap()[i];
+                // 0.05 N of ~1400 N: interior-point accuracy of the activities (≈1e-5), not an asymmetry of the model.
+                assert!(f.z.abs() < 0.05, "{model:?} {u} frame {i}: lateral force {}", f.z);
+            }
+        }
+    }
+}
+
+#[test]
+fn esn_pressure_follows_eq_2_23_from_the_written_loads() {
+    let r = run(Model::Esn, &Activity::flexion(0.0, -5.0, 5.0), true);
+    let s = &r.history.units[&Unit::L4L5];
+    for i in 0..r.history.len() {
+        let f = s.force.as_ref().unwrap()[i];
+        // Eq. 2.22: the force in S_upper's frame = Mᵀ F (M = R(R) relates the node frames); eq. 2.23, A = 18e-4 m².
+        let f_up = rotvec_to_matrix(&s.vks[i].r).transpose() * f;
+        let p = 1.54 * (f.y.abs() + f_up.y.abs()) / (2.0 * 18e-4);
+        assert!((p - s.pressure.as_ref().unwrap()[i]).abs() < 1e-6 * p.max(1.0));
+        // Compression pushes the vertebrae apart: T_y below h0 and F_y > 0.
+        assert!(f.y > 0.0 && s.vks[i].t.y < 0.00736);
+    }
+}
+
+#[test]
+fn output_text_is_read_back_by_the_msd_reader() {
+    let r = run(Model::Djr, &Activity::flexion(0.0, -30.0, 10.0), true);
+    let text = kdfem::msd_io::write_anybody(&r.history);
+    let back = kdfem::msd_io::read_str(&text, Path::new("esn.txt"), kdfem::msd_io::Format::Auto).unwrap();
+    assert_eq!(back.len(), 4);
+    for u in Unit::DISCS {
+        for i in 0..4 {
+            let (a, b) = (r.history.vks(u, i).unwrap(), back.vks(u, i).unwrap());
+            assert!((a.t - b.t).norm() < 1e-15 && (a.r - b.r).norm() < 1e-15);
+        }
+    }
+    assert_eq!(back.meta.get("model").map(String::as_str), Some("djr"));
+}
+
+#[test]
+fn bad_subject_files_name_the_field_and_line() {
+    let good = kdfem::anatomy::subject::DEFAULT_SUBJECT_JSON;
+    let missing = good.replace("  \"mass_kg\": 70.0,\n", "");
+    let e = Subject::from_json(&missing, Path::new("s.json")).unwrap_err().to_string();
+    assert!(e.contains("s.json:") && e.contains("mass_kg"), "{e}");
+    let negative = good.replace("\"mass_kg\": 70.0", "\"mass_kg\": -70.0");
+    let e = Subject::from_json(&negative, Path::new("s.json")).unwrap_err().to_string();
+    assert!(e.contains("s.json:5:") && e.contains("mass_kg") && e.contains("not physical"), "{e}");
+}
+
+#[test]
+fn bad_activity_and_infeasible_load_give_errors() {
+    let e = Activity::from_json(r#"{"name": "x", "frames": [{"angle_deg": 95}]}"#, Path::new("a.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a.json") && e.contains("±60"), "{e}");
+    let e = Activity::from_json(r#"{"name": "x", "frames": [{"angle": 5}]}"#, Path::new("a.json")).unwrap_err();
+    assert!(e.to_string().contains("a.json:1:"), "{e}");
+    // A load pulling the thorax upward (negative mass is refused; a huge lever arm with a large mass is checked
+    // by the solver): 100 kg at 1.5 m in front overwhelms the shipped muscles only if infeasible, so just require
+    // that either it solves with activities reported or fails with a sentence naming the frame.
+    let heavy = Activity {
+        name: "heavy".into(),
+        frames: vec![kdfem::msd::Frame {
+            angle_deg: 0.0,
+            hand_load_kg: 100.0,
+            hands_m: Some([1.5, 0.2, 0.0]),
+            arms_com_m: None,
+        }],
+    };
+    match solve(&Subject::default_subject(), &heavy, Model::Djr, Criterion::Cubic, &SolveOptions::default()) {
+        Ok(r) => assert!(r.report.frames[0].max_activity > 1.0),
+        Err(e) => assert!(e.to_string().contains("frame 0"), "{e}"),
+    }
+}
