@@ -12,6 +12,7 @@ pub mod fe;
 pub mod fsio;
 pub mod inp;
 pub mod kinematics;
+pub mod msd;
 pub mod msd_io;
 pub mod tissue;
 pub mod translate;
