@@ -44,7 +44,7 @@ fuzz:
 
 # Regenerate the golden files deliberately; review the diff before committing.
 golden:
-	KDFEM_UPDATE_GOLDEN=1 $(CARGO) test --release --test golden
+	KDFEM_UPDATE_GOLDEN=1 $(CARGO) test --release --test golden --test golden_disc
 
 clean:
 	$(CARGO) clean

@@ -14,38 +14,21 @@ const CCX: &str = "/usr/share/doc/calculix-ccx-test/examples";
 fn golden_decks_check_clean() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
     let mut n = 0;
-    let mut broken = Vec::new();
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().to_string();
-        let dialect = if name.ends_with(".calculix.inp") { Dialect::Calculix } else { Dialect::Abaqus };
+        if !name.ends_with(".inp") {
+            continue;
+        }
+        let dialect = if name.contains(".calculix.") { Dialect::Calculix } else { Dialect::Abaqus };
         let r = check_file(&p, &Options { dialect });
         n += 1;
         let faults: Vec<_> = r.diagnostics.iter().filter(|d| d.severity != Severity::Info).collect();
-        if name.starts_with("anybody_a_txt") {
-            // This fixture's poses put L4 above a 1 m long L5: its L4 block is inverted. ccx
-            // agrees (`nonpositive jacobian`, see below), so the finding is the deck's, not ours.
-            assert!(faults.iter().any(|d| d.code == "KD-E201"), "{name}: {faults:?}");
-            assert!(faults.iter().all(|d| d.code == "KD-E201" || d.code == "KD-W203"), "{name}: {faults:?}");
-            broken.push(p.clone());
-            continue;
-        }
         assert!(faults.is_empty(), "{name}: {faults:#?}");
         assert!(r.replay.is_some(), "{name}: kdfem deck without replay");
     }
-    assert_eq!(n, 14);
-    // Independent confirmation of the inverted elements by CalculiX itself.
-    let Some(ccx) = kdfem::ccx::find() else {
-        assert!(std::env::var("CI").is_err(), "ccx missing in CI");
-        eprintln!("skipped: ccx not found");
-        return;
-    };
-    let calc = broken.iter().find(|p| p.to_string_lossy().ends_with(".calculix.inp")).unwrap();
-    let tmp = tempfile::tempdir().unwrap();
-    let deck = tmp.path().join("a.inp");
-    std::fs::copy(calc, &deck).unwrap();
-    let run = kdfem::ccx::run(&ccx, &deck).unwrap();
-    assert!(run.log.contains("nonpositive jacobian"), "ccx accepted the inverted deck: {}", run.log);
+    // 7 MSD fixtures × 2 dialects, plus the disc decks.
+    assert!(n >= 14, "{n} golden decks");
 }
 
 #[test]

@@ -265,6 +265,55 @@ fn dist(a: Option<&P>, b: Option<&P>) -> f64 {
     }
 }
 
+/// Nodes of the surfaces named on `*TIE` and `*CONTACT PAIR` lines: parts laid on each other and
+/// joined there on purpose. (All nodes of the surfaces' elements: a cheap over-approximation that
+/// can only silence this warning, never raise it.)
+fn constrained_surface_nodes(deck: &crate::inp::Deck, m: &Model) -> HashSet<u64> {
+    let mut names: HashSet<String> = HashSet::new();
+    for c in deck.cards.iter().filter(|c| c.is("TIE") || c.is("CONTACT PAIR")) {
+        for l in c.data.iter() {
+            names.extend(l.fields().take(2).map(|f| f.to_ascii_uppercase()));
+        }
+    }
+    let mut elems: HashSet<u64> = HashSet::new();
+    let mut out = HashSet::new();
+    for name in &names {
+        let Some(surf) = m.surfaces.get(name) else { continue };
+        for e in &surf.entries {
+            let ids: Vec<u64> = match e.target.parse::<u64>() {
+                Ok(id) => vec![id],
+                Err(_) if surf.kind == "NODE" => {
+                    out.extend(m.nsets.get(&e.target).map(|s| s.ids.clone()).unwrap_or_default());
+                    continue;
+                }
+                Err(_) => m.elsets.get(&e.target).map(|s| s.ids.clone()).unwrap_or_default(),
+            };
+            if surf.kind == "NODE" {
+                out.extend(ids);
+            } else {
+                elems.extend(ids);
+            }
+        }
+    }
+    out.extend(m.elements().iter().filter(|e| elems.contains(&e.id)).flat_map(|e| e.nodes.iter().copied()));
+    out
+}
+
+/// Every node that belongs to a rigid body (through its NSET, ELSET, PIN NSET or TIE NSET).
+fn rigid_nodes(m: &Model) -> HashSet<u64> {
+    let mut out = HashSet::new();
+    for rb in &m.rigid_bodies {
+        for name in [&rb.nset, &rb.pin_nset, &rb.tie_nset].into_iter().flatten() {
+            out.extend(m.nsets.get(name).map(|s| s.ids.clone()).unwrap_or_default());
+        }
+        if let Some(set) = rb.elset.as_ref().and_then(|e| m.elsets.get(e)) {
+            let members: HashSet<u64> = set.ids.iter().copied().collect();
+            out.extend(m.elements().iter().filter(|e| members.contains(&e.id)).flat_map(|e| e.nodes.iter().copied()));
+        }
+    }
+    out
+}
+
 fn nodes(ctx: &mut Ctx<'_>, m: &Model, index: &IdMap) {
     // used[i]: node i of Model::nodes() is on an element.
     let mut used = vec![false; m.nodes().len()];
@@ -289,8 +338,12 @@ fn nodes(ctx: &mut Ctx<'_>, m: &Model, index: &IdMap) {
         let tol = size * 1e-6;
         let mut cells: HashMap<[i64; 3], u64, super::ids::IdBuild> = HashMap::default();
         cells.reserve(m.nodes().len());
+        // Nodes of rigid bodies move as one piece: coincident copies there (a disc endplate laid on
+        // a rigid vertebra) are harmless, so only deformable nodes are compared.
+        let mut rigid = rigid_nodes(m);
+        rigid.extend(constrained_surface_nodes(ctx.deck, m));
         let (mut count, mut first) = (0usize, None);
-        for n in m.nodes().iter().zip(&used).filter(|(_, u)| **u).map(|(n, _)| n) {
+        for n in m.nodes().iter().zip(&used).filter(|(n, u)| **u && !rigid.contains(&n.id)).map(|(n, _)| n) {
             let k = [0, 1, 2].map(|a| ((n.xyz[a] - lo[a]) / tol).round() as i64);
             if let Some(&other) = cells.get(&k) {
                 count += 1;

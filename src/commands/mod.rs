@@ -128,18 +128,29 @@ pub(crate) fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<(
 pub fn fill_initial_poses(h: &mut VksHistory) {
     let g = default_geometry();
     let missing: Vec<_> = h.units.keys().filter(|u| !h.initial.contains_key(u)).copied().collect();
+    if missing.is_empty() {
+        return;
+    }
+    // The given poses may live in another global frame (AnyBody's ground, 1 m up): carry the default
+    // skeleton into that frame by the rigid motion that lays its node on the first given one.
+    let anchor = h.initial.iter().find_map(|(u, p)| g.surface_nodes.get(u).map(|d| (d.lower, p.lower)));
+    let (rot, shift) = match anchor {
+        Some((from, to)) => crate::translate::chain::rigid_motion(&from, &to),
+        None => (nalgebra::Matrix3::identity(), nalgebra::Vector3::zeros()),
+    };
     for u in &missing {
         if let Some(p) = g.surface_nodes.get(u) {
-            h.initial.insert(*u, *p);
+            let pair =
+                crate::kinematics::NodePair { upper: p.upper.moved(&rot, &shift), lower: p.lower.moved(&rot, &shift) };
+            h.initial.insert(*u, pair);
         }
     }
-    if !missing.is_empty() {
-        let names: Vec<&str> = missing.iter().map(|u| u.name()).collect();
-        h.notes.push(format!(
-            "initial surface-node poses of {} are not in the input: the default subject's standing poses were used",
-            names.join(" ")
-        ));
-    }
+    let names: Vec<&str> = missing.iter().map(|u| u.name()).collect();
+    h.notes.push(format!(
+        "initial surface-node poses of {} are not in the input: the default subject's standing poses were used{}",
+        names.join(" "),
+        if anchor.is_some() { ", placed in the input's frame through the poses it gives" } else { "" }
+    ));
 }
 
 /// Read the MSD output and the meshes and build the deck `kdfem translate` writes (`output` unused).
