@@ -243,7 +243,7 @@ fn crushing_a_brick_ends_with_a_typed_divergence_error() {
     match solve(&m, &SolverOptions::default()) {
         Err(e @ FeError::Diverged { .. }) => {
             let msg = e.to_string();
-            assert!(msg.contains("increment 1") && msg.contains("node"), "{msg}");
+            assert!(msg.contains("increment") && msg.contains("node") && msg.contains("element"), "{msg}");
         }
         other => panic!("expected a divergence error, got {other:?}"),
     }

@@ -9,7 +9,8 @@ pub enum FeError {
     /// Newton did not converge even at the smallest allowed increment.
     #[error(
         "no convergence in step {step} '{step_name}', increment {increment} (step time {time:.6}, increment \
-         {dt:.3e}): {reason}; residual {residual:.3e} (tolerance {tolerance:.3e}), largest at node {worst_node}{}",
+         {dt:.3e}): {reason}{}; largest residual at node {worst_node}{}",
+        if residual.is_finite() { format!("; residual {residual:.3e} (tolerance {tolerance:.3e})") } else { String::new() },
         worst_element.map(|e| format!(", element {e}")).unwrap_or_default()
     )]
     Diverged {

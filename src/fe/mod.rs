@@ -11,6 +11,7 @@
 
 pub mod ad;
 pub mod cavity;
+pub mod deck;
 pub mod element;
 pub mod error;
 pub mod linear;
@@ -20,6 +21,7 @@ pub mod model;
 pub mod results;
 pub mod solver;
 
+pub use deck::model_from_deck;
 pub use element::ElementKind;
 pub use error::FeError;
 pub use material::{FibreLaw, Material};

@@ -26,6 +26,8 @@ pub struct FeModel {
     pub ties: Vec<Tie>,
     /// Load steps, run in order.
     pub steps: Vec<Step>,
+    /// What the source deck contains that this model leaves out (one sentence each).
+    pub unmodelled: Vec<String>,
 }
 
 /// One solid element.

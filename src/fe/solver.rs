@@ -98,6 +98,8 @@ struct Assembled {
 
 /// Solve every step of `model`.
 pub fn solve(model: &FeModel, opts: &SolverOptions) -> Result<Solution, FeError> {
+    // Threads fight over the 2 shared cores more than they help at these sizes.
+    faer::set_global_parallelism(faer::Parallelism::None);
     let prep = prepare(model, opts)?;
     let nn = model.nodes.len();
     let mut st = State {
@@ -336,7 +338,7 @@ fn system(prep: &Prepared, d: &Drivers, _active: &BTreeMap<Dof, Prescribed>) -> 
             c.push(i);
         }
     }
-    let pattern = Pattern::new(n, cols).map_err(FeError::Model)?;
+    let pattern = Pattern::new(n, n_free, cols).map_err(FeError::Model)?;
     let slots = m
         .elements
         .iter()
@@ -648,6 +650,9 @@ fn newton(
     let mut a = assemble(prep, step, sys, st, v_target, s).map_err(inverted)?;
     for it in 0..=opts.max_iterations {
         let (err, rn, tol) = error_measure(prep, opts, sys, &a);
+        if std::env::var_os("FE_DEBUG").is_some() {
+            eprintln!("  it {it}: err {err:.3e} r {rn:.3e} tol {tol:.3e}");
+        }
         if !err.is_finite() {
             return Err(Failure {
                 reason: "non-finite residual".into(),
@@ -681,7 +686,7 @@ fn newton(
             }
         }
         let values = std::mem::take(&mut a.values);
-        sys.pattern.solve(&values, &mut rhs).map_err(|reason| Failure {
+        sys.pattern.solve(&values, &mut rhs, step.pressures.is_empty()).map_err(|reason| Failure {
             reason,
             residual: rn,
             tolerance: tol,
@@ -720,6 +725,81 @@ fn newton(
     unreachable!("the loop returns at max_iterations")
 }
 
+/// Consistent predictor: linearise about the last converged state so the prescribed increment spreads into the
+/// free DOFs (K_ff Δu_f = −r_f − K_fp Δu_p) instead of concentrating in the boundary layer of elements.
+/// `st` holds the imposed values on entry; it is left unchanged if the predictor fails or inverts an element.
+fn predict(prep: &Prepared, step: &Step, sys: &mut System, old: &State, st: &mut State, v_target: &[f64], s: f64) {
+    let m = prep.model;
+    let mut base = old.clone();
+    base.p = st.p.clone();
+    base.temp = st.temp.clone();
+    let Ok(a) = assemble(prep, step, sys, &base, v_target, s) else { return };
+    let du: Vec<f64> = st.u.iter().zip(&old.u).map(|(n, o)| n - o).collect();
+    if du.iter().all(|v| *v == 0.0) && v_target.is_empty() {
+        return;
+    }
+    let mut rhs = vec![0.0; sys.pattern.dim()];
+    for (g, &e) in sys.eq.iter().enumerate() {
+        if e != NONE {
+            rhs[e] = -a.r[g];
+        }
+    }
+    let x = positions(m, &old.u);
+    let mut xe = [[0.0; 3]; MAX_NODES];
+    for (ei, e) in m.elements.iter().enumerate() {
+        let n = e.nodes.len();
+        let dofs: Vec<usize> = e.nodes.iter().flat_map(|&g| (0..3).map(move |i| 3 * g + i)).collect();
+        if dofs.iter().all(|&g| sys.eq[g] != NONE || du[g] == 0.0) {
+            continue;
+        }
+        let mut tsum = 0.0;
+        for (k, &g) in e.nodes.iter().enumerate() {
+            xe[k] = x[g];
+            tsum += base.temp[g];
+        }
+        let theta = 1.0 + m.expansion.get(e.material).copied().unwrap_or(0.0) * tsum / n as f64;
+        let Some(out) = element::respond(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, theta, true)
+        else {
+            return;
+        };
+        for (i, &gi) in dofs.iter().enumerate() {
+            let ei_ = sys.eq[gi];
+            if ei_ == NONE {
+                continue;
+            }
+            for (j, &gj) in dofs.iter().enumerate() {
+                if sys.eq[gj] == NONE {
+                    rhs[ei_] -= out.k[i][j] * du[gj];
+                }
+            }
+        }
+    }
+    for (c, &pe) in sys.p_eq.iter().enumerate() {
+        if pe != NONE {
+            let g = cavity::gradient(&x, &m.cavities[c].triangles);
+            let dv: f64 = g.iter().enumerate().filter(|(k, _)| sys.eq[*k] == NONE).map(|(k, gk)| gk * du[k]).sum();
+            rhs[pe] = -(cavity::volume(&x, &m.cavities[c].triangles) + dv - v_target[c]);
+        }
+    }
+    if sys.pattern.solve(&a.values, &mut rhs, step.pressures.is_empty()).is_err() {
+        return;
+    }
+    let mut trial = st.clone();
+    for (g, &e) in sys.eq.iter().enumerate() {
+        if e != NONE {
+            trial.u[g] = old.u[g] + rhs[e];
+        }
+    }
+    for (c, &pe) in sys.p_eq.iter().enumerate() {
+        if pe != NONE {
+            trial.p[c] = old.p[c] + rhs[pe];
+        }
+    }
+    if assemble(prep, step, sys, &trial, v_target, s).is_ok() {
+        *st = trial;
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run_step(
     prep: &Prepared,
@@ -741,6 +821,7 @@ fn run_step(
         impose(prep, step, d, t_new, total0 + t_new, st);
         let s = ramp(step, t_new);
         let v_target: Vec<f64> = d.vol_ctrl.iter().map(|v| v.map(|(a, b)| a + s * (b - a)).unwrap_or(0.0)).collect();
+        predict(prep, step, &mut sys, &saved, st, &v_target, s);
         match newton(prep, opts, step, &mut sys, st, &v_target, s) {
             Ok((a, iters)) => {
                 inc += 1;
