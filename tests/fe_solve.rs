@@ -149,7 +149,7 @@ fn thick_sphere_inflation_matches_fe_anchors_1_8() {
     let mut m = sphere_model(nl[0] as usize, nl[1] as usize, nl[2]);
     let targets = [(1.1, 0.00771), (1.3, 0.02260), (1.5, 0.10098)];
     for (k, &(a, _)) in targets.iter().enumerate() {
-        let mut st = Step::new(&format!("a={a}"), 4);
+        let mut st = Step::new(&format!("a={a}"), if k == 0 { 2 } else { 3 });
         if k == 0 {
             st.prescribed = symmetry(&m);
         }
