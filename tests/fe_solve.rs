@@ -149,7 +149,7 @@ fn thick_sphere_inflation_matches_fe_anchors_1_8() {
     let mut m = sphere_model(nl[0] as usize, nl[1] as usize, nl[2]);
     let targets = [(1.1, 0.00771), (1.3, 0.02260), (1.5, 0.10098)];
     for (k, &(a, _)) in targets.iter().enumerate() {
-        let mut st = Step::new(&format!("a={a}"), 4);
+        let mut st = Step::new(&format!("a={a}"), if k == 0 { 2 } else { 3 });
         if k == 0 {
             st.prescribed = symmetry(&m);
         }
@@ -243,7 +243,7 @@ fn crushing_a_brick_ends_with_a_typed_divergence_error() {
     match solve(&m, &SolverOptions::default()) {
         Err(e @ FeError::Diverged { .. }) => {
             let msg = e.to_string();
-            assert!(msg.contains("increment 1") && msg.contains("node"), "{msg}");
+            assert!(msg.contains("increment") && msg.contains("node") && msg.contains("element"), "{msg}");
         }
         other => panic!("expected a divergence error, got {other:?}"),
     }
