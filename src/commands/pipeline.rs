@@ -108,6 +108,7 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     json.insert("activity".into(), act.into());
     json.insert("msd_output".into(), msd.display().to_string().into());
     let mut ccx_deck = None;
+    let mut checked_errors = 0;
     for dialect in [Dialect::Abaqus, Dialect::Calculix] {
         let d = if dialect == Dialect::Abaqus { "abaqus" } else { "calculix" };
         let out = dir.join(format!("{tag}_{act}_{d}.inp"));
@@ -126,6 +127,17 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
         let (deck, disc) = translate_with_tissue(&h, &opts, &t)?;
         write_deck(&deck, dialect, &out)?;
         let _ = writeln!(s, "  {d} deck: {} ({} frames)", out.display(), h.len());
+        // 3. Check each deck as written, with the rules of its dialect.
+        let report = crate::check::check_file(&out, &crate::check::Options { dialect });
+        let (e, w) = (report.count(crate::check::Severity::Error), report.count(crate::check::Severity::Warning));
+        let _ = writeln!(
+            s,
+            "    check: {e} error(s), {w} warning(s){}",
+            if e + w > 0 { format!(" (`kdfem check {}`)", out.display()) } else { String::new() }
+        );
+        json.insert(format!("{d}_check_errors"), e.into());
+        json.insert(format!("{d}_check_warnings"), w.into());
+        checked_errors += e;
         json.insert(format!("{d}_deck"), out.display().to_string().into());
         if let Some(m) = &disc {
             if dialect == Dialect::Abaqus {
@@ -142,9 +154,6 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
             ccx_deck = Some(out);
         }
     }
-    // 3. Check. HOOK(check): run `kdfem check` (crate::commands::check) on both decks here when the
-    // checker lands; until then the calculix deck is cross-checked by ccx itself when it is installed.
-    let _ = writeln!(s, "  check: `kdfem check` not wired yet (HOOK(check) in src/commands/pipeline.rs)");
     // A ccx run of the 31-frame deck takes minutes on a shared 2-core machine, so it is opt-in.
     match (crate::ccx::find(), ccx_deck, std::env::var("KDFEM_PIPELINE_CCX").as_deref()) {
         (_, Some(deck), r) if r != Ok("1") => {
@@ -186,5 +195,6 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let summary = dir.join("pipeline_summary.txt");
     let _ = write!(s, "  report: {} (summary: {})", report.display(), summary.display());
     fsio::write_atomic(&summary, s.as_bytes())?;
-    Ok(Report { text: s, exit: 0 })
+    // A deck the checker finds errors in is a failed pipeline (exit 3, DESIGN.md).
+    Ok(Report { text: s, exit: if checked_errors > 0 { 3 } else { 0 } })
 }
