@@ -7,7 +7,8 @@ use super::{Ctx, Severity};
 use crate::inp::{Card, DataLine};
 use std::collections::{HashMap, HashSet};
 
-/// Keywords of ABAQUS/Standard and CalculiX that the checker knows (anything else is KD-I080).
+/// Keywords of ABAQUS/Standard and CalculiX that the checker knows besides the material options of
+/// `inp::resolve` (anything else is KD-I080).
 const KNOWN: &[&str] = &[
     "HEADING",
     "NODE",
@@ -16,19 +17,6 @@ const KNOWN: &[&str] = &[
     "ELSET",
     "SURFACE",
     "MATERIAL",
-    "ELASTIC",
-    "HYPERELASTIC",
-    "ANISOTROPIC HYPERELASTIC",
-    "HYPERFOAM",
-    "DENSITY",
-    "PLASTIC",
-    "EXPANSION",
-    "USER MATERIAL",
-    "DEPVAR",
-    "VISCOELASTIC",
-    "DAMPING",
-    "CONDUCTIVITY",
-    "SPECIFIC HEAT",
     "SOLID SECTION",
     "SHELL SECTION",
     "MEMBRANE SECTION",
@@ -135,15 +123,7 @@ const KNOWN: &[&str] = &[
     "NORMAL",
     "GAP",
     "GAP FLOW",
-    "CREEP",
-    "VISCOUS",
-    "DEFORMATION PLASTICITY",
-    "CYCLIC HARDENING",
-    "ELECTRICAL CONDUCTIVITY",
-    "HEAT GENERATION",
-    "LATENT HEAT",
     "MAGNETIC PERMEABILITY",
-    "ELECTRICAL CONDUCTIVITY",
     "USER ELEMENT",
     "BASE MOTION",
     "MODAL DAMPING",
@@ -163,7 +143,6 @@ const KNOWN: &[&str] = &[
     "COMPRESSIBLE",
     "COUPLED THERMAL-ELECTROMAGNETIC",
     "COUPLED THERMAL-ELECTRIC",
-    "CREEP",
     "CYCLIC SYMMETRY",
     "DESIGN RESPONSE",
     "DESIGN VARIABLES",
@@ -191,20 +170,16 @@ const KNOWN: &[&str] = &[
     "ROBUSTNESS",
     "FILTER",
     "SPRING",
-    "ELECTRICAL CONDUCTIVITY",
     "CONSTRAINT",
-    "CONDUCTIVITY",
     "CORRECTION",
     "ELEMENT MATRIX OUTPUT",
     "ELASTIC FIBER",
     "TRANSFORMF",
     "UNCOUPLED TEMPERATURE-DISPLACEMENT",
-    "DAMPING",
     "END",
     "MODAL DYNAMIC",
     "SURFACE BEHAVIOR",
     "DISTRIBUTING COUPLING",
-    "MULLINS EFFECT",
     "SECTION CONTROLS",
     "ELEMENT OUTPUT",
     "MONITOR",
@@ -223,32 +198,6 @@ const KNOWN: &[&str] = &[
     "EMBEDDED ELEMENT",
     "SOILS",
     "GEOSTATIC",
-    "PERMEABILITY",
-    "POROUS BULK MODULI",
-    "TRS",
-    "SOLUBILITY",
-    "SWELLING",
-    "MOISTURE SWELLING",
-    "DAMAGE INITIATION",
-    "DAMAGE EVOLUTION",
-    "DAMAGE STABILIZATION",
-    "FAIL STRESS",
-    "FAIL STRAIN",
-    "USER DEFINED FIELD",
-    "RATE DEPENDENT",
-    "POTENTIAL",
-    "HYSTERESIS",
-    "DRUCKER PRAGER",
-    "MOHR COULOMB",
-    "CAP PLASTICITY",
-    "DIELECTRIC",
-    "INELASTIC HEAT FRACTION",
-    "JOULE HEAT FRACTION",
-    "PORE FLUID EXPANSION",
-    "SORPTION",
-    "GEL",
-    "EOS",
-    "ORNL",
     "RANDOM RESPONSE",
     "RESPONSE SPECTRUM",
     "MASS DIFFUSION",
@@ -289,7 +238,11 @@ const KNOWN: &[&str] = &[
 ];
 
 fn is_known(kw: &str) -> bool {
-    KNOWN.contains(&kw) || kw.ends_with(" TEST DATA") || kw.ends_with(" SECTION") || kw.starts_with("CHANGE ")
+    KNOWN.contains(&kw)
+        || crate::inp::resolve::is_material_option(kw)
+        || kw.ends_with(" TEST DATA")
+        || kw.ends_with(" SECTION")
+        || kw.starts_with("CHANGE ")
 }
 
 /// Nodes per element type, for the types the checker knows (`None`: not checked).

@@ -346,7 +346,8 @@ const MATERIAL_OPTIONS: &[&str] = &[
     "ORNL",
 ];
 
-fn is_material_option(kw: &str) -> bool {
+/// True for the keywords that continue a `*MATERIAL` block (its option cards).
+pub fn is_material_option(kw: &str) -> bool {
     MATERIAL_OPTIONS.contains(&kw)
         || kw.ends_with(" TEST DATA")
         || kw.starts_with("CONCRETE")
