@@ -69,28 +69,6 @@ pub fn vertebral_body(inferior: Option<&Pose>, superior: Option<&Pose>, width: f
     mesh
 }
 
-/// Jacobian determinant of a C3D8 element at its centre (positive for a valid element).
-pub fn hex_center_jacobian(x: &[Vector3<f64>; 8]) -> f64 {
-    // dX/dξ at ξ=η=ζ=0 from the trilinear shape functions.
-    let sign = [
-        [-1.0, -1.0, -1.0],
-        [1.0, -1.0, -1.0],
-        [1.0, 1.0, -1.0],
-        [-1.0, 1.0, -1.0],
-        [-1.0, -1.0, 1.0],
-        [1.0, -1.0, 1.0],
-        [1.0, 1.0, 1.0],
-        [-1.0, 1.0, 1.0],
-    ];
-    let mut d = [Vector3::zeros(); 3];
-    for (k, p) in x.iter().enumerate() {
-        for a in 0..3 {
-            d[a] += p * (sign[k][a] / 8.0);
-        }
-    }
-    d[0].cross(&d[1]).dot(&d[2])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,7 +82,15 @@ mod tests {
         assert_eq!(m.hexes.len(), N_PLANE * N_PLANE * N_LAYERS);
         for h in &m.hexes {
             let x = h.map(|i| m.nodes[i]);
-            assert!(hex_center_jacobian(&x) > 0.0);
+            // Positive at all eight integration points (the disc module's C3D8 Jacobian).
+            let g = 1.0 / 3f64.sqrt();
+            for p in [-g, g] {
+                for q in [-g, g] {
+                    for r in [-g, g] {
+                        assert!(crate::tissue::disc::mesh::hex_jacobian(&x, p, q, r) > 0.0);
+                    }
+                }
+            }
         }
         // Centre node of the bottom layer sits on the inferior endplate node.
         let c = N_PLANE / 2 * (N_PLANE + 1) + N_PLANE / 2;
