@@ -209,25 +209,11 @@ pub fn step_period(s: &Step) -> Option<f64> {
     Some(f.and_then(real).unwrap_or(1.0))
 }
 
-const EXTRA_PROCEDURES: &[&str] = &[
-    "CFD",
-    "NO ANALYSIS",
-    "ELECTROMAGNETICS",
-    "FEASIBLE DIRECTION",
-    "CRACK PROPAGATION",
-    "SUBSTRUCTURE GENERATE",
-    "MATRIX ASSEMBLE",
-    "COUPLED THERMAL-ELECTROMAGNETIC",
-    "ROBUSTNESS",
-];
-
 fn steps(ctx: &mut Ctx<'_>, m: &Model) {
     let mut total = 0.0;
     for s in &m.steps {
         let at = ctx.deck.location(s.span);
-        // Procedures resolve does not know (ccx's CFD, ABAQUS's NO ANALYSIS…) count as well.
-        let other = s.cards.iter().any(|c| EXTRA_PROCEDURES.contains(&c.keyword.as_str()));
-        if s.procedure.is_none() && !other {
+        if s.procedure.is_none() {
             ctx.push(
                 "KD-E070",
                 Severity::Error,

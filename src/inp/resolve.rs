@@ -378,7 +378,22 @@ const PROCEDURES: &[&str] = &[
     "GREEN",
     "SENSITIVITY",
     "ELECTROMAGNETIC",
+    // ccx's and the rarer ABAQUS procedures: a step with one of them has its procedure.
+    "CFD",
+    "NO ANALYSIS",
+    "ELECTROMAGNETICS",
+    "FEASIBLE DIRECTION",
+    "CRACK PROPAGATION",
+    "SUBSTRUCTURE GENERATE",
+    "MATRIX ASSEMBLE",
+    "COUPLED THERMAL-ELECTROMAGNETIC",
+    "ROBUSTNESS",
 ];
+
+/// True for the keywords that are a step's procedure (`*STATIC`, `*DYNAMIC`, ccx's `*CFD`…).
+pub fn is_procedure(kw: &str) -> bool {
+    PROCEDURES.contains(&kw)
+}
 
 struct Resolver<'a> {
     deck: &'a Deck,
@@ -474,7 +489,7 @@ impl Resolver<'_> {
                     let mut procedure = None;
                     let mut rest = Vec::new();
                     for b in body {
-                        if procedure.is_none() && PROCEDURES.contains(&b.keyword.as_str()) {
+                        if procedure.is_none() && is_procedure(&b.keyword) {
                             procedure = Some(b.clone());
                         } else {
                             rest.push(b.clone());
