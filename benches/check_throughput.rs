@@ -2,6 +2,9 @@
 //! 101³ node grid, one material, one section, a clamped bottom): parse + every rule.
 //! `KDFEM_BENCH_N` overrides the grid edge (default 100). Target: ≤ 3 s for the check.
 
+#[path = "common/grid.rs"]
+mod grid;
+
 use kdfem::check::{check_deck, Options};
 use kdfem::inp;
 use std::io::Write;
@@ -10,45 +13,8 @@ use std::time::Instant;
 
 fn generate(path: &Path, n: usize) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
-    let m = n + 1;
-    let id = |i: usize, j: usize, k: usize| 1 + i + m * j + m * m * k;
-    writeln!(w, "*HEADING\ngenerated {n}^3 C3D8 check benchmark\n*NODE, NSET=NALL")?;
-    for k in 0..m {
-        for j in 0..m {
-            for i in 0..m {
-                writeln!(
-                    w,
-                    "{}, {:.6}, {:.6}, {:.6}",
-                    id(i, j, k),
-                    i as f64 * 0.731,
-                    j as f64 * 0.517,
-                    k as f64 * 0.913
-                )?;
-            }
-        }
-    }
-    writeln!(w, "*ELEMENT, TYPE=C3D8, ELSET=EALL")?;
-    let mut e = 0;
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                e += 1;
-                writeln!(
-                    w,
-                    "{e}, {}, {}, {}, {}, {}, {}, {}, {}",
-                    id(i, j, k),
-                    id(i + 1, j, k),
-                    id(i + 1, j + 1, k),
-                    id(i, j + 1, k),
-                    id(i, j, k + 1),
-                    id(i + 1, j, k + 1),
-                    id(i + 1, j + 1, k + 1),
-                    id(i, j + 1, k + 1)
-                )?;
-            }
-        }
-    }
-    writeln!(w, "*NSET, NSET=BOTTOM, GENERATE\n1, {}, 1", m * m)?;
+    writeln!(w, "*HEADING\ngenerated {n}^3 C3D8 check benchmark")?;
+    grid::write_c3d8_grid(&mut w, n, false)?;
     writeln!(w, "*MATERIAL, NAME=BONE\n*ELASTIC\n350., 0.25\n*SOLID SECTION, ELSET=EALL, MATERIAL=BONE")?;
     writeln!(w, "*STEP\n*STATIC\n1., 1.\n*BOUNDARY\nBOTTOM, 1, 3\n*NODE PRINT, NSET=BOTTOM\nU\n*END STEP")?;
     w.flush()

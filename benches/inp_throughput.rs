@@ -5,6 +5,9 @@
 //! `KDFEM_BENCH_N` overrides the grid edge (default 100 → 100³ nodes and elements);
 //! `KDFEM_BENCH_KEEP=<path>` keeps the generated deck there (bench/meshio_compare.py uses it).
 
+#[path = "common/grid.rs"]
+mod grid;
+
 use kdfem::inp::{self, Dialect};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,43 +17,7 @@ fn generate(path: &Path, n: usize) -> std::io::Result<()> {
     let f = std::fs::File::create(path)?;
     let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
     writeln!(w, "*HEADING\ngenerated {n}^3 C3D8 benchmark deck")?;
-    writeln!(w, "*NODE, NSET=NALL")?;
-    let id = |i: usize, j: usize, k: usize| 1 + i % n + n * (j % n) + n * n * (k % n);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                writeln!(
-                    w,
-                    "{}, {:.6}, {:.6}, {:.6}",
-                    id(i, j, k),
-                    i as f64 * 0.731,
-                    j as f64 * 0.517,
-                    k as f64 * 0.913
-                )?;
-            }
-        }
-    }
-    writeln!(w, "*ELEMENT, TYPE=C3D8, ELSET=EALL")?;
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                writeln!(
-                    w,
-                    "{}, {}, {}, {}, {}, {}, {}, {}, {}",
-                    id(i, j, k),
-                    id(i, j, k),
-                    id(i + 1, j, k),
-                    id(i + 1, j + 1, k),
-                    id(i, j + 1, k),
-                    id(i, j, k + 1),
-                    id(i + 1, j, k + 1),
-                    id(i + 1, j + 1, k + 1),
-                    id(i, j + 1, k + 1)
-                )?;
-            }
-        }
-    }
-    writeln!(w, "*NSET, NSET=BOTTOM, GENERATE\n1, {}, 1", n * n)?;
+    grid::write_c3d8_grid(&mut w, n, true)?;
     w.flush()
 }
 
