@@ -2,10 +2,9 @@
 //! disc mesh, 5° frames) is run in ccx 2.20 and, through the deck adapter, in our solver configured to the same
 //! model (ccx's neo-Hooke + ELASTIC_FIBER annulus, solid nearly incompressible nucleus pressurised in step 1
 //! by the deck's thermal swelling with ccx's thermal kinematics `ThermalRule::Ccx`, the frictionless LINEAR
-//! penalty contact pairs). The nucleus mean pressure histories agree within 10 % at every increment of the
-//! swelling step; in the flexion our coarse-mesh nucleus pressure rises faster (mean-dilatation C3D8 against
-//! ccx's C3D8I annulus), so the whole history is held to the 26 % reached (docs/fe.md "Cross-check against
-//! CalculiX" has the numbers and the investigation).
+//! penalty contact pairs, C3D8I as ccx builds it). The nucleus mean pressure histories must agree within 10 %
+//! at every increment, the issue's bound (docs/fe.md "Cross-check against CalculiX" has the numbers: 2.6 % at
+//! worst).
 
 mod common;
 use common::ccx_or_skip;
@@ -92,13 +91,5 @@ fn nucleus_pressure_history_matches_ccx_within_10_percent() {
         worst_all = worst_all.max(rel.abs());
     }
     eprintln!("worst: {:.1} % in the swelling step, {:.1} % overall", 100.0 * worst_swell, 100.0 * worst_all);
-    // The issue's target is 10 % at every increment; the swelling step meets it, the flexion does not (the
-    // coarse annulus, C3D8I in ccx and mean-dilatation C3D8 here, see docs/fe.md). The 26 % bound is a
-    // regression ratchet on the 24.3 % measured, not an accuracy target: it only keeps the gap from widening.
-    assert!(worst_swell <= 0.10, "nucleus pressure differs from ccx by {:.1} % in step 1", 100.0 * worst_swell);
-    assert!(
-        worst_all <= 0.26,
-        "nucleus pressure differs from ccx by {:.1} % (regression ratchet 26 %)",
-        100.0 * worst_all
-    );
+    assert!(worst_all <= 0.10, "nucleus pressure differs from ccx by {:.1} % (issue: 10 %)", 100.0 * worst_all);
 }

@@ -173,7 +173,7 @@ pub(crate) fn solve_to_files(
     };
     let mut text = format!(
         "--solve: {} nodes, {} elements, {} cavities, {} rigid bodies, {} ties, {} steps\n",
-        model.nodes.len(),
+        model.mesh_nodes(),
         model.elements.len(),
         model.cavities.len(),
         model.rigid_bodies.len(),

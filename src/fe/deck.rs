@@ -51,7 +51,9 @@ fn at(span: &Span) -> Location {
 
 fn kind_of(kind: &str) -> Option<ElementKind> {
     let k = kind.to_ascii_uppercase();
-    if k.starts_with("C3D8") {
+    if k == "C3D8I" {
+        Some(ElementKind::Hex8I)
+    } else if k.starts_with("C3D8") {
         Some(ElementKind::Hex8)
     } else if k == "C3D4" || k == "C3D4H" {
         Some(ElementKind::Tet4)
@@ -281,7 +283,7 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
             continue;
         };
         let upper = e.kind.to_ascii_uppercase();
-        if !matches!(upper.as_str(), "C3D8" | "C3D8H" | "C3D4" | "C3D4H") {
+        if !matches!(upper.as_str(), "C3D8" | "C3D8H" | "C3D8I" | "C3D4" | "C3D4H") {
             *stand_in.entry(upper).or_default() += 1;
         }
         let mut nodes = Vec::with_capacity(e.nodes.len());
@@ -290,10 +292,10 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
                 Error::invalid(at(&e.span), format!("element {} refers to undefined node {id}", e.id))
             })?);
         }
-        if nodes.len() != kind.nodes() {
+        if nodes.len() != kind.geometry_nodes() {
             return Err(Error::invalid(
                 at(&e.span),
-                format!("element {} ({}) needs {} nodes", e.id, e.kind, kind.nodes()),
+                format!("element {} ({}) needs {} nodes", e.id, e.kind, kind.geometry_nodes()),
             ));
         }
         let directions = fibre_directions(deck, &fe, &nodes, &mat_info[*material], orient.as_deref())
@@ -364,6 +366,7 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
         fe.steps.push(st);
     }
     compact(&mut fe);
+    fe.add_incompatible_modes();
     Ok(fe)
 }
 

@@ -1,7 +1,9 @@
-//! Solid elements (C3D8 with mean dilatation, C3D4, C3D10) in total Lagrangian form.
+//! Solid elements (C3D8 with mean dilatation, C3D8I with incompatible modes, C3D4, C3D10) in total Lagrangian
+//! form.
 //!
 //! Element energy: Σ_gp θ³W̄(C/θ²) w + V_th·U(v/V_th), with v the current element volume (mean dilatation; for
-//! a linear tetrahedron J is constant so this is the plain formulation), θ = 1 + ε the thermal stretch at each
+//! a linear tetrahedron J is constant so this is the plain formulation; C3D8I takes the volumetric energy at
+//! each Gauss point instead, as CalculiX does), θ = 1 + ε the thermal stretch at each
 //! Gauss point (ε = α(T − T₀) interpolated from the nodes) and V_th = Σ_gp θ³ w the free thermal volume.
 //! [`ThermalRule::Ccx`] replaces that by CalculiX 2.20's kinematics (see the rule).
 
@@ -9,14 +11,20 @@ use crate::fe::material::Material;
 use crate::fe::model::ThermalRule;
 use crate::inp::model::HEX8_CORNERS;
 
-/// Most nodes an element can have (C3D10).
-pub const MAX_NODES: usize = 10;
+/// Most nodes an element can have (C3D8I: 8 corners and 3 internal nodes carrying its incompatible modes).
+pub const MAX_NODES: usize = 11;
 
 /// Element topology.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub enum ElementKind {
     /// 8-node hexahedron, Abaqus node order, 2×2×2 Gauss points, mean dilatation.
     Hex8,
+    /// C3D8I as CalculiX 2.20 builds it (`shape8hu.f`): the 8 corners plus 3 internal nodes whose
+    /// displacements α_k scale the incompatible modes 1 − ξ_k², 2×2×2 Gauss points, the volumetric energy at
+    /// each Gauss point. The modes' gradients go through the Jacobian at the element centre, without Taylor's
+    /// det J₀/det J factor, so an element that is not a parallelepiped passes the patch test only
+    /// approximately (as ccx's does).
+    Hex8I,
     /// 4-node tetrahedron, one Gauss point.
     Tet4,
     /// 10-node quadratic tetrahedron (C3D10), Abaqus node order, 4 Gauss points; the volumetric energy on the
@@ -29,15 +37,24 @@ impl ElementKind {
     pub fn nodes(self) -> usize {
         match self {
             ElementKind::Hex8 => 8,
+            ElementKind::Hex8I => 11,
             ElementKind::Tet4 => 4,
             ElementKind::Tet10 => 10,
+        }
+    }
+
+    /// Nodes that carry the geometry (the first ones of the element; C3D8I's internal nodes come after).
+    pub fn geometry_nodes(self) -> usize {
+        match self {
+            ElementKind::Hex8I => 8,
+            k => k.nodes(),
         }
     }
 
     /// VTK cell type (VTK_HEXAHEDRON, VTK_TETRA, VTK_QUADRATIC_TETRA; node orders agree with Abaqus).
     pub fn vtk_type(self) -> u8 {
         match self {
-            ElementKind::Hex8 => 12,
+            ElementKind::Hex8 | ElementKind::Hex8I => 12,
             ElementKind::Tet4 => 10,
             ElementKind::Tet10 => 24,
         }
@@ -47,7 +64,7 @@ impl ElementKind {
     /// lists its three corners, then the mid-side nodes of edges 1-2, 2-3, 3-1 of that face.
     pub fn faces(self) -> &'static [&'static [usize]] {
         match self {
-            ElementKind::Hex8 => {
+            ElementKind::Hex8 | ElementKind::Hex8I => {
                 &[&[0, 3, 2, 1], &[4, 5, 6, 7], &[0, 1, 5, 4], &[1, 2, 6, 5], &[2, 3, 7, 6], &[3, 0, 4, 7]]
             }
             ElementKind::Tet4 => &[&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[2, 0, 3]],
@@ -58,7 +75,7 @@ impl ElementKind {
     /// Gauss points: (natural coordinates, weight).
     fn gauss(self) -> Vec<([f64; 3], f64)> {
         match self {
-            ElementKind::Hex8 => {
+            ElementKind::Hex8 | ElementKind::Hex8I => {
                 let g = 1.0 / 3f64.sqrt();
                 let mut v = Vec::with_capacity(8);
                 for &z in &[-g, g] {
@@ -82,10 +99,15 @@ impl ElementKind {
     /// Shape function values at natural coordinates p.
     fn shape(self, p: &[f64; 3]) -> Vec<f64> {
         match self {
-            ElementKind::Hex8 => HEX8_CORNERS
-                .iter()
-                .map(|s| 0.125 * (1.0 + s[0] * p[0]) * (1.0 + s[1] * p[1]) * (1.0 + s[2] * p[2]))
-                .collect(),
+            ElementKind::Hex8 | ElementKind::Hex8I => {
+                let mut n: Vec<f64> = HEX8_CORNERS
+                    .iter()
+                    .map(|s| 0.125 * (1.0 + s[0] * p[0]) * (1.0 + s[1] * p[1]) * (1.0 + s[2] * p[2]))
+                    .collect();
+                // The incompatible modes interpolate no nodal field (temperatures).
+                n.resize(self.nodes(), 0.0);
+                n
+            }
             ElementKind::Tet4 => vec![1.0 - p[0] - p[1] - p[2], p[0], p[1], p[2]],
             ElementKind::Tet10 => {
                 let l = [1.0 - p[0] - p[1] - p[2], p[0], p[1], p[2]];
@@ -99,13 +121,19 @@ impl ElementKind {
     /// Derivatives of the shape functions with respect to the natural coordinates.
     fn dshape(self, p: &[f64; 3]) -> Vec<[f64; 3]> {
         match self {
-            ElementKind::Hex8 => HEX8_CORNERS
-                .iter()
-                .map(|s| {
-                    let f: [f64; 3] = std::array::from_fn(|k| 1.0 + s[k] * p[k]);
-                    [0.125 * s[0] * f[1] * f[2], 0.125 * s[1] * f[0] * f[2], 0.125 * s[2] * f[0] * f[1]]
-                })
-                .collect(),
+            ElementKind::Hex8 | ElementKind::Hex8I => {
+                let mut d: Vec<[f64; 3]> = HEX8_CORNERS
+                    .iter()
+                    .map(|s| {
+                        let f: [f64; 3] = std::array::from_fn(|k| 1.0 + s[k] * p[k]);
+                        [0.125 * s[0] * f[1] * f[2], 0.125 * s[1] * f[0] * f[2], 0.125 * s[2] * f[0] * f[1]]
+                    })
+                    .collect();
+                if self == ElementKind::Hex8I {
+                    d.extend([[-2.0 * p[0], 0.0, 0.0], [0.0, -2.0 * p[1], 0.0], [0.0, 0.0, -2.0 * p[2]]]);
+                }
+                d
+            }
             ElementKind::Tet4 => vec![[-1., -1., -1.], [1., 0., 0.], [0., 1., 0.], [0., 0., 1.]],
             ElementKind::Tet10 => {
                 let l = [1.0 - p[0] - p[1] - p[2], p[0], p[1], p[2]];
@@ -134,31 +162,56 @@ pub struct Precomputed {
     pub shape: Vec<Vec<f64>>,
     /// Reference volume.
     pub v0: f64,
+    /// The volumetric energy is taken at each Gauss point (C3D8I) instead of on the element's mean dilatation.
+    pub pointwise_volume: bool,
+    /// Reference positions of the nodes beyond the geometry nodes (C3D8I's internal nodes): their
+    /// displacements, not their positions, scale the incompatible modes.
+    pub internal_x0: Vec<[f64; 3]>,
 }
 
 /// Shape gradients of an element at its reference nodes `x0`; `None` if the element is inverted or degenerate
 /// at a Gauss point (the caller turns that into a located error).
 pub fn precompute(kind: ElementKind, x0: &[[f64; 3]]) -> Option<Precomputed> {
-    let mut pre = Precomputed { dndx: Vec::new(), wdet: Vec::new(), shape: Vec::new(), v0: 0.0 };
-    for (p, w) in kind.gauss() {
-        let dn = kind.dshape(&p);
-        pre.shape.push(kind.shape(&p));
+    let ng = kind.geometry_nodes();
+    if x0.len() != kind.nodes() {
+        return None;
+    }
+    let mut pre = Precomputed {
+        dndx: Vec::new(),
+        wdet: Vec::new(),
+        shape: Vec::new(),
+        v0: 0.0,
+        pointwise_volume: kind == ElementKind::Hex8I,
+        internal_x0: x0[ng..].to_vec(),
+    };
+    let jacobian = |dn: &[[f64; 3]]| {
         let mut j = [[0.0; 3]; 3];
-        for (a, d) in dn.iter().enumerate() {
+        for (a, d) in dn.iter().enumerate().take(ng) {
             for i in 0..3 {
                 for k in 0..3 {
                     j[i][k] += x0[a][i] * d[k];
                 }
             }
         }
-        let (det, inv) = inverse3(&j)?;
+        j
+    };
+    // ccx (shape8hu.f) maps the incompatible modes' derivatives with the centre Jacobian.
+    let (_, inv_centre) = inverse3(&jacobian(&kind.dshape(&[0.0; 3])))?;
+    for (p, w) in kind.gauss() {
+        let dn = kind.dshape(&p);
+        pre.shape.push(kind.shape(&p));
+        let (det, inv) = inverse3(&jacobian(&dn))?;
         if det <= 0.0 {
             return None;
         }
         // ∂N/∂X = (∂X/∂ξ)^(-T) ∂N/∂ξ.
         let dx: Vec<[f64; 3]> = dn
             .iter()
-            .map(|d| std::array::from_fn(|i| inv[0][i] * d[0] + inv[1][i] * d[1] + inv[2][i] * d[2]))
+            .enumerate()
+            .map(|(a, d)| {
+                let m = if a < ng { &inv } else { &inv_centre };
+                std::array::from_fn(|i| m[0][i] * d[0] + m[1][i] * d[1] + m[2][i] * d[2])
+            })
             .collect();
         pre.dndx.push(dx);
         pre.wdet.push(w * det);
@@ -252,6 +305,7 @@ pub fn respond_into(
         8 => kernel::<8>(pre, x, mat, dirs, thermal, want_k, out),
         4 => kernel::<4>(pre, x, mat, dirs, thermal, want_k, out),
         10 => kernel::<10>(pre, x, mat, dirs, thermal, want_k, out),
+        11 => kernel::<11>(pre, x, mat, dirs, thermal, want_k, out),
         _ => None,
     }
 }
@@ -285,10 +339,13 @@ fn kernel<const N: usize>(
     for g in 0..ng {
         let dn: &[[f64; 3]; N] = pre.dndx[g].as_slice().try_into().ok()?;
         let f = &mut fs[g];
+        let ni = N - pre.internal_x0.len();
         for a in 0..N {
+            // Σ X_a ⊗ ∇N_a = I over the geometry nodes only: the internal nodes add their displacement.
+            let xa = if a < ni { x[a] } else { std::array::from_fn(|i| x[a][i] - pre.internal_x0[a - ni][i]) };
             for i in 0..3 {
                 for k in 0..3 {
-                    f[i][k] += x[a][i] * dn[a][k];
+                    f[i][k] += xa[i] * dn[a][k];
                 }
             }
         }
@@ -338,6 +395,9 @@ fn kernel<const N: usize>(
             out.c_mean[q] += c[q] * w / pre.v0;
         }
         let mut ccx_gp = None;
+        // Pointwise volumetric energy (C3D8I): U″ of this Gauss point (CalculiX rule), or (U′, U″/(θ³w)).
+        let mut pw_u2 = 0.0;
+        let mut pw = None;
         let (r, s, wt) = if ccx {
             // CalculiX 2.20 (calcmechstrain): the thermal strain comes off the displacement gradient,
             // F_m = F − εI, S = S(C_m) and the internal force is ∫ Bᵀ(F) S: not objective, and not the
@@ -353,7 +413,18 @@ fn kernel<const N: usize>(
             let (_, ci) = inverse3(&cm)?;
             let (jm, _) = inverse3(&fm)?;
             // S_vol = U′(J̄_m) J_m C_m⁻¹ per Gauss point: for ε = 0 exactly the mean-dilatation force U′ ∂v/∂x.
-            let sv = vol_ccx.2 * jm;
+            let u1 = if pre.pointwise_volume {
+                if jm <= 0.0 {
+                    return None;
+                }
+                let (u, u1, u2) = mat.vol(jm);
+                out.energy += u * w;
+                pw_u2 = u2;
+                u1
+            } else {
+                vol_ccx.2
+            };
+            let sv = u1 * jm;
             let s: [f64; 6] = [
                 r.s[0] + sv * ci[0][0],
                 r.s[1] + sv * ci[1][1],
@@ -374,9 +445,18 @@ fn kernel<const N: usize>(
             let s: [f64; 6] = std::array::from_fn(|q| r.s[q] * theta);
             out.energy += r.w * theta * t2 * w;
             v_th += theta * t2 * w;
+            if pre.pointwise_volume {
+                let th3 = theta * t2;
+                let (u, u1, u2) = mat.vol(jac / th3);
+                out.energy += th3 * w * u;
+                pw = Some((u1, u2 / (th3 * w)));
+            }
             (r, s, w / theta)
         };
         s_dot_c += w * (s[0] * c[0] + s[1] * c[1] + s[2] * c[2] + 2.0 * (s[3] * c[3] + s[4] * c[4] + s[5] * c[5]));
+        if let Some((u1, _)) = pw {
+            s_dot_c += 3.0 * u1 * jac * w;
+        }
         // B matrix rows per node (E11, E22, E33, 2E12, 2E23, 2E13) × (x, y, z).
         let b = b_rows::<N>(&f, dn);
         // q_a = F^(-T) ∂N_a/∂X: ∂J/∂x_a = J q_a.
@@ -393,23 +473,41 @@ fn kernel<const N: usize>(
                 for m in 0..6 {
                     fi += b[a][m][i] * s[m];
                 }
-                out.f[3 * a + i] += w * fi;
-                gvol[3 * a + i] += w * jac * q[a][i];
+                match pw {
+                    Some((u1, _)) => out.f[3 * a + i] += w * fi + u1 * w * jac * q[a][i],
+                    None => {
+                        out.f[3 * a + i] += w * fi;
+                        gvol[3 * a + i] += w * jac * q[a][i];
+                    }
+                }
             }
         }
         if let Some((fm, ci, sv, jm)) = ccx_gp {
             let (_, fminv) = inverse3(&fm)?;
             let bm = b_rows::<N>(&fm, dn);
+            let mut gg = [0.0; 3 * MAX_NODES];
+            let mut hg = [0.0; 3 * MAX_NODES];
+            let civ = [ci[0][0], ci[1][1], ci[2][2], ci[0][1], ci[1][2], ci[0][2]];
             for (a, d) in dn.iter().enumerate() {
                 for i in 0..3 {
                     let qm = fminv[0][i] * d[0] + fminv[1][i] * d[1] + fminv[2][i] * d[2];
-                    gvol_m[3 * a + i] += w * jm * qm;
-                    let civ = [ci[0][0], ci[1][1], ci[2][2], ci[0][1], ci[1][2], ci[0][2]];
-                    h_ci[3 * a + i] += w * jm * (0..6).map(|m| b[a][m][i] * civ[m]).sum::<f64>();
+                    gg[3 * a + i] = w * jm * qm;
+                    hg[3 * a + i] = w * jm * (0..6).map(|m| b[a][m][i] * civ[m]).sum::<f64>();
+                    gvol_m[3 * a + i] += gg[3 * a + i];
+                    h_ci[3 * a + i] += hg[3 * a + i];
                 }
             }
             if want_k {
-                ccx_tangent::<N>(out, dn, &b, &bm, &r.d, &ci, (sv, vol_ccx.2 * jm), &s, w);
+                ccx_tangent::<N>(out, dn, &b, &bm, &r.d, &ci, (sv, sv), &s, w);
+                if pre.pointwise_volume {
+                    // dU′ = U″ dJ_m at this point: the pointwise form of the element's rank-one term below.
+                    let c = pw_u2 / w;
+                    for r in 0..nd {
+                        for cc in 0..nd {
+                            out.k[r][cc] += c * hg[r] * gg[cc];
+                        }
+                    }
+                }
             }
             continue;
         }
@@ -456,11 +554,12 @@ fn kernel<const N: usize>(
                         if i == j {
                             kij += geo;
                         }
+                        let h = wj * (q[a][i] * q[bb][j] - q[a][j] * q[bb][i]);
+                        match pw {
+                            Some((u1, c2)) => kij += u1 * h + c2 * wj * wj * q[a][i] * q[bb][j],
+                            None => hvol[3 * a + i][3 * bb + j] += h,
+                        }
                         row[3 * bb + j] += kij;
-                    }
-                    let hrow = &mut hvol[3 * a + i];
-                    for j in 0..3 {
-                        hrow[3 * bb + j] += wj * (q[a][i] * q[bb][j] - q[a][j] * q[bb][i]);
                     }
                 }
             }
@@ -468,8 +567,11 @@ fn kernel<const N: usize>(
     }
     if ccx {
         let (jbar, u, u1, u2) = vol_ccx;
-        out.energy += pre.v0 * u;
         out.p_mean = -s_dot_c / (3.0 * v);
+        if pre.pointwise_volume {
+            return Some(());
+        }
+        out.energy += pre.v0 * u;
         if want_k {
             // dU′ = U″ dJ̄_m with dJ̄_m = gvol_m·dx / V0: a rank-one, non-symmetric term.
             let _ = (jbar, u1);
@@ -482,7 +584,9 @@ fn kernel<const N: usize>(
         }
         return Some(());
     }
-    let (c2, u1) = {
+    let (c2, u1) = if pre.pointwise_volume {
+        (0.0, 0.0)
+    } else {
         let (u, u1, u2) = mat.vol(v / v_th);
         out.energy += v_th * u;
         for i in 0..nd {

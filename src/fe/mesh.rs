@@ -77,7 +77,7 @@ fn orient(nodes: &[[f64; 3]], mut e: Vec<usize>, kind: ElementKind) -> Vec<usize
                 e.swap(4, 6);
                 e.swap(8, 9);
             }
-            ElementKind::Hex8 => {
+            ElementKind::Hex8 | ElementKind::Hex8I => {
                 let (a, b) = e.split_at_mut(4);
                 a.swap_with_slice(b);
             }

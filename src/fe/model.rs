@@ -36,6 +36,8 @@ pub struct FeModel {
     pub unmodelled: Vec<String>,
     /// Hydrostatic initial stresses (each carried by one of `cavities`).
     pub prestress: Vec<Prestress>,
+    /// How many of the last `nodes` are C3D8I internal nodes (incompatible modes), not mesh points.
+    pub internal_nodes: usize,
 }
 
 /// How a thermal strain ε = α(T − T₀) enters a hyperelastic material under large deformation.
@@ -274,6 +276,35 @@ impl FeModel {
             .map(|(i, e)| Element { kind, nodes: e.clone(), material: 0, label: i as u64 + 1, directions: vec![] })
             .collect();
         FeModel { nodes: mesh.nodes.clone(), elements, materials: vec![material], ..FeModel::default() }
+    }
+
+    /// Gives every C3D8I element given with its 8 corners its 3 internal nodes (appended after all other
+    /// nodes, at the element centre, labelled after the largest label); no-op for elements that have them.
+    pub fn add_incompatible_modes(&mut self) {
+        let mut next = (0..self.nodes.len()).map(|i| self.node_label(i)).max().unwrap_or(0);
+        let labelled = !self.node_labels.is_empty();
+        let temperatures = self.initial_temperatures.len() == self.nodes.len();
+        for e in self.elements.iter_mut().filter(|e| e.kind == ElementKind::Hex8I && e.nodes.len() == 8) {
+            let centre: [f64; 3] =
+                std::array::from_fn(|k| e.nodes.iter().map(|&n| self.nodes[n][k]).sum::<f64>() / 8.0);
+            for _ in 0..3 {
+                e.nodes.push(self.nodes.len());
+                self.nodes.push(centre);
+                next += 1;
+                if labelled {
+                    self.node_labels.push(next);
+                }
+                if temperatures {
+                    self.initial_temperatures.push(0.0);
+                }
+                self.internal_nodes += 1;
+            }
+        }
+    }
+
+    /// Number of mesh nodes (the nodes without C3D8I's internal ones, which come last).
+    pub fn mesh_nodes(&self) -> usize {
+        self.nodes.len() - self.internal_nodes.min(self.nodes.len())
     }
 
     /// Label of node `i` for messages.

@@ -165,7 +165,7 @@ pub fn solve_json(
         })
         .collect();
     serde_json::json!({
-        "nodes": model.nodes.len(),
+        "nodes": model.mesh_nodes(),
         "elements": model.elements.len(),
         "cavities": model.cavities.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
         "rigid_bodies": model.rigid_bodies.len(),

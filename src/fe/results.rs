@@ -129,20 +129,25 @@ pub fn vtu_with_strain(model: &FeModel, u: &[[f64; 3]], strain: Option<&[f64]>) 
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n\
          <UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{ne}\">\n<Points>\n\
          <DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
-        model.nodes.len()
+        model.mesh_nodes()
     );
-    for x in &model.nodes {
+    // C3D8I's internal nodes are not points of the mesh.
+    let nodes = &model.nodes[..model.mesh_nodes()];
+    fn corners(e: &crate::fe::model::Element) -> &[usize] {
+        &e.nodes[..e.kind.geometry_nodes().min(e.nodes.len())]
+    }
+    for x in nodes {
         let _ = writeln!(s, "{:e} {:e} {:e}", x[0], x[1], x[2]);
     }
     s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     for e in &model.elements {
-        let ids: Vec<String> = e.nodes.iter().map(|n| n.to_string()).collect();
+        let ids: Vec<String> = corners(e).iter().map(|n| n.to_string()).collect();
         let _ = writeln!(s, "{}", ids.join(" "));
     }
     s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
     let mut off = 0;
     for e in &model.elements {
-        off += e.nodes.len();
+        off += corners(e).len();
         let _ = writeln!(s, "{off}");
     }
     s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
@@ -153,7 +158,7 @@ pub fn vtu_with_strain(model: &FeModel, u: &[[f64; 3]], strain: Option<&[f64]>) 
         "</DataArray>\n</Cells>\n<PointData Vectors=\"U\">\n\
          <DataArray type=\"Float64\" Name=\"U\" NumberOfComponents=\"3\" format=\"ascii\">\n",
     );
-    for (i, _) in model.nodes.iter().enumerate() {
+    for (i, _) in nodes.iter().enumerate() {
         let d = u.get(i).copied().unwrap_or([0.0; 3]);
         let _ = writeln!(s, "{:e} {:e} {:e}", d[0], d[1], d[2]);
     }
