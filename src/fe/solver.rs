@@ -153,6 +153,9 @@ struct System {
     pool: Mutex<Vec<Vec<f64>>>,
     /// Assemblies of this step and their wall time (reported with `FE_PROFILE=1`).
     assembly: Mutex<(usize, f64)>,
+    /// Per contact pair and slave: the master triangle nearest to it at the start of the increment (see
+    /// [`contact_point`]); empty until the first increment sets them.
+    contact_facets: Vec<Vec<Option<usize>>>,
 }
 
 impl System {
@@ -559,7 +562,16 @@ fn system(
         .collect();
     // A second thread only pays off once the element loop outweighs its start-up and the buffer reduction.
     let threads = if m.elements.len() >= 500 { threads } else { 1 };
-    Ok(System { eq, p_eq, pattern, slots, threads, pool: Mutex::new(Vec::new()), assembly: Mutex::new((0, 0.0)) })
+    Ok(System {
+        eq,
+        p_eq,
+        pattern,
+        slots,
+        threads,
+        pool: Mutex::new(Vec::new()),
+        assembly: Mutex::new((0, 0.0)),
+        contact_facets: Vec::new(),
+    })
 }
 
 /// Fraction of the step's ramp reached at step time t.
@@ -672,8 +684,11 @@ fn assemble(
             }
         }
     }
-    for (c, near) in m.contacts.iter().zip(&prep.contact_near) {
-        for (&(s, area), tris) in c.slaves.iter().zip(near) {
+    for (ci, (c, near)) in m.contacts.iter().zip(&prep.contact_near).enumerate() {
+        let facets = sys.contact_facets.get(ci);
+        for (k, (&(s, area), tris)) in c.slaves.iter().zip(near).enumerate() {
+            let held = facets.and_then(|f| f.get(k).copied().flatten());
+            let tris = held.as_ref().map(std::slice::from_ref).unwrap_or(tris);
             let Some((nodes, wts, n, d)) = contact_point(&x, s, &c.master, tris) else { continue };
             // Penalty energy ½ k A d², d = −(x_s − Σ w x_m)·n: a frictionless normal force k A d on the slave.
             let ka = c.stiffness * area;
@@ -1199,6 +1214,16 @@ fn run_step(
     while t < step.duration * (1.0 - 1e-12) {
         let t_new = (t + dt).min(step.duration);
         let saved = st.clone();
+        let x_start = positions(prep.model, &saved.u);
+        sys.contact_facets = prep
+            .model
+            .contacts
+            .iter()
+            .zip(&prep.contact_near)
+            .map(|(c, near)| {
+                c.slaves.iter().zip(near).map(|(&(s, _), tris)| nearest_facet(&x_start, s, &c.master, tris)).collect()
+            })
+            .collect();
         impose(prep, step, d, t_new, total0 + t_new, st);
         let s = ramp(step, t_new);
         let v_target: Vec<f64> = d.vol_ctrl.iter().map(|v| v.map(|(a, b)| a + s * (b - a)).unwrap_or(0.0)).collect();
@@ -1345,9 +1370,8 @@ fn record(
 /// Master triangle nodes, closest-point weights, unit normal and overclosure of a closed contact.
 type ContactPoint = ([usize; 3], [f64; 3], [f64; 3], f64);
 
-/// The active contact of slave `s` on the `tris` (indices into `master`): the closest triangle's nodes, the
-/// closest point's weights, the triangle's unit normal and the overclosure d > 0; None if it is not closed.
-fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<ContactPoint> {
+/// The master triangle (index into `master`) nearest to slave `s` among `tris`, with the closest point's weights.
+fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<(usize, [f64; 3])> {
     let p = &x[s];
     let mut best: Option<(usize, [f64; 3], f64)> = None;
     for &t in tris {
@@ -1357,7 +1381,26 @@ fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]
             best = Some((t, w, dist));
         }
     }
-    let (t, w, _) = best?;
+    best.map(|(t, w, _)| (t, w))
+}
+
+/// [`nearest`]'s triangle only.
+fn nearest_facet(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<usize> {
+    nearest(x, s, master, tris).map(|(t, _)| t)
+}
+
+/// The active contact of slave `s` on the `tris` (indices into `master`): the closest triangle's nodes, the
+/// closest point's weights, the triangle's unit normal and the overclosure d > 0; None if it is not closed.
+///
+/// The assembly passes the one triangle that was nearest at the start of the increment: on a faceted master
+/// the normal jumps from one triangle to the next, and a slave that crossed an edge between two Newton
+/// iterates made the contact force jump with it, which stalled Newton on the finer disc meshes (the residual
+/// halving at every iteration around one master node). Across increments the slave moves on to the nearest
+/// facet. (Interpolated nodal normals also remove the jump but, without their derivatives in the tangent,
+/// doubled the iterations per increment of the refine-1 disc deck.)
+fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<ContactPoint> {
+    let p = &x[s];
+    let (t, w) = nearest(x, s, master, tris)?;
     let [a, b, c] = master[t];
     let e1: [f64; 3] = std::array::from_fn(|k| x[b][k] - x[a][k]);
     let e2: [f64; 3] = std::array::from_fn(|k| x[c][k] - x[a][k]);
