@@ -56,6 +56,24 @@ fn solve_writes_its_tables_next_to_the_deck() {
 }
 
 #[test]
+fn solve_with_vtu_writes_one_file_per_increment_and_the_series() {
+    let dir = tempfile::tempdir().unwrap();
+    let ok = dir.path().join("ok.inp");
+    std::fs::write(&ok, CLEAN).unwrap();
+    let (code, text) = kdfem(&["check", ok.to_str().unwrap(), "--solve", "--vtu"]);
+    assert_eq!(code, 0, "{text}");
+    // *STATIC without data: one increment of the whole step.
+    assert!(text.contains("1 increments converged") && text.contains("1 VTU files"), "{text}");
+    let vtu = std::fs::read_to_string(dir.path().join("ok_0001.vtu")).unwrap();
+    assert!(vtu.contains("NumberOfPoints=\"4\" NumberOfCells=\"1\""), "{vtu}");
+    let pvd = std::fs::read_to_string(dir.path().join("ok.pvd")).unwrap();
+    assert!(pvd.contains("file=\"ok_0001.vtu\""), "{pvd}");
+    // --vtu needs --solve.
+    let (code, _) = kdfem(&["check", ok.to_str().unwrap(), "--vtu"]);
+    assert_ne!(code, 0);
+}
+
+#[test]
 fn vks_comparison_on_a_golden_deck() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let deck = root.join("tests/golden/sample_flexion_djr_txt.calculix.inp");

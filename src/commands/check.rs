@@ -39,6 +39,10 @@ pub struct CheckArgs {
     /// Folder for the solve's outputs (default: the report's folder, else the deck's).
     #[arg(short = 'o', long = "out")]
     pub out: Option<PathBuf>,
+    /// With --solve, also write the deformed mesh of every converged increment for ParaView
+    /// (`<stem>_0001.vtu`, … and the time series `<stem>.pvd`).
+    #[arg(long, requires = "solve")]
+    pub vtu: bool,
 }
 
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
@@ -111,7 +115,7 @@ fn angles(model: &FeModel, sol: &Solution, h: Option<&VksHistory>) -> Vec<Option
 /// Adapt, solve and write the results; returns the summary and the exit code.
 fn solve_deck(args: &CheckArgs, h: Option<&VksHistory>) -> Result<(String, u8)> {
     let (dir, stem) = outputs(args);
-    let o = solve_to_files(&args.deck, h, &dir, &stem, "Nucleus pressure (kdfem check --solve)")?;
+    let o = solve_to_files(&args.deck, h, &dir, &stem, "Nucleus pressure (kdfem check --solve)", args.vtu)?;
     Ok((o.text, o.exit))
 }
 
@@ -149,13 +153,15 @@ pub(crate) struct CurvePoint {
 }
 
 /// Adapt the deck at `deck`, solve it, write `<stem>.{solve.json,increments.csv,cavity.csv,pressure.svg}` in
-/// `dir` (nothing on failure); `h` labels the increments with the MSD thorax-pelvis angle.
+/// `dir` (nothing on failure), and with `vtu` the VTU series and `<stem>.pvd`; `h` labels the increments with
+/// the MSD thorax-pelvis angle.
 pub(crate) fn solve_to_files(
     deck: &Path,
     h: Option<&VksHistory>,
     dir: &Path,
     stem: &str,
     title: &str,
+    vtu: bool,
 ) -> Result<SolveOutcome> {
     let parsed = crate::inp::parse_file(deck)?;
     let fail = |text: String, exit: u8| SolveOutcome {
@@ -184,7 +190,8 @@ pub(crate) fn solve_to_files(
         let _ = writeln!(text, "  not modelled: {n}");
     }
     let source = nucleus_source(&model, NP_SET);
-    let opts = SolverOptions { keep_fields: matches!(source, Some(NucleusSource::Solid(_))), ..Default::default() };
+    let opts =
+        SolverOptions { keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))), ..Default::default() };
     // A progress bar on stderr when it is a terminal (silent in pipes, tests and CI).
     let sol = match crate::fe::progress::solve_with_bar(&model, &opts) {
         Ok(s) => s,
@@ -218,6 +225,10 @@ pub(crate) fn solve_to_files(
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
     fsio::write_atomic(&path(".pressure.svg"), svg.as_bytes())?;
     let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
+    if vtu {
+        let files = sol.write_vtu(&model, &dir.join(stem))?;
+        let _ = writeln!(text, "--solve: {} VTU files and {stem}.pvd for ParaView", files.len().saturating_sub(1));
+    }
     // Start the summary where the last step begins (the end of the prestress step), not at the first
     // increment of the pressure ramp.
     let last_step = sol.increments.last().map_or(1, |r| r.step);
