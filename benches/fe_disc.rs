@@ -8,8 +8,9 @@
 //!
 //! `cargo bench --bench fe_disc` (env FE_DISC_REFINE="2,3,5" refine levels, FE_DISC_STEP_DEG=1 frame spacing,
 //! FE_DISC_DECKS="calculix,abaqus" which decks our solver runs, FE_DISC_CCX=0 to skip ccx,
-//! FE_DISC_CCX_THREADS=2, FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd, FE_DISC_REUSE=1 (modified Newton),
-//! FE_DISC_FACTOR_THREADS, FE_DISC_FRAME_INC=1 (motion step in fixed one-frame increments), FE_DISC_KEEP=dir to
+//! FE_DISC_CCX_THREADS=2, FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),
+//! FE_DISC_FACTOR_THREADS, FE_DISC_KRYLOV=20000 (free DOFs from which corrections are first solved by GMRES on
+//! the last factorisation; 0 = off), FE_DISC_FRAME_INC=1 (motion step in fixed one-frame increments), FE_DISC_KEEP=dir to
 //! keep the decks and ccx's output, FE_PROFILE=1 for the solver's time split).
 
 use kdfem::fe::report::{nucleus_pressure, nucleus_source};
@@ -50,6 +51,7 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
         ordering,
         reuse_factorisation: std::env::var("FE_DISC_REUSE").as_deref() == Ok("1"),
         factor_threads: env("FE_DISC_FACTOR_THREADS", 0),
+        krylov_min_dofs: env("FE_DISC_KRYLOV", SolverOptions::default().krylov_min_dofs),
         ..Default::default()
     };
     let t = Instant::now();
@@ -60,15 +62,18 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
             let fact: usize = sol.linear.iter().map(|l| l.ldlt + l.lu).sum();
             let fact_s: f64 = sol.linear.iter().map(|l| l.ldlt_s + l.lu_s).sum();
             let fill = sol.linear.iter().map(|l| l.factor_nnz).max().unwrap_or(0);
+            let krylov: usize = sol.linear.iter().map(|l| l.krylov).sum();
+            let krylov_its: usize = sol.linear.iter().map(|l| l.krylov_its).sum();
             let p = source.as_ref().map(|src| nucleus_pressure(&model, &sol, src)).unwrap_or_default();
             println!(
                 "fe_disc refine {refine} {label} ours: {} elements, {} nodes, {} increments, {iters} iterations, \
-                 {fact} factorisations ({fact_s:.1} s, factor nnz {fill}, nested dissection {}): {s:.1} s; \
+                 {fact} factorisations + {krylov} GMRES solves ({krylov_its} its) ({fact_s:.1} s, factor nnz {fill}, \
+                 ordering {}): {s:.1} s; \
                  nucleus {:.4} → {:.4} MPa at t = {:.2}",
                 model.elements.len(),
                 model.nodes.len(),
                 sol.increments.len(),
-                sol.linear.iter().any(|l| l.custom_ordering),
+                sol.linear.iter().map(|l| l.ordering).collect::<Vec<_>>().join("+"),
                 p.first().copied().unwrap_or(f64::NAN),
                 p.last().copied().unwrap_or(f64::NAN),
                 sol.increments.last().map(|r| r.total_time).unwrap_or(f64::NAN),
@@ -126,6 +131,7 @@ fn main() {
     let ordering = match std::env::var("FE_DISC_ORDERING").as_deref() {
         Ok("amd") => Ordering::Amd,
         Ok("nd") => Ordering::NestedDissection,
+        Ok("metis") => Ordering::Metis,
         _ => Ordering::Auto,
     };
     let tmp = tempfile::tempdir().expect("a temporary folder");

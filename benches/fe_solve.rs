@@ -3,7 +3,7 @@
 //!
 //! `cargo bench --bench fe_solve` (env FE_BENCH_SIZES="10x10x10,16x16x16,20x20x25" to choose meshes,
 //! FE_BENCH_INCREMENTS=30, FE_BENCH_THREADS=0 (auto) / 1 / 2 for the element loop,
-//! FE_BENCH_FACTOR_THREADS=1 / 2 for the factorisation, FE_BENCH_ORDERING=auto / amd / nd, FE_PROFILE=1 for the time split, FE_BENCH_INP=dir to also write each mesh as a
+//! FE_BENCH_FACTOR_THREADS=1 / 2 for the factorisation, FE_BENCH_ORDERING=auto / amd / nd / metis, FE_PROFILE=1 for the time split, FE_BENCH_INP=dir to also write each mesh as a
 //! CalculiX deck `<dir>/fe_solve_<size>.inp` with the same material, boundary conditions and fixed increments,
 //! for timing `ccx` side by side).
 
@@ -73,6 +73,7 @@ fn main() {
     let ordering = match std::env::var("FE_BENCH_ORDERING").as_deref() {
         Ok("amd") => Ordering::Amd,
         Ok("nd") => Ordering::NestedDissection,
+        Ok("metis") => Ordering::Metis,
         _ => Ordering::Auto,
     };
     let sizes = std::env::var("FE_BENCH_SIZES").unwrap_or_else(|_| "10x10x10,16x16x16,20x20x25".into());
@@ -96,8 +97,8 @@ fn main() {
                 let s = t.elapsed().as_secs_f64();
                 let l = sol.linear.first().copied().unwrap_or_default();
                 println!(
-                    "fe_solve {spec} ({ordering:?}): {} LDLT ({:.1} s, factor nnz {}, custom ordering {})",
-                    l.ldlt, l.ldlt_s, l.factor_nnz, l.custom_ordering
+                    "fe_solve {spec} ({ordering:?}): {} LDLT + {} GMRES ({:.1} s, factor nnz {}, ordering {})",
+                    l.ldlt, l.krylov, l.ldlt_s, l.factor_nnz, l.ordering
                 );
                 println!(
                     "fe_solve {spec}: {} elements, {} nodes, {} increments, {iters} Newton iterations: {s:.2} s ({:.3} s/increment, {:.3} s/iteration), top corner u = {:?}",

@@ -119,16 +119,85 @@ fn nested_dissection_covers_cavity_multipliers_ties_and_rigid_bodies() {
     let m = kdfem::fe::model_from_input(&parsed, &Default::default()).unwrap();
     assert!(!m.cavities.is_empty() && !m.ties.is_empty() && !m.rigid_bodies.is_empty());
     let amd = solve(&m, &SolverOptions { ordering: Ordering::Amd, ..Default::default() }).expect("AMD");
-    let nd = solve(&m, &SolverOptions { ordering: Ordering::NestedDissection, ..Default::default() }).expect("ND");
-    assert!(nd.linear.iter().all(|l| l.custom_ordering));
-    assert_eq!(amd.increments.len(), nd.increments.len());
-    let (gap, umax) = field_gap(&amd.displacements, &nd.displacements);
-    assert!(umax > 0.1 && gap <= 1e-9 * umax, "ND differs from AMD by {gap} (max |u| {umax})");
-    for (a, b) in amd.increments.iter().zip(&nd.increments) {
-        for (ca, cb) in a.cavities.iter().zip(&b.cavities) {
-            assert!((ca.pressure - cb.pressure).abs() <= 1e-9 * ca.pressure.abs().max(1e-6), "{ca:?} vs {cb:?}");
+    for ordering in [Ordering::NestedDissection, Ordering::Metis] {
+        let nd = solve(&m, &SolverOptions { ordering, ..Default::default() }).expect("ND / METIS");
+        assert!(nd.linear.iter().all(|l| l.custom_ordering), "{ordering:?}");
+        assert_eq!(amd.increments.len(), nd.increments.len());
+        let (gap, umax) = field_gap(&amd.displacements, &nd.displacements);
+        assert!(umax > 0.1 && gap <= 1e-9 * umax, "{ordering:?} differs from AMD by {gap} (max |u| {umax})");
+        for (a, b) in amd.increments.iter().zip(&nd.increments) {
+            for (ca, cb) in a.cavities.iter().zip(&b.cavities) {
+                let tol = 1e-9 * ca.pressure.abs().max(1e-6);
+                assert!((ca.pressure - cb.pressure).abs() <= tol, "{ordering:?}: {ca:?} vs {cb:?}");
+            }
         }
     }
+}
+
+#[test]
+fn metis_ordering_gives_the_amd_solution_with_less_fill() {
+    let m = compressed_block([8, 9, 10]);
+    let amd = solve(&m, &SolverOptions { ordering: Ordering::Amd, ..Default::default() }).expect("AMD");
+    let me = solve(&m, &SolverOptions { ordering: Ordering::Metis, ..Default::default() }).expect("METIS");
+    assert!(me.linear.iter().all(|l| l.ordering == "metis") && amd.linear.iter().all(|l| l.ordering == "amd"));
+    // Nested dissection on a 3-D grid fills O(n^4/3) against minimum degree's larger fill (George 1973).
+    assert!(me.linear[0].factor_nnz < amd.linear[0].factor_nnz, "{:?} vs {:?}", me.linear[0], amd.linear[0]);
+    assert_eq!(amd.increments.len(), me.increments.len());
+    let (gap, umax) = field_gap(&amd.displacements, &me.displacements);
+    assert!(umax > 0.5 && gap <= 1e-9 * umax, "METIS differs from AMD by {gap} (max |u| {umax})");
+    // Auto keeps the fewest-fill candidate of the three.
+    let auto = solve(&m, &SolverOptions::default()).expect("auto");
+    assert!(auto.linear[0].factor_nnz <= me.linear[0].factor_nnz.min(amd.linear[0].factor_nnz));
+}
+
+#[test]
+fn metis_order_is_a_permutation_and_rejects_malformed_graphs() {
+    use kdfem::fe::linear::metis_order;
+    // A 20×20 grid graph: the order must be a permutation of its 400 vertices.
+    let k = 20;
+    let adj: Vec<Vec<usize>> = (0..k * k)
+        .map(|v| {
+            let (i, j) = (v / k, v % k);
+            let mut a = Vec::new();
+            if i > 0 {
+                a.push(v - k);
+            }
+            if i + 1 < k {
+                a.push(v + k);
+            }
+            if j > 0 {
+                a.push(v - 1);
+            }
+            if j + 1 < k {
+                a.push(v + 1);
+            }
+            a
+        })
+        .collect();
+    let mut order = metis_order(&adj, &vec![3; k * k]).expect("grid");
+    order.sort_unstable();
+    assert_eq!(order, (0..k * k).collect::<Vec<_>>());
+    // No edges: any order; one-sided edge, self loop, out-of-range neighbour, wrong weight count: typed errors.
+    assert_eq!(metis_order(&[vec![], vec![]], &[1, 1]).unwrap().len(), 2);
+    assert!(metis_order(&[vec![1], vec![]], &[1, 1]).is_err());
+    assert!(metis_order(&[vec![0], vec![]], &[1, 1]).is_err());
+    assert!(metis_order(&[vec![5], vec![0]], &[1, 1]).is_err());
+    assert!(metis_order(&[vec![1], vec![0]], &[1]).is_err());
+}
+
+#[test]
+fn krylov_solves_on_an_earlier_factorisation_give_the_direct_solution() {
+    let m = compressed_block([8, 9, 10]);
+    let direct = solve(&m, &SolverOptions { krylov_min_dofs: 0, ..Default::default() }).expect("direct");
+    let kry = solve(&m, &SolverOptions { krylov_min_dofs: 1, ..Default::default() }).expect("GMRES");
+    assert!(direct.linear.iter().all(|l| l.krylov == 0));
+    let (k, kd) = (&kry.linear[0], &direct.linear[0]);
+    assert!(k.krylov > 0 && k.krylov_its >= k.krylov && k.ldlt < kd.ldlt, "{k:?} vs {kd:?}");
+    // Both converge to the same force tolerance (1e-7 of the reference force) with linear solves accepted at the
+    // same 1e-6 relative residual, so the fields agree to a small multiple of that, not to round-off.
+    assert_eq!(direct.increments.len(), kry.increments.len());
+    let (gap, umax) = field_gap(&direct.displacements, &kry.displacements);
+    assert!(umax > 0.5 && gap <= 1e-5 * umax, "GMRES differs from LDLT by {gap} (max |u| {umax})");
 }
 
 #[test]

@@ -1,9 +1,11 @@
 //! Sparse assembly and factorisation with faer.
 //!
-//! The stiffness block K_ff is factorised by a supernodal LDLᵀ (AMD ordering): positive definite tangents and
-//! mildly indefinite ones (softening, compressive geometric stiffness) take the same Cholesky-cost route. The
-//! symbolic analysis and the factor storage are computed once per sparsity pattern and reused by every Newton
-//! iteration and increment. Cavity multipliers are eliminated through the Schur complement S = Gᵀ K⁻¹ G (one
+//! The stiffness block K_ff is factorised by a supernodal LDLᵀ (AMD, METIS or geometric nested-dissection
+//! ordering, whichever fills least): positive definite tangents and mildly indefinite ones (softening,
+//! compressive geometric stiffness) take the same Cholesky-cost route. The symbolic analysis and the factor
+//! storage are computed once per sparsity pattern and reused by every Newton iteration and increment; on large
+//! systems a new tangent is first solved by GMRES preconditioned with the last factorisation, to the residual a
+//! direct solve is accepted at, and refactorised only when that would cost more than a factorisation. Cavity multipliers are eliminated through the Schur complement S = Gᵀ K⁻¹ G (one
 //! extra solve per cavity). A solution whose residual check fails (a near-zero pivot without pivoting), and the
 //! non-symmetric systems of follower loads, go to faer's pivoting sparse LU instead.
 
@@ -37,10 +39,17 @@ pub struct Pattern {
     kv: Vec<f64>,
     /// Counters of the work done (for profiling: `FE_PROFILE=1`).
     pub stats: SolveStats,
-    /// Fill-reducing order of the K_ff unknowns (new position → old index); None = AMD.
-    ordering: Option<Vec<usize>>,
-    /// Keep AMD when it fills less than `ordering`.
+    /// Candidate fill-reducing orders of the K_ff unknowns (name, new position → old index); none = AMD.
+    orderings: Vec<(&'static str, Vec<usize>)>,
+    /// Also try AMD and keep whichever candidate fills the factor least.
     compare_amd: bool,
+    /// Solve by GMRES preconditioned with the last LDLᵀ factor (of an earlier tangent) before refactorising.
+    krylov: bool,
+    /// The LDLᵀ factor storage holds a factorisation usable as a preconditioner.
+    precond: bool,
+    /// Seconds of the last numeric LDLᵀ factorisation and of the last preconditioner application.
+    factor_s: f64,
+    apply_s: f64,
 }
 
 /// Factorisations done on a pattern and their wall time.
@@ -58,10 +67,18 @@ pub struct SolveStats {
     pub lu_s: f64,
     /// Seconds in symbolic analyses.
     pub symbolic_s: f64,
-    /// The symbolic LDLᵀ used the custom (nested-dissection) ordering rather than AMD.
+    /// The symbolic LDLᵀ used a custom ordering (nested dissection, METIS) rather than faer's AMD.
     pub custom_ordering: bool,
+    /// Name of the ordering the symbolic LDLᵀ used ("amd", "nd", "metis"; empty before the first one).
+    pub ordering: &'static str,
     /// Stored entries of the LDLᵀ factor (its fill).
     pub factor_nnz: usize,
+    /// Solves done by GMRES on an earlier factorisation (no refactorisation).
+    pub krylov: usize,
+    /// GMRES iterations in all (each one back-substitution with the factor and one product with the matrix).
+    pub krylov_its: usize,
+    /// GMRES attempts that did not converge within their budget (then the matrix was factorised).
+    pub krylov_failed: usize,
 }
 
 /// Symbolic LDLᵀ of K_ff with its value storage and workspace, allocated once.
@@ -73,6 +90,8 @@ struct Ldlt {
 
 enum Last {
     Ldlt,
+    /// Solved by GMRES with the LDLᵀ factor of an earlier matrix as preconditioner.
+    Krylov,
     Lu(Box<Lu<usize, f64>>),
 }
 
@@ -116,29 +135,42 @@ impl Pattern {
             last_values: Vec::new(),
             kv: Vec::new(),
             stats: SolveStats::default(),
-            ordering: None,
+            orderings: Vec::new(),
             compare_amd: false,
+            krylov: false,
+            precond: false,
+            factor_s: 0.0,
+            apply_s: 0.0,
         })
     }
 
-    /// Order the K_ff unknowns by `perm` (new position → old index) instead of AMD, or with `compare_amd` by
-    /// whichever of the two fills the factor less; Err (and AMD kept) unless `perm` is a permutation of all
-    /// n_free displacement unknowns (the multipliers are not in K_ff).
-    pub fn set_ordering(&mut self, perm: Vec<usize>, compare_amd: bool) -> Result<(), String> {
-        let mut seen = vec![false; self.n_free];
-        let ok = perm.len() == self.n_free
-            && perm.iter().all(|&p| p < self.n_free && !std::mem::replace(&mut seen[p], true));
-        if !ok {
-            return Err(format!(
-                "ordering of {} entries is not a permutation of the {} unknowns",
-                perm.len(),
-                self.n_free
-            ));
+    /// Order the K_ff unknowns by the fewest-fill one of the named candidate orders `perms` (new position → old
+    /// index), AMD included as a candidate with `compare_amd` (or when `perms` is empty); Err (and AMD kept)
+    /// unless each order is a permutation of all n_free displacement unknowns (the multipliers are not in K_ff).
+    pub fn set_orderings(&mut self, perms: Vec<(&'static str, Vec<usize>)>, compare_amd: bool) -> Result<(), String> {
+        for (name, perm) in &perms {
+            let mut seen = vec![false; self.n_free];
+            let ok = perm.len() == self.n_free
+                && perm.iter().all(|&p| p < self.n_free && !std::mem::replace(&mut seen[p], true));
+            if !ok {
+                return Err(format!(
+                    "{name} ordering of {} entries is not a permutation of the {} unknowns",
+                    perm.len(),
+                    self.n_free
+                ));
+            }
         }
-        self.ordering = Some(perm);
+        self.orderings = perms;
         self.compare_amd = compare_amd;
         self.ldlt = None;
         Ok(())
+    }
+
+    /// Solve symmetric systems first by GMRES preconditioned with the last LDLᵀ factorisation (of an earlier
+    /// tangent), to the residual the LDLᵀ solutions are accepted at, and factorise only when that does not
+    /// converge within a budget of about one factorisation's time.
+    pub fn set_krylov(&mut self, on: bool) {
+        self.krylov = on;
     }
 
     /// Use `threads` threads in the numeric factorisation (1 = sequential).
@@ -153,11 +185,12 @@ impl Pattern {
             && old.n_free == self.n_free
             && old.col_ptr == self.col_ptr
             && old.rows == self.rows
-            && old.ordering == self.ordering
+            && old.orderings == self.orderings
             && old.compare_amd == self.compare_amd
         {
             self.ldlt = old.ldlt;
             self.stats.custom_ordering = old.stats.custom_ordering;
+            self.stats.ordering = old.stats.ordering;
             self.stats.factor_nnz = old.stats.factor_nnz;
             self.lu = old.lu;
         }
@@ -186,11 +219,25 @@ impl Pattern {
         self.last_values.extend_from_slice(values);
         if symmetric {
             let keep = rhs.to_vec();
+            if self.krylov && self.precond && self.krylov_budget() >= 2 {
+                let t = std::time::Instant::now();
+                let done = self.gmres(rhs, self.krylov_budget());
+                self.stats.ldlt_s += t.elapsed().as_secs_f64();
+                if done {
+                    self.stats.krylov += 1;
+                    self.last = Some(Last::Krylov);
+                    return Ok(());
+                }
+                self.stats.krylov_failed += 1;
+                rhs.copy_from_slice(&keep);
+            }
             let t = std::time::Instant::now();
+            self.precond = false;
             let ok = self.factor_ldlt().is_ok() && self.solve_ldlt(rhs).is_ok();
             self.stats.ldlt += 1;
             self.stats.ldlt_s += t.elapsed().as_secs_f64();
             if ok && self.residual_ok(&keep, rhs) {
+                self.precond = true;
                 self.last = Some(Last::Ldlt);
                 return Ok(());
             }
@@ -209,9 +256,10 @@ impl Pattern {
         self.last.is_some()
     }
 
-    /// Drop the last factorisation so [`Pattern::resolve`] cannot reuse it.
+    /// Drop the last factorisation so [`Pattern::resolve`] cannot reuse it (nor GMRES precondition with it).
     pub fn forget(&mut self) {
         self.last = None;
+        self.precond = false;
     }
 
     /// Solve with the matrix of the last successful [`Pattern::solve`] again (a frozen-tangent step, e.g. the
@@ -222,6 +270,14 @@ impl Pattern {
                 let r = self.solve_ldlt(rhs);
                 self.last = Some(Last::Ldlt);
                 r
+            }
+            // The last matrix was solved iteratively: do the same (the factor alone belongs to an older one);
+            // short of convergence the best iterate is still a frozen-tangent step.
+            Some(Last::Krylov) => {
+                let budget = self.krylov_budget();
+                self.gmres(rhs, budget.max(1));
+                self.last = Some(Last::Krylov);
+                finite(rhs)
             }
             Some(Last::Lu(lu)) => {
                 lu.solve_in_place(faer::col::from_slice_mut(rhs));
@@ -257,33 +313,39 @@ impl Pattern {
                 cholesky::factorize_symbolic_cholesky(sub, Side::Lower, ord, Default::default())
                     .map_err(|e| format!("{e:?}"))
             };
-            let mut custom = None;
-            if let Some(fwd) = &self.ordering {
+            // Which ordering fills less depends on the mesh's shape (geometric nested dissection wins on the
+            // compact block, AMD and METIS on the thin disc); a symbolic analysis costs far less than one
+            // numeric factorisation.
+            let mut best: Option<(SymbolicCholesky<usize>, &'static str)> = None;
+            let profile = std::env::var_os("FE_PROFILE").is_some();
+            let mut keep = |sym: SymbolicCholesky<usize>, name: &'static str| {
+                if profile {
+                    eprintln!("FE_PROFILE ordering {name}: factor nnz {}", sym.len_values());
+                }
+                if best.as_ref().map_or(true, |(b, _)| sym.len_values() < b.len_values()) {
+                    best = Some((sym, name));
+                }
+            };
+            for (name, fwd) in &self.orderings {
                 let mut inv = vec![0; fwd.len()];
                 for (i, &f) in fwd.iter().enumerate() {
                     inv[f] = i;
                 }
                 let perm = faer::perm::PermRef::new_checked(fwd, &inv);
-                custom = Some(analyse(cholesky::SymmetricOrdering::Custom(perm))?);
+                keep(analyse(cholesky::SymmetricOrdering::Custom(perm))?, name);
             }
-            // Which ordering fills less depends on the mesh's shape (nested dissection wins on the compact
-            // block, AMD on the thin disc); a symbolic analysis costs far less than one numeric factorisation.
-            let amd = match (&custom, self.compare_amd) {
-                (Some(_), false) => None,
-                _ => Some(analyse(cholesky::SymmetricOrdering::Amd)?),
-            };
-            let (symbolic, is_custom) = match (custom, amd) {
-                (Some(c), Some(a)) if a.len_values() < c.len_values() => (a, false),
-                (Some(c), _) => (c, true),
-                (None, Some(a)) => (a, false),
-                (None, None) => return Err("no ordering".into()),
-            };
+            if self.orderings.is_empty() || self.compare_amd {
+                keep(analyse(cholesky::SymmetricOrdering::Amd)?, "amd");
+            }
+            let (symbolic, name) = best.ok_or("no ordering")?;
+            let is_custom = name != "amd";
             let req = symbolic
                 .factorize_numeric_ldlt_req::<f64>(false, self.parallelism)
                 .and_then(|a| symbolic.solve_in_place_req::<f64>(1).map(|b| a.or(b)))
                 .map_err(|e| format!("{e:?}"))?;
             let l_values = vec![0.0; symbolic.len_values()];
             self.stats.custom_ordering = is_custom;
+            self.stats.ordering = name;
             self.stats.factor_nnz = symbolic.len_values();
             self.ldlt = Some(Ldlt { symbolic, l_values, stack: GlobalPodBuffer::new(req) });
             self.stats.symbolic_s += t.elapsed().as_secs_f64();
@@ -292,6 +354,7 @@ impl Pattern {
         self.kv.extend(self.sub_map.iter().map(|&k| self.last_values[k]));
         let ld = self.ldlt.as_mut().ok_or("no symbolic factorisation")?;
         let mat = SparseColMatRef::<usize, f64>::new(self.sub.as_ref(), &self.kv);
+        let t = std::time::Instant::now();
         ld.symbolic.factorize_numeric_ldlt::<f64>(
             &mut ld.l_values,
             mat,
@@ -300,6 +363,7 @@ impl Pattern {
             self.parallelism,
             PodStack::new(&mut ld.stack),
         );
+        self.factor_s = t.elapsed().as_secs_f64();
         if ld.l_values.iter().all(|v| v.is_finite()) {
             Ok(())
         } else {
@@ -309,6 +373,13 @@ impl Pattern {
 
     /// Solve with the current LDLᵀ factor of K_ff, eliminating the multipliers by their Schur complement.
     fn solve_ldlt(&mut self, rhs: &mut [f64]) -> Result<(), String> {
+        let t = std::time::Instant::now();
+        let r = self.solve_ldlt_inner(rhs);
+        self.apply_s = t.elapsed().as_secs_f64();
+        r
+    }
+
+    fn solve_ldlt_inner(&mut self, rhs: &mut [f64]) -> Result<(), String> {
         let nf = self.n_free;
         let nm = self.n - nf;
         let par = self.parallelism;
@@ -349,6 +420,105 @@ impl Pattern {
         }
         rhs[..nf].copy_from_slice(&z);
         finite(rhs)
+    }
+
+    /// GMRES iterations worth trying before a refactorisation: together about one factorisation's time (each
+    /// costs one back-substitution with the factor and one product with the matrix), so a failed attempt at most
+    /// doubles the cost of that solve. Refine-4 disc (19 M factor entries): half a factorisation's time left 47
+    /// of 180 solves to factorise, one 25, for the same total (82–84 s).
+    fn krylov_budget(&self) -> usize {
+        let per_it = 1.2 * self.apply_s.max(1e-6);
+        ((self.factor_s / per_it) as usize).min(60)
+    }
+
+    /// y = A x with the values of the current solve (`last_values`, the full pattern).
+    fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (c, &xc) in x.iter().enumerate() {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                y[self.rows[k]] += self.last_values[k] * xc;
+            }
+        }
+    }
+
+    /// Right-preconditioned GMRES on A x = rhs (A = `last_values`, preconditioner = the stored LDLᵀ factor of an
+    /// earlier matrix) from x = 0, at most `max_it` iterations; true, with x in `rhs`, once ‖A x − b‖ ≤ 1e-6 ‖b‖
+    /// (the residual an LDLᵀ solution is accepted at) is verified on the true residual; otherwise `rhs` holds the
+    /// best iterate and false is returned.
+    fn gmres(&mut self, rhs: &mut [f64], max_it: usize) -> bool {
+        let n = self.n;
+        let b = rhs.to_vec();
+        let beta = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if beta == 0.0 {
+            return true;
+        }
+        if max_it == 0 {
+            return false;
+        }
+        let tol = 0.9e-6 * beta;
+        let mut v: Vec<Vec<f64>> = vec![b.iter().map(|x| x / beta).collect()];
+        let mut z: Vec<Vec<f64>> = Vec::new();
+        // Hessenberg columns after the Givens rotations, the rotations, and the rotated residual vector.
+        let mut h: Vec<Vec<f64>> = Vec::new();
+        let (mut cs, mut sn): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+        let mut g = vec![beta];
+        let mut w = vec![0.0; n];
+        for j in 0..max_it {
+            let mut zj = v[j].clone();
+            if self.solve_ldlt(&mut zj).is_err() {
+                break;
+            }
+            self.stats.krylov_its += 1;
+            self.matvec(&zj, &mut w);
+            z.push(zj);
+            let mut hj = vec![0.0; j + 2];
+            // Modified Gram–Schmidt, twice (the factor of an earlier tangent may leave A M⁻¹ far from normal).
+            for _ in 0..2 {
+                for (i, vi) in v.iter().enumerate() {
+                    let d: f64 = vi.iter().zip(&w).map(|(a, b)| a * b).sum();
+                    hj[i] += d;
+                    w.iter_mut().zip(vi).for_each(|(a, b)| *a -= d * b);
+                }
+            }
+            let wn = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+            hj[j + 1] = wn;
+            for i in 0..j {
+                let (a, c) = (hj[i], hj[i + 1]);
+                hj[i] = cs[i] * a + sn[i] * c;
+                hj[i + 1] = -sn[i] * a + cs[i] * c;
+            }
+            let r = hj[j].hypot(hj[j + 1]);
+            if !r.is_finite() || r == 0.0 {
+                break;
+            }
+            let (c, s_) = (hj[j] / r, hj[j + 1] / r);
+            cs.push(c);
+            sn.push(s_);
+            hj[j] = r;
+            hj[j + 1] = 0.0;
+            g.push(-s_ * g[j]);
+            g[j] *= c;
+            h.push(hj);
+            if g[j + 1].abs() <= tol || wn == 0.0 {
+                break;
+            }
+            v.push(w.iter().map(|x| x / wn).collect());
+        }
+        let k = h.len();
+        if k == 0 {
+            return false;
+        }
+        // Back-substitution for the least-squares coefficients, x = Z y.
+        let mut y = vec![0.0; k];
+        for i in (0..k).rev() {
+            let s_: f64 = ((i + 1)..k).map(|l| h[l][i] * y[l]).sum();
+            y[i] = (g[i] - s_) / h[i][i];
+        }
+        rhs.iter_mut().for_each(|x| *x = 0.0);
+        for (zl, yl) in z.iter().zip(&y) {
+            rhs.iter_mut().zip(zl).for_each(|(x, zv)| *x += yl * zv);
+        }
+        finite(rhs).is_ok() && self.residual_ok(&b, rhs)
     }
 
     fn solve_lu(&mut self, rhs: &mut [f64]) -> Result<(), String> {
@@ -415,4 +585,59 @@ fn dissect(
     dissect(lower, x, adj, mark, id, out);
     dissect(upper, x, adj, mark, id, out);
     out.extend(sep);
+}
+
+/// METIS's multilevel nested dissection (`METIS_NodeND`, vendored C through `metis-sys`) of a graph:
+/// `adj` symmetric adjacency lists without self loops, `weights` the unknowns of each vertex (a mesh node's free
+/// DOFs); returns the order, new position → old vertex. Err on a malformed or too large graph.
+pub fn metis_order(adj: &[Vec<usize>], weights: &[usize]) -> Result<Vec<usize>, String> {
+    use metis_sys as ms;
+    let n = adj.len();
+    if weights.len() != n {
+        return Err(format!("{} vertex weights for {n} vertices", weights.len()));
+    }
+    let nnz: usize = adj.iter().map(Vec::len).sum();
+    if nnz == 0 {
+        // METIS needs at least one edge; without any, every order fills nothing.
+        return Ok((0..n).collect());
+    }
+    let idx = |v: usize| ms::idx_t::try_from(v).map_err(|_| "graph too large for METIS's 32-bit indices".to_string());
+    let mut xadj = Vec::with_capacity(n + 1);
+    let mut adjncy = Vec::with_capacity(nnz);
+    xadj.push(0);
+    for (v, a) in adj.iter().enumerate() {
+        for &w in a {
+            // METIS reads out of bounds on a bad index and misbehaves on a one-sided edge: check first.
+            if w >= n || w == v || !adj[w].contains(&v) {
+                return Err(format!("graph edge {v}–{w} is out of range, a self loop or one-sided"));
+            }
+            adjncy.push(idx(w)?);
+        }
+        xadj.push(idx(adjncy.len())?);
+    }
+    let mut vwgt = weights.iter().map(|&w| idx(w.max(1))).collect::<Result<Vec<_>, _>>()?;
+    let mut nv = idx(n)?;
+    let mut options = [0; ms::METIS_NOPTIONS as usize];
+    let (mut perm, mut iperm) = (vec![0; n], vec![0; n]);
+    // SAFETY: the arrays have the lengths METIS_NodeND reads and writes (nv + 1 offsets, xadj[nv] neighbours,
+    // nv weights, METIS_NOPTIONS options, nv entries of perm and iperm), every neighbour index is < nv and the
+    // graph is symmetric without self loops (checked above).
+    let rc = unsafe {
+        ms::METIS_SetDefaultOptions(options.as_mut_ptr());
+        options[ms::moptions_et_METIS_OPTION_NUMBERING as usize] = 0;
+        ms::METIS_NodeND(
+            &mut nv,
+            xadj.as_mut_ptr(),
+            adjncy.as_mut_ptr(),
+            vwgt.as_mut_ptr(),
+            options.as_mut_ptr(),
+            perm.as_mut_ptr(),
+            iperm.as_mut_ptr(),
+        )
+    };
+    if rc != ms::rstatus_et_METIS_OK {
+        return Err(format!("METIS_NodeND failed (status {rc})"));
+    }
+    // METIS: row i of the permuted matrix is row perm[i] of the original (new position → old).
+    perm.into_iter().map(|p| usize::try_from(p).map_err(|_| "METIS returned a negative index".to_string())).collect()
 }

@@ -40,18 +40,24 @@ pub struct SolverOptions {
     pub factor_threads: usize,
     /// Fill-reducing ordering of the sparse LDLᵀ.
     pub ordering: Ordering,
+    /// Free DOFs from which a Newton correction is first solved by GMRES preconditioned with the last LDLᵀ
+    /// factorisation (of an earlier tangent) to the same residual as a direct solve, refactorising only when it
+    /// does not converge within about one factorisation's time; 0 = always factorise.
+    pub krylov_min_dofs: usize,
 }
 
 /// Fill-reducing ordering of the stiffness factorisation (the solution is the same to round-off).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Ordering {
-    /// From 500 elements on, nested dissection or AMD, whichever fills the factor less; AMD below.
+    /// From 500 elements on, METIS, geometric nested dissection or AMD, whichever fills the factor least; AMD below.
     #[default]
     Auto,
     /// Approximate minimum degree (faer's).
     Amd,
     /// Geometric nested dissection of the mesh nodes ([`crate::fe::linear::nested_dissection`]).
     NestedDissection,
+    /// METIS's multilevel nested dissection of the mesh's node graph ([`crate::fe::linear::metis_order`]).
+    Metis,
 }
 
 /// What the solver reports after each increment attempt (see [`solve_with`]).
@@ -93,6 +99,7 @@ impl Default for SolverOptions {
             threads: 0,
             factor_threads: 0,
             ordering: Ordering::Auto,
+            krylov_min_dofs: 20_000,
         }
     }
 }
@@ -219,7 +226,7 @@ pub fn solve_with(
     let mut previous: Option<Pattern> = None;
     for (si, step) in model.steps.iter().enumerate() {
         let drivers = drivers(&prep, step, &st, &mut active)?;
-        let mut sys = system(&prep, &drivers, &active, threads, opts.factor_threads, opts.ordering)?;
+        let mut sys = system(&prep, &drivers, &active, threads, opts)?;
         if let Some(old) = previous.take() {
             sys.pattern.adopt(old);
         }
@@ -405,9 +412,9 @@ fn system(
     d: &Drivers,
     _active: &BTreeMap<Dof, Prescribed>,
     threads: usize,
-    factor_threads: usize,
-    ordering: Ordering,
+    opts: &SolverOptions,
 ) -> Result<System, FeError> {
+    let (factor_threads, ordering) = (opts.factor_threads, opts.ordering);
     let m = prep.model;
     let nn = m.nodes.len();
     let mut fixed = vec![false; 3 * nn];
@@ -506,41 +513,74 @@ fn system(
             c.push(i);
         }
     }
-    let mut pattern = Pattern::new(n, n_free, cols).map_err(FeError::Model)?;
-    // Auto (0): a second factorisation thread pays off only on large factors (refine-4 disc, 30k DOFs: 83 s
-    // against 104 s of LDLᵀ on the loaded machine); on small ones rayon's start-up and spinning cost more.
-    let cores = std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1);
-    let ft = if factor_threads == 0 && n_free >= AUTO_FACTOR_THREADS_DOFS { cores.min(2) } else { factor_threads };
-    pattern.set_threads(ft);
-    let nd = match ordering {
-        Ordering::Auto => m.elements.len() >= 500,
-        Ordering::Amd => false,
-        Ordering::NestedDissection => true,
-    };
-    if nd {
-        // Ties couple their slave to the masters outside any element: part of the graph too.
+    // Node graph of K_ff from the pattern itself (elements, ties, contacts, cavity and pressure faces alike):
+    // the orderings work on mesh nodes (3× fewer vertices than unknowns) and are expanded to the free DOFs.
+    let use_nd =
+        matches!(ordering, Ordering::NestedDissection) || (ordering == Ordering::Auto && m.elements.len() >= 500);
+    let use_metis = matches!(ordering, Ordering::Metis) || (ordering == Ordering::Auto && m.elements.len() >= 500);
+    let adj = if use_nd || use_metis {
         let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nn];
-        for e in &m.elements {
-            for &a in &e.nodes {
-                adj[a].extend(e.nodes.iter().copied().filter(|&b| b != a));
+        let mut node_of = vec![NONE; n_free];
+        for (g, &e) in eq.iter().enumerate() {
+            if e != NONE {
+                node_of[e] = g / 3;
             }
         }
-        for t in &m.ties {
-            for &(b, _) in &t.masters {
-                adj[t.slave].push(b);
-                adj[b].push(t.slave);
+        for (c, rows) in cols.iter().enumerate().take(n_free) {
+            for &r in rows.iter().filter(|&&r| r < n_free) {
+                let (a, b) = (node_of[r], node_of[c]);
+                if a != b {
+                    adj[a].push(b);
+                    adj[b].push(a);
+                }
             }
         }
         for a in adj.iter_mut() {
             a.sort_unstable();
             a.dedup();
         }
-        let order = crate::fe::linear::nested_dissection(&m.nodes, &adj);
-        let perm: Vec<usize> =
-            order.iter().flat_map(|&a| (0..3).map(move |i| 3 * a + i)).map(|g| eq[g]).filter(|&e| e < n_free).collect();
+        adj
+    } else {
+        Vec::new()
+    };
+    let mut pattern = Pattern::new(n, n_free, cols).map_err(FeError::Model)?;
+    // Auto (0): a second factorisation thread pays off only on large factors (refine-4 disc, 30k DOFs: 83 s
+    // against 104 s of LDLᵀ on the loaded machine); on small ones rayon's start-up and spinning cost more.
+    let cores = std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1);
+    let ft = if factor_threads == 0 && n_free >= AUTO_FACTOR_THREADS_DOFS { cores.min(2) } else { factor_threads };
+    pattern.set_threads(ft);
+    pattern.set_krylov(opts.krylov_min_dofs > 0 && n_free >= opts.krylov_min_dofs);
+    let expand = |order: &[usize]| -> Vec<usize> {
+        order.iter().flat_map(|&a| (0..3).map(move |i| 3 * a + i)).map(|g| eq[g]).filter(|&e| e < n_free).collect()
+    };
+    let mut candidates = Vec::new();
+    if use_metis {
+        // Only the nodes with free DOFs are unknowns; their free DOF count weighs the separators.
+        let free: Vec<usize> = (0..nn).filter(|&a| (0..3).any(|i| eq[3 * a + i] != NONE)).collect();
+        let mut local = vec![NONE; nn];
+        for (k, &a) in free.iter().enumerate() {
+            local[a] = k;
+        }
+        let sub: Vec<Vec<usize>> = free.iter().map(|&a| adj[a].iter().map(|&b| local[b]).collect()).collect();
+        let w: Vec<usize> = free.iter().map(|&a| (0..3).filter(|&i| eq[3 * a + i] != NONE).count()).collect();
+        match crate::fe::linear::metis_order(&sub, &w) {
+            Ok(order) => candidates.push(("metis", expand(&order.iter().map(|&k| free[k]).collect::<Vec<_>>()))),
+            // Auto still has nested dissection and AMD to fall back on.
+            Err(e) if ordering == Ordering::Auto => {
+                if std::env::var_os("FE_PROFILE").is_some() {
+                    eprintln!("FE_PROFILE: METIS ordering skipped: {e}");
+                }
+            }
+            Err(e) => return Err(FeError::Model(format!("METIS ordering: {e}"))),
+        }
+    }
+    if use_nd {
+        candidates.push(("nd", expand(&crate::fe::linear::nested_dissection(&m.nodes, &adj))));
+    }
+    if !candidates.is_empty() {
         pattern
-            .set_ordering(perm, ordering == Ordering::Auto)
-            .map_err(|e| FeError::Model(format!("nested-dissection ordering: {e}")))?;
+            .set_orderings(candidates, ordering == Ordering::Auto)
+            .map_err(|e| FeError::Model(format!("fill-reducing ordering: {e}")))?;
     }
     let slots = m
         .elements
