@@ -9,7 +9,7 @@
 //! `cargo bench --bench fe_disc` (env FE_DISC_REFINE="2,3,5" refine levels, FE_DISC_STEP_DEG=1 frame spacing,
 //! FE_DISC_DECKS="calculix,abaqus" which decks our solver runs, FE_DISC_CCX=0 to skip ccx,
 //! FE_DISC_CCX_THREADS=2, FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),
-//! FE_DISC_FACTOR_THREADS, FE_DISC_KRYLOV=20000 (free DOFs from which corrections are first solved by GMRES on
+//! FE_DISC_FACTOR_THREADS, FE_DISC_KRYLOV=10000 (free DOFs from which corrections are first solved by GMRES on
 //! the last factorisation; 0 = off), FE_DISC_FRAME_INC=1 (motion step in fixed one-frame increments), FE_DISC_KEEP=dir to
 //! keep the decks and ccx's output, FE_PROFILE=1 for the solver's time split).
 

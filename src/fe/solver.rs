@@ -99,7 +99,7 @@ impl Default for SolverOptions {
             threads: 0,
             factor_threads: 0,
             ordering: Ordering::Auto,
-            krylov_min_dofs: 20_000,
+            krylov_min_dofs: 10_000,
         }
     }
 }
