@@ -354,23 +354,27 @@ fn kernel<const N: usize>(
         }
     }
     let ccx = thermal.rule == ThermalRule::Ccx && eps[..ng].iter().any(|e| *e != 0.0);
-    // CalculiX rule: the mean mechanical volume ratio J̄_m = Σ w det(F − εI) / V0 carries the volumetric
-    // energy, as v/V0 does in the mean dilatation (to which it reduces for ε = 0).
-    let mut vol_ccx = (0.0, 0.0, 0.0, 0.0);
+    // CalculiX rule: the mechanical gradient F_m = F − εI with its determinant and inverse at each Gauss
+    // point; the mean mechanical volume ratio J̄_m = Σ w det F_m / V0 carries the volumetric energy, as v/V0
+    // does in the mean dilatation (to which it reduces for ε = 0), unless it is taken pointwise (C3D8I).
+    let mut fms = [([[0.0; 3]; 3], 0.0, [[0.0; 3]; 3]); 8];
+    // (U, U′, U″) of J̄_m.
+    let mut vol_ccx = (0.0, 0.0, 0.0);
     if ccx {
         let mut vm = 0.0;
         for g in 0..ng {
             let fm: [[f64; 3]; 3] =
                 std::array::from_fn(|i| std::array::from_fn(|k| fs[g][i][k] - if i == k { eps[g] } else { 0.0 }));
-            let (jm, _) = inverse3(&fm)?;
+            let (jm, fminv) = inverse3(&fm)?;
             if jm <= 0.0 {
                 return None;
             }
+            fms[g] = (fm, jm, fminv);
             vm += pre.wdet[g] * jm;
         }
-        let jbar = vm / pre.v0;
-        let (u, u1, u2) = mat.vol(jbar);
-        vol_ccx = (jbar, u, u1, u2);
+        if !pre.pointwise_volume {
+            vol_ccx = mat.vol(vm / pre.v0);
+        }
     }
     let mut v = 0.0;
     let mut v_th = 0.0;
@@ -401,28 +405,22 @@ fn kernel<const N: usize>(
         let (r, s, wt) = if ccx {
             // CalculiX 2.20 (calcmechstrain): the thermal strain comes off the displacement gradient,
             // F_m = F − εI, S = S(C_m) and the internal force is ∫ Bᵀ(F) S: not objective, and not the
-            // derivative of an energy (the tangent below is the symmetric B(F)ᵀ D B(F) approximation).
-            let e = eps[g];
-            let fm: [[f64; 3]; 3] =
-                std::array::from_fn(|i| std::array::from_fn(|k| f[i][k] - if i == k { e } else { 0.0 }));
+            // derivative of an energy (its exact, non-symmetric tangent is `ccx_tangent`).
+            let (fm, jm, _) = fms[g];
             let cm: [[f64; 3]; 3] = std::array::from_fn(|i| {
                 std::array::from_fn(|k| fm[0][i] * fm[0][k] + fm[1][i] * fm[1][k] + fm[2][i] * fm[2][k])
             });
             let ce = [cm[0][0], cm[1][1], cm[2][2], cm[0][1], cm[1][2], cm[0][2]];
             let r = mat.iso(&ce, dirs);
             let (_, ci) = inverse3(&cm)?;
-            let (jm, _) = inverse3(&fm)?;
             // S_vol = U′(J̄_m) J_m C_m⁻¹ per Gauss point: for ε = 0 exactly the mean-dilatation force U′ ∂v/∂x.
             let u1 = if pre.pointwise_volume {
-                if jm <= 0.0 {
-                    return None;
-                }
                 let (u, u1, u2) = mat.vol(jm);
                 out.energy += u * w;
                 pw_u2 = u2;
                 u1
             } else {
-                vol_ccx.2
+                vol_ccx.1
             };
             let sv = u1 * jm;
             let s: [f64; 6] = [
@@ -434,7 +432,7 @@ fn kernel<const N: usize>(
                 r.s[5] + sv * ci[0][2],
             ];
             out.energy += r.w * w;
-            ccx_gp = Some((fm, ci, sv, jm));
+            ccx_gp = Some((ci, sv));
             (r, s, w)
         } else {
             // Thermal stretch: W = θ³ W̄(C/θ²) ⇒ S = θ S̄, D = D̄/θ.
@@ -482,8 +480,8 @@ fn kernel<const N: usize>(
                 }
             }
         }
-        if let Some((fm, ci, sv, jm)) = ccx_gp {
-            let (_, fminv) = inverse3(&fm)?;
+        if let Some((ci, sv)) = ccx_gp {
+            let (fm, jm, fminv) = fms[g];
             let bm = b_rows::<N>(&fm, dn);
             let mut gg = [0.0; 3 * MAX_NODES];
             let mut hg = [0.0; 3 * MAX_NODES];
@@ -498,7 +496,7 @@ fn kernel<const N: usize>(
                 }
             }
             if want_k {
-                ccx_tangent::<N>(out, dn, &b, &bm, &r.d, &ci, (sv, sv), &s, w);
+                ccx_tangent::<N>(out, dn, &b, &bm, &r.d, &ci, sv, &s, w);
                 if pre.pointwise_volume {
                     // dU′ = U″ dJ_m at this point: the pointwise form of the element's rank-one term below.
                     let c = pw_u2 / w;
@@ -515,9 +513,7 @@ fn kernel<const N: usize>(
             continue;
         }
         // (w/θ)·D·B per node, then Bᵀ D B + geometric term (∇N_a · S ∇N_b) I; upper block triangle only (the
-        // tangent is symmetric), mirrored after the Gauss loop. The CalculiX rule keeps only the isochoric S
-        // in the geometric term; its volumetric part is linearised below like the mean dilatation.
-        let sg = if ccx { r.s } else { s };
+        // tangent is symmetric), mirrored after the Gauss loop (the CalculiX rule took `ccx_tangent` above).
         let mut db = [[[0.0; 3]; 6]; N];
         for a in 0..N {
             for m in 0..6 {
@@ -534,9 +530,9 @@ fn kernel<const N: usize>(
         for a in 0..N {
             for l in 0..3 {
                 sdn[a][l] = w * match l {
-                    0 => sg[0] * dn[a][0] + sg[3] * dn[a][1] + sg[5] * dn[a][2],
-                    1 => sg[3] * dn[a][0] + sg[1] * dn[a][1] + sg[4] * dn[a][2],
-                    _ => sg[5] * dn[a][0] + sg[4] * dn[a][1] + sg[2] * dn[a][2],
+                    0 => s[0] * dn[a][0] + s[3] * dn[a][1] + s[5] * dn[a][2],
+                    1 => s[3] * dn[a][0] + s[1] * dn[a][1] + s[4] * dn[a][2],
+                    _ => s[5] * dn[a][0] + s[4] * dn[a][1] + s[2] * dn[a][2],
                 };
             }
         }
@@ -566,15 +562,14 @@ fn kernel<const N: usize>(
         }
     }
     if ccx {
-        let (jbar, u, u1, u2) = vol_ccx;
         out.p_mean = -s_dot_c / (3.0 * v);
         if pre.pointwise_volume {
             return Some(());
         }
+        let (u, _, u2) = vol_ccx;
         out.energy += pre.v0 * u;
         if want_k {
             // dU′ = U″ dJ̄_m with dJ̄_m = gvol_m·dx / V0: a rank-one, non-symmetric term.
-            let _ = (jbar, u1);
             let c = u2 / pre.v0;
             for r in 0..nd {
                 for cc in 0..nd {
@@ -611,7 +606,8 @@ fn kernel<const N: usize>(
 
 /// Exact (non-symmetric) tangent of one Gauss point under CalculiX's thermal rule: f_a = w Bᵀ_a(F) S(C_m),
 /// C_m = F_mᵀF_m, F_m = F − εI, S = S_iso + U′ J_m C_m⁻¹ (U′ held; its variation is added per element):
-/// K_ab = w [Bᵀ_a(F) (D_iso + D_vol) B_b(F_m) + (∇N_a · S ∇N_b) I], D_vol = U′J_m (C⁻¹⊗C⁻¹ − C⁻¹ ⊙ C⁻¹).
+/// K_ab = w [Bᵀ_a(F) (D_iso + D_vol) B_b(F_m) + (∇N_a · S ∇N_b) I], D_vol = U′J_m (C⁻¹⊗C⁻¹ − C⁻¹ ⊙ C⁻¹);
+/// `sv` = U′J_m.
 #[allow(clippy::too_many_arguments)]
 fn ccx_tangent<const N: usize>(
     out: &mut ElementResponse,
@@ -620,7 +616,7 @@ fn ccx_tangent<const N: usize>(
     bm: &[[[f64; 3]; 6]; N],
     d_iso: &[[f64; 6]; 6],
     ci: &[[f64; 3]; 3],
-    (sv, uj): (f64, f64),
+    sv: f64,
     s: &[f64; 6],
     w: f64,
 ) {
@@ -628,7 +624,7 @@ fn ccx_tangent<const N: usize>(
     let mut d = *d_iso;
     for (m, &(i, j)) in IJ.iter().enumerate() {
         for (l, &(k, q)) in IJ.iter().enumerate() {
-            d[m][l] += uj * ci[i][j] * ci[k][q] - sv * (ci[i][k] * ci[j][q] + ci[i][q] * ci[j][k]);
+            d[m][l] += sv * (ci[i][j] * ci[k][q] - ci[i][k] * ci[j][q] - ci[i][q] * ci[j][k]);
         }
     }
     let mut db = [[[0.0; 3]; 6]; N];

@@ -1254,16 +1254,21 @@ fn run_step(
     while t < step.duration * (1.0 - 1e-12) {
         let t_new = (t + dt).min(step.duration);
         let saved = st.clone();
-        let x_start = positions(prep.model, &saved.u);
-        sys.contact_facets = prep
-            .model
-            .contacts
-            .iter()
-            .zip(&prep.contact_near)
-            .map(|(c, near)| {
-                c.slaves.iter().zip(near).map(|(&(s, _), tris)| nearest_facet(&x_start, s, &c.master, tris)).collect()
-            })
-            .collect();
+        if !prep.model.contacts.is_empty() {
+            let x_start = positions(prep.model, &saved.u);
+            sys.contact_facets = prep
+                .model
+                .contacts
+                .iter()
+                .zip(&prep.contact_near)
+                .map(|(c, near)| {
+                    let held = |(&(s, _), tris): (&(usize, f64), &Vec<usize>)| {
+                        nearest(&x_start, s, &c.master, tris).map(|(t, _)| t)
+                    };
+                    c.slaves.iter().zip(near).map(held).collect()
+                })
+                .collect();
+        }
         impose(prep, step, d, t_new, total0 + t_new, st);
         let s = ramp(step, t_new);
         let v_target: Vec<f64> = d.vol_ctrl.iter().map(|v| v.map(|(a, b)| a + s * (b - a)).unwrap_or(0.0)).collect();
@@ -1422,11 +1427,6 @@ fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> O
         }
     }
     best.map(|(t, w, _)| (t, w))
-}
-
-/// [`nearest`]'s triangle only.
-fn nearest_facet(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<usize> {
-    nearest(x, s, master, tris).map(|(t, _)| t)
 }
 
 /// The active contact of slave `s` on the `tris` (indices into `master`): the closest triangle's nodes, the
