@@ -99,3 +99,34 @@ fn an_unsupported_contact_law_is_reported_not_modelled() {
     assert!(fe.contacts.is_empty());
     assert!(fe.unmodelled.iter().any(|n| n.contains("1 contact pair(s) not modelled")), "{:?}", fe.unmodelled);
 }
+
+#[test]
+fn plane_gap_has_the_projection_weights_as_gradient_and_a_consistent_hessian() {
+    use kdfem::fe::contact::plane_gap;
+    // Facet in z = 0, slave 0.1 below (0.2, 0.3): g = −0.1, ∂g/∂x_s = n = e_z and ∂g/∂x_m = −w_m n with the
+    // projection's barycentric weights w = (0.5, 0.2, 0.3).
+    let x = [[0.2, 0.3, -0.1], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let g = plane_gap(&x, 0, [1, 2, 3]);
+    assert!((g.v + 0.1).abs() < 1e-15, "gap {}", g.v);
+    let want = [0.0, 0.0, 1.0, 0.0, 0.0, -0.5, 0.0, 0.0, -0.2, 0.0, 0.0, -0.3];
+    for (k, (got, want)) in g.g.iter().zip(want).enumerate() {
+        assert!((got - want).abs() < 1e-14, "gradient {k}: {got} vs {want}");
+    }
+    // A tilted facet: the Hessian against central differences of the gradient.
+    let x = [[0.3, 0.4, 0.05], [0.0, 0.1, 0.0], [1.2, 0.0, 0.2], [0.1, 0.9, 0.3]];
+    let g0 = plane_gap(&x, 0, [1, 2, 3]);
+    let h = 1e-6;
+    for k in 0..12 {
+        let shifted = |d: f64| {
+            let mut y = x;
+            y[k / 3][k % 3] += d;
+            plane_gap(&y, 0, [1, 2, 3])
+        };
+        let (p, m) = (shifted(h), shifted(-h));
+        assert!(((p.v - m.v) / (2.0 * h) - g0.g[k]).abs() < 1e-8, "gradient {k}");
+        for j in 0..12 {
+            let fd = (p.g[j] - m.g[j]) / (2.0 * h);
+            assert!((fd - g0.h[j][k]).abs() < 1e-7, "Hessian ({j}, {k}): {fd} vs {}", g0.h[j][k]);
+        }
+    }
+}

@@ -240,3 +240,80 @@ fn the_deck_adapter_gives_each_c3d8i_three_internal_nodes() {
     assert_eq!(m.nodes[8], [0.5, 0.5, 0.5]);
     assert_eq!((m.node_label(8), m.node_label(10)), (9, 11));
 }
+
+#[test]
+fn condensing_the_modes_matches_the_full_element_system() {
+    use kdfem::fe::condense::{condense, recover, CORNERS, MODES, RECOVERY};
+    use kdfem::fe::element::ElementResponse;
+    use nalgebra::{DMatrix, DVector};
+    // A deformed C3D8I's 33 × 33 tangent and force: solving the full system K Δ = −f by dense LU must give
+    // the corners that the condensed system K* Δu_c = −(f_c + corr) gives, and the modes `recover` gives.
+    let (x0, x) = distorted();
+    let pre = precompute(ElementKind::Hex8I, &x0).expect("valid element");
+    let mat = Material::NeoHooke { mu: 2.0, kappa: 30.0 };
+    let th = Thermal { strain: &[], rule: ThermalRule::Multiplicative };
+    let mut out: ElementResponse = respond(&pre, &x, &mat, &[], th, true).expect("not inverted");
+    let n = CORNERS + MODES;
+    // Regularise the rigid-body modes so the full system is solvable (the same shift on both sides).
+    for i in 0..CORNERS {
+        out.k[i][i] += 5.0;
+    }
+    let k = DMatrix::from_fn(n, n, |i, j| out.k[i][j]);
+    let f = DVector::from_fn(n, |i, _| out.f[i]);
+    let full = k.lu().solve(&(-&f)).expect("full system solves");
+    let mut rec = vec![0.0; RECOVERY];
+    let corr = condense(&mut out, &mut rec).expect("K_ii invertible");
+    let ks = DMatrix::from_fn(CORNERS, CORNERS, |i, j| out.k[i][j]);
+    let rs = DVector::from_fn(CORNERS, |i, _| -(f[i] + corr[i]));
+    let uc = ks.lu().solve(&rs).expect("condensed system solves");
+    let du: [f64; CORNERS] = std::array::from_fn(|i| uc[i]);
+    let modes = recover(&rec, &du, 1.0);
+    let scale = full.amax();
+    for i in 0..CORNERS {
+        assert!((uc[i] - full[i]).abs() < 1e-10 * scale, "corner dof {i}: {} vs {}", uc[i], full[i]);
+    }
+    for m in 0..MODES {
+        assert!(
+            (modes[m] - full[CORNERS + m]).abs() < 1e-10 * scale,
+            "mode {m}: {} vs {}",
+            modes[m],
+            full[CORNERS + m]
+        );
+    }
+}
+
+#[test]
+fn condensed_and_global_modes_give_the_same_nonlinear_solution() {
+    // A block sheared and compressed through large strain by two rigid plates: Newton on the condensed system
+    // is Gaussian elimination of the full one, so both runs take the same iterations to the same answer.
+    let mesh = brick([2, 2, 2], [1.0, 1.0, 1.0], false);
+    let mut m = hex8i_model(&mesh, Material::NeoHooke { mu: 1.0, kappa: 20.0 });
+    let on = |z: f64| (0..mesh.nodes.len()).filter(|&i| (mesh.nodes[i][2] - z).abs() < 1e-12).collect();
+    m.rigid_bodies.push(RigidBody { name: "B".into(), ref_point: [0.5, 0.5, 0.0], nodes: on(0.0) });
+    m.rigid_bodies.push(RigidBody { name: "T".into(), ref_point: [0.5, 0.5, 1.0], nodes: on(1.0) });
+    let mut st = Step::new("move", 4);
+    let top = [0.3, 0.0, -0.25, 0.0, 0.3, 0.0];
+    for (body, v) in [(0, [0.0; 6]), (1, top)] {
+        st.prescribed.extend((0..6).map(|dof| Prescribed {
+            dof: Dof::Rigid { body, dof },
+            value: v[dof],
+            amplitude: None,
+        }));
+    }
+    m.steps.push(st);
+    let run = |condense_modes: bool| {
+        let opts = SolverOptions { condense_modes, ..Default::default() };
+        solve(&m, &opts).expect("block solves")
+    };
+    let (a, b) = (run(true), run(false));
+    let its = |s: &kdfem::fe::Solution| s.increments.iter().map(|r| r.iterations).collect::<Vec<_>>();
+    assert_eq!(its(&a), its(&b), "iterations per increment");
+    let scale = b.displacements.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (i, (p, q)) in a.displacements.iter().zip(&b.displacements).enumerate() {
+        for d in 0..3 {
+            assert!((p[d] - q[d]).abs() < 1e-8 * scale, "node {i} dof {d}: {} vs {}", p[d], q[d]);
+        }
+    }
+    let (fa, fb) = (a.increments.last().unwrap().reactions[1].force, b.increments.last().unwrap().reactions[1].force);
+    assert!((0..3).all(|d| (fa[d] - fb[d]).abs() < 1e-8 * (fb[0].abs() + fb[2].abs())), "{fa:?} vs {fb:?}");
+}

@@ -1,4 +1,4 @@
-//! Second-order forward-mode automatic differentiation in six variables.
+//! Second-order forward-mode automatic differentiation in N variables (six for the strain energies).
 //!
 //! Hyperelastic energies are written once, generic over [`Real`]; evaluating them with [`Hd6`] seeded by the
 //! Green-Lagrange strain (Voigt, engineering shears) gives W, the second Piola-Kirchhoff stress and the
@@ -57,18 +57,22 @@ impl Real for f64 {
     }
 }
 
-/// Value, gradient and (symmetric) Hessian with respect to six variables.
+/// Derivatives with respect to the six Green-Lagrange strain components (the hyperelastic energies).
+pub type Hd6 = Hd<6>;
+
+/// Value, gradient and (symmetric) Hessian with respect to N variables.
+
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hd6 {
+pub struct Hd<const N: usize> {
     /// Value.
     pub v: f64,
     /// First derivatives.
-    pub g: [f64; 6],
+    pub g: [f64; N],
     /// Second derivatives.
-    pub h: [[f64; 6]; 6],
+    pub h: [[f64; N]; N],
 }
 
-impl Hd6 {
+impl<const N: usize> Hd<N> {
     /// The variable number `i` with value `v` and derivative `d` with respect to itself.
     pub fn var(i: usize, v: f64, d: f64) -> Self {
         let mut x = Self::cst(v);
@@ -77,10 +81,10 @@ impl Hd6 {
     }
     /// Apply a scalar function with value f, first derivative f1 and second derivative f2 at self.v.
     fn chain(self, f: f64, f1: f64, f2: f64) -> Self {
-        let mut r = Hd6 { v: f, g: [0.0; 6], h: [[0.0; 6]; 6] };
-        for i in 0..6 {
+        let mut r = Hd { v: f, g: [0.0; N], h: [[0.0; N]; N] };
+        for i in 0..N {
             r.g[i] = f1 * self.g[i];
-            for j in 0..6 {
+            for j in 0..N {
                 r.h[i][j] = f1 * self.h[i][j] + f2 * self.g[i] * self.g[j];
             }
         }
@@ -88,9 +92,9 @@ impl Hd6 {
     }
 }
 
-impl Real for Hd6 {
+impl<const N: usize> Real for Hd<N> {
     fn cst(v: f64) -> Self {
-        Hd6 { v, g: [0.0; 6], h: [[0.0; 6]; 6] }
+        Hd { v, g: [0.0; N], h: [[0.0; N]; N] }
     }
     fn val(&self) -> f64 {
         self.v
@@ -109,9 +113,9 @@ impl Real for Hd6 {
     fn scale(self, k: f64) -> Self {
         let mut r = self;
         r.v *= k;
-        for i in 0..6 {
+        for i in 0..N {
             r.g[i] *= k;
-            for j in 0..6 {
+            for j in 0..N {
                 r.h[i][j] *= k;
             }
         }
@@ -124,13 +128,13 @@ impl Real for Hd6 {
     }
 }
 
-impl Add for Hd6 {
+impl<const N: usize> Add for Hd<N> {
     type Output = Self;
     fn add(mut self, o: Self) -> Self {
         self.v += o.v;
-        for i in 0..6 {
+        for i in 0..N {
             self.g[i] += o.g[i];
-            for j in 0..6 {
+            for j in 0..N {
                 self.h[i][j] += o.h[i][j];
             }
         }
@@ -138,27 +142,27 @@ impl Add for Hd6 {
     }
 }
 
-impl Sub for Hd6 {
+impl<const N: usize> Sub for Hd<N> {
     type Output = Self;
     fn sub(self, o: Self) -> Self {
         self + o.scale(-1.0)
     }
 }
 
-impl Neg for Hd6 {
+impl<const N: usize> Neg for Hd<N> {
     type Output = Self;
     fn neg(self) -> Self {
         self.scale(-1.0)
     }
 }
 
-impl Mul for Hd6 {
+impl<const N: usize> Mul for Hd<N> {
     type Output = Self;
     fn mul(self, o: Self) -> Self {
-        let mut r = Hd6 { v: self.v * o.v, g: [0.0; 6], h: [[0.0; 6]; 6] };
-        for i in 0..6 {
+        let mut r = Hd { v: self.v * o.v, g: [0.0; N], h: [[0.0; N]; N] };
+        for i in 0..N {
             r.g[i] = self.v * o.g[i] + o.v * self.g[i];
-            for j in 0..6 {
+            for j in 0..N {
                 r.h[i][j] = self.v * o.h[i][j] + o.v * self.h[i][j] + self.g[i] * o.g[j] + o.g[i] * self.g[j];
             }
         }
@@ -166,7 +170,7 @@ impl Mul for Hd6 {
     }
 }
 
-impl Div for Hd6 {
+impl<const N: usize> Div for Hd<N> {
     type Output = Self;
     fn div(self, o: Self) -> Self {
         let inv = o.chain(1.0 / o.v, -1.0 / (o.v * o.v), 2.0 / (o.v * o.v * o.v));

@@ -12,6 +12,8 @@
 
 pub mod ad;
 pub mod cavity;
+pub mod condense;
+pub mod contact;
 pub mod deck;
 pub mod deck_geometry;
 pub mod deck_links;

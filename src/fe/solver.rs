@@ -1,8 +1,10 @@
 //! Static implicit Newton solver (total Lagrangian) with line search and automatic cutbacks.
 
 use crate::fe::cavity;
+use crate::fe::condense::{self, CORNERS, RECOVERY};
+use crate::fe::contact::{contact_point, nearest, plane_gap};
 use crate::fe::deck_geometry::closest_on_triangle;
-use crate::fe::element::{self, Precomputed, MAX_NODES};
+use crate::fe::element::{self, ElementKind, Precomputed, MAX_NODES};
 use crate::fe::error::FeError;
 use crate::fe::linear::Pattern;
 use crate::fe::model::{CavityMode, Dof, Element, FeModel, Prescribed, Step, Temperature, ThermalRule};
@@ -44,6 +46,9 @@ pub struct SolverOptions {
     /// factorisation (of an earlier tangent) to the same residual as a direct solve, refactorising only when it
     /// does not converge within about one factorisation's time; 0 = always factorise.
     pub krylov_min_dofs: usize,
+    /// Eliminate C3D8I's incompatible modes inside each element (static condensation, [`crate::fe::condense`])
+    /// instead of carrying them as global unknowns; the Newton iterates are the same.
+    pub condense_modes: bool,
 }
 
 /// Fill-reducing ordering of the stiffness factorisation (the solution is the same to round-off).
@@ -100,6 +105,7 @@ impl Default for SolverOptions {
             factor_threads: 0,
             ordering: Ordering::Auto,
             krylov_min_dofs: 10_000,
+            condense_modes: true,
         }
     }
 }
@@ -123,6 +129,18 @@ struct Prepared<'a> {
     unsymmetric: bool,
     /// Per contact pair and slave: the master triangles within reach of it (searched in the reference state).
     contact_near: Vec<Vec<Vec<usize>>>,
+    /// Condensed C3D8I elements before each element (length elements + 1): element e is condensed when
+    /// `cond_prefix[e + 1] > cond_prefix[e]`, and its recovery data sits at ordinal `cond_prefix[e]`.
+    cond_prefix: Vec<usize>,
+    /// The DOFs of condensed incompatible modes (not global unknowns; their residual still counts).
+    mode_dofs: Vec<usize>,
+}
+
+impl Prepared<'_> {
+    /// Ordinal of element `e` among the condensed ones, if it is condensed.
+    fn condensed(&self, e: usize) -> Option<usize> {
+        (self.cond_prefix[e + 1] > self.cond_prefix[e]).then_some(self.cond_prefix[e])
+    }
 }
 
 /// Mutable solution state.
@@ -185,11 +203,17 @@ impl System {
     fn recycle(&self, a: Assembled) {
         self.give(a.r);
         self.give(a.values);
+        self.give(a.rs);
+        self.give(a.recovery);
     }
 }
 
 struct Assembled {
     r: Vec<f64>,
+    /// Condensation's correction of the corner residuals, −K_ci K_ii⁻¹ r_i (empty without condensed elements).
+    rs: Vec<f64>,
+    /// Per condensed element: [`condense::RECOVERY`] values to recover its modes from a corner increment.
+    recovery: Vec<f64>,
     rv: Vec<f64>,
     values: Vec<f64>,
     f_ref: f64,
@@ -337,7 +361,40 @@ fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Prepared<'a>,
             .collect();
         contact_near.push(near);
     }
-    Ok(Prepared { model, pre, rigid_of, tie_k, v_ref, f_floor, unsymmetric, contact_near })
+    let (cond_prefix, mode_dofs) = condensable(model, opts.condense_modes);
+    Ok(Prepared { model, pre, rigid_of, tie_k, v_ref, f_floor, unsymmetric, contact_near, cond_prefix, mode_dofs })
+}
+
+/// Which C3D8I elements have their modes condensed: those whose internal nodes belong to no other element
+/// and are never prescribed (always, for the adapter's); returns the prefix counts and the modes' DOFs.
+fn condensable(model: &FeModel, enabled: bool) -> (Vec<usize>, Vec<usize>) {
+    let ne = model.elements.len();
+    let mut uses = vec![0usize; model.nodes.len()];
+    for e in &model.elements {
+        e.nodes.iter().for_each(|&n| uses[n] += 1);
+    }
+    for s in &model.steps {
+        for p in &s.prescribed {
+            if let Dof::Node { node, .. } = p.dof {
+                uses[node] += 2;
+            }
+        }
+    }
+    for b in &model.rigid_bodies {
+        b.nodes.iter().for_each(|&n| uses[n] += 2);
+    }
+    let mut prefix = Vec::with_capacity(ne + 1);
+    let mut dofs = Vec::new();
+    prefix.push(0);
+    for e in &model.elements {
+        let modes = &e.nodes[e.kind.geometry_nodes().min(e.nodes.len())..];
+        let ok = enabled && e.kind == ElementKind::Hex8I && modes.len() == 3 && modes.iter().all(|&n| uses[n] == 1);
+        if ok {
+            dofs.extend(modes.iter().flat_map(|&n| (0..3).map(move |i| 3 * n + i)));
+        }
+        prefix.push(prefix.last().copied().unwrap_or(0) + usize::from(ok));
+    }
+    (prefix, dofs)
 }
 
 fn current_value(st: &State, dof: Dof) -> f64 {
@@ -431,6 +488,8 @@ fn system(
             fixed[3 * node + dir] = true;
         }
     }
+    // Condensed modes are eliminated inside their element: not global unknowns.
+    prep.mode_dofs.iter().for_each(|&g| fixed[g] = true);
     let mut eq = vec![NONE; 3 * nn];
     let mut n_free = 0;
     for (g, f) in fixed.iter().enumerate() {
@@ -678,16 +737,25 @@ fn assemble(
     let mut values = sys.take(sys.pattern.nnz());
     let mut c_mean = vec![[0.0; 6]; m.elements.len()];
     let ne = m.elements.len();
+    let n_cond = prep.cond_prefix[ne];
+    let mut rs = if n_cond > 0 { sys.take(r.len()) } else { Vec::new() };
+    let mut recovery = sys.take(n_cond * RECOVERY);
     let mut f_sq;
     if sys.threads > 1 && ne > 1 {
         // Element halves on two threads, each into its own residual and value arrays, summed afterwards.
         let mid = ne / 2;
         let (c0, c1) = c_mean.split_at_mut(mid);
+        let (q0, q1) = recovery.split_at_mut(prep.cond_prefix[mid] * RECOVERY);
         let mut r1 = sys.take(r.len());
         let mut v1 = sys.take(values.len());
+        let mut rs1 = sys.take(rs.len());
         let (a0, a1) = std::thread::scope(|sc| {
-            let h = sc.spawn(|| element_pass(prep, sys, &x, &st.temp, mid..ne, &mut r1, &mut v1, c1));
-            let a0 = element_pass(prep, sys, &x, &st.temp, 0..mid, &mut r, &mut values, c0);
+            let h = sc.spawn(|| {
+                let out = Pass { r: &mut r1, rs: &mut rs1, values: &mut v1, c_mean: c1, recovery: q1 };
+                element_pass(prep, sys, &x, &st.temp, mid..ne, out)
+            });
+            let out = Pass { r: &mut r, rs: &mut rs, values: &mut values, c_mean: c0, recovery: q0 };
+            let a0 = element_pass(prep, sys, &x, &st.temp, 0..mid, out);
             (a0, h.join().unwrap_or(Err(mid)))
         });
         let (f0, f1) = (a0?, a1?);
@@ -695,13 +763,18 @@ fn assemble(
         for (a, b) in r.iter_mut().zip(&r1) {
             *a += b;
         }
+        for (a, b) in rs.iter_mut().zip(&rs1) {
+            *a += b;
+        }
         for (a, b) in values.iter_mut().zip(&v1) {
             *a += b;
         }
         sys.give(r1);
         sys.give(v1);
+        sys.give(rs1);
     } else {
-        f_sq = element_pass(prep, sys, &x, &st.temp, 0..ne, &mut r, &mut values, &mut c_mean)?;
+        let out = Pass { r: &mut r, rs: &mut rs, values: &mut values, c_mean: &mut c_mean, recovery: &mut recovery };
+        f_sq = element_pass(prep, sys, &x, &st.temp, 0..ne, out)?;
     }
     let add = |values: &mut Vec<f64>, gr: usize, gc: usize, v: f64| {
         let (er, ec) = (sys.eq[gr], sys.eq[gc]);
@@ -729,16 +802,29 @@ fn assemble(
         for (k, (&(s, area), tris)) in c.slaves.iter().zip(near).enumerate() {
             let held = facets.and_then(|f| f.get(k).copied().flatten());
             let tris = held.as_ref().map(std::slice::from_ref).unwrap_or(tris);
-            let Some((nodes, wts, n, d)) = contact_point(&x, s, &c.master, tris) else { continue };
-            // Penalty energy ½ k A d², d = −(x_s − Σ w x_m)·n: a frictionless normal force k A d on the slave.
+            let Some((nodes, g)) = contact_point(&x, s, &c.master, tris) else { continue };
+            if g >= 0.0 {
+                continue;
+            }
+            // Penalty energy ½ k A g², g = (x_s − x_a)·n the signed distance to the facet's plane (g < 0
+            // closed): a frictionless normal force −k A g on the slave, and the tangent's k A g ∇²g term
+            // (the facet's turning) keeps Newton quadratic with the soft penalties of the decks.
             let ka = c.stiffness * area;
-            let terms = [(s, 1.0), (nodes[0], -wts[0]), (nodes[1], -wts[1]), (nodes[2], -wts[2])];
-            for &(a, ca) in &terms {
+            let gap = plane_gap(&x, s, nodes);
+            let dofs = [s, nodes[0], nodes[1], nodes[2]];
+            for (p, &a) in dofs.iter().enumerate() {
                 for i in 0..3 {
-                    r[3 * a + i] -= ka * d * ca * n[i];
-                    for &(b, cb) in &terms {
+                    let gi = gap.g[3 * p + i];
+                    r[3 * a + i] += ka * gap.v * gi;
+                    for (q, &b) in dofs.iter().enumerate() {
                         for j in 0..3 {
-                            add(&mut values, 3 * a + i, 3 * b + j, ka * ca * cb * n[i] * n[j]);
+                            let gj = gap.g[3 * q + j];
+                            add(
+                                &mut values,
+                                3 * a + i,
+                                3 * b + j,
+                                ka * (gi * gj + gap.v * gap.h[3 * p + i][3 * q + j]),
+                            );
                         }
                     }
                 }
@@ -802,22 +888,35 @@ fn assemble(
         g.0 += 1;
         g.1 += clock.elapsed().as_secs_f64();
     }
-    Ok(Assembled { r, rv, values, f_ref: f_sq.sqrt(), c_mean })
+    Ok(Assembled { r, rs, recovery, rv, values, f_ref: f_sq.sqrt(), c_mean })
 }
 
-/// Internal forces and tangents of the elements in `range` added into `r` and `values`; returns Σ|f_e|² or
+/// Where one element pass writes (a thread's share of the element loop).
+struct Pass<'a> {
+    /// Residual, all DOFs.
+    r: &'a mut [f64],
+    /// Condensation's corner-residual corrections (empty without condensed elements).
+    rs: &'a mut [f64],
+    /// Tangent values of the sparsity pattern.
+    values: &'a mut [f64],
+    /// Per element of the range: mean right Cauchy-Green tensor.
+    c_mean: &'a mut [[f64; 6]],
+    /// Recovery data of the range's condensed elements.
+    recovery: &'a mut [f64],
+}
+
+/// Internal forces and tangents of the elements in `range` added into `out`; returns Σ|f_e|² or
 /// Err(first inverted element).
-#[allow(clippy::too_many_arguments)]
 fn element_pass(
     prep: &Prepared,
     sys: &System,
     x: &[[f64; 3]],
     temp: &[f64],
     range: std::ops::Range<usize>,
-    r: &mut [f64],
-    values: &mut [f64],
-    c_mean: &mut [[f64; 6]],
+    out_to: Pass,
 ) -> Result<f64, usize> {
+    let Pass { r, rs, values, c_mean, recovery } = out_to;
+    let cond0 = prep.cond_prefix[range.start];
     let m = prep.model;
     let mut f_sq = 0.0;
     let mut xe = [[0.0; 3]; MAX_NODES];
@@ -842,6 +941,16 @@ fn element_pass(
                 let fi = out.f[3 * a + i];
                 r[3 * g + i] += fi;
                 f_sq += fi * fi;
+            }
+        }
+        // The condensed tangent replaces the corner block; the modes' rows and columns have no slots.
+        if let Some(c) = prep.condensed(ei) {
+            let q = &mut recovery[(c - cond0) * RECOVERY..(c - cond0 + 1) * RECOVERY];
+            let dr = condense::condense(&mut out, q).ok_or(ei)?;
+            for (a, &g) in e.nodes[..CORNERS / 3].iter().enumerate() {
+                for i in 0..3 {
+                    rs[3 * g + i] += dr[3 * a + i];
+                }
             }
         }
         for i in 0..nd {
@@ -934,6 +1043,7 @@ fn error_measure(prep: &Prepared, opts: &SolverOptions, sys: &System, a: &Assemb
             rn += a.r[g] * a.r[g];
         }
     }
+    rn += prep.mode_dofs.iter().map(|&g| a.r[g] * a.r[g]).sum::<f64>();
     let rn = rn.sqrt();
     let tol = opts.force_tol * a.f_ref + prep.f_floor;
     let mut err = rn / tol;
@@ -956,8 +1066,9 @@ fn worst_node(prep: &Prepared, sys: &System, a: &Assembled) -> u64 {
     prep.model.node_label(best.1)
 }
 
-/// Unknown vector update: displacements of free DOFs and cavity multipliers.
-fn apply(sys: &System, st: &mut State, base: &State, dx: &[f64], s: f64) {
+/// Unknown vector update: displacements of free DOFs and cavity multipliers, then the condensed modes from
+/// their element's corner increment (recovery data of `at`, the assembly at `base`).
+fn apply(prep: &Prepared, sys: &System, st: &mut State, base: &State, dx: &[f64], s: f64, at: &Assembled) {
     for (g, &e) in sys.eq.iter().enumerate() {
         if e != NONE {
             st.u[g] = base.u[g] + s * dx[e];
@@ -968,6 +1079,41 @@ fn apply(sys: &System, st: &mut State, base: &State, dx: &[f64], s: f64) {
             st.p[c] = base.p[c] + s * dx[pe];
         }
     }
+    recover_modes(prep, st, base, s, at);
+}
+
+/// Sets the condensed modes of `st` to base + Δα, Δα = −s K_ii⁻¹ r_i − K_ii⁻¹ K_ic Δu_c with Δu_c = st − base at
+/// the corners (a step of length s along the Newton direction scales both terms alike).
+fn recover_modes(prep: &Prepared, st: &mut State, base: &State, s: f64, at: &Assembled) {
+    for (ei, e) in prep.model.elements.iter().enumerate() {
+        let Some(c) = prep.condensed(ei) else { continue };
+        let du: [f64; CORNERS] = std::array::from_fn(|k| {
+            let g = 3 * e.nodes[k / 3] + k % 3;
+            st.u[g] - base.u[g]
+        });
+        let da = condense::recover(&at.recovery[c * RECOVERY..(c + 1) * RECOVERY], &du, s);
+        for (m, &n) in e.nodes[CORNERS / 3..].iter().enumerate() {
+            for i in 0..3 {
+                st.u[3 * n + i] = base.u[3 * n + i] + da[3 * m + i];
+            }
+        }
+    }
+}
+
+/// Right-hand side −r* of the global system at an assembly: the condensed free residuals, the volume defects.
+fn free_rhs(sys: &System, a: &Assembled) -> Vec<f64> {
+    let mut rhs = vec![0.0; sys.pattern.dim()];
+    for (g, &e) in sys.eq.iter().enumerate() {
+        if e != NONE {
+            rhs[e] = -a.r[g] - a.rs.get(g).copied().unwrap_or(0.0);
+        }
+    }
+    for (c, &pe) in sys.p_eq.iter().enumerate() {
+        if pe != NONE {
+            rhs[pe] = -a.rv[c];
+        }
+    }
+    rhs
 }
 
 struct Failure {
@@ -1029,24 +1175,14 @@ fn newton(
                 worst_element: None,
             });
         }
-        let mut rhs = vec![0.0; sys.pattern.dim()];
-        for (g, &e) in sys.eq.iter().enumerate() {
-            if e != NONE {
-                rhs[e] = -a.r[g];
-            }
-        }
-        for (c, &pe) in sys.p_eq.iter().enumerate() {
-            if pe != NONE {
-                rhs[pe] = -a.rv[c];
-            }
-        }
+        let mut rhs = free_rhs(sys, &a);
         // Modified Newton: while the last factorisation still contracts the error fast, reuse it (a
         // back-substitution instead of a factorisation); otherwise refactorise at the current state.
         if frozen {
             let mut b = rhs.clone();
             if sys.pattern.resolve(&mut b).is_ok() {
                 let base = st.clone();
-                apply(sys, st, &base, &b, 1.0);
+                apply(prep, sys, st, &base, &b, 1.0, &a);
                 if let Ok(trial) = assemble(prep, step, sys, st, v_target, s) {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                     if e2 < err {
@@ -1075,7 +1211,7 @@ fn newton(
         let mut last_bad = None;
         let mut step_len = 1.0;
         for _ in 0..if opts.line_search { 5 } else { 1 } {
-            apply(sys, st, &base, &rhs, step_len);
+            apply(prep, sys, st, &base, &rhs, step_len, &a);
             match assemble(prep, step, sys, st, v_target, s) {
                 Ok(trial) => {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
@@ -1097,7 +1233,7 @@ fn newton(
         }
         match best {
             Some((_, sl, trial)) => {
-                apply(sys, st, &base, &rhs, sl);
+                apply(prep, sys, st, &base, &rhs, sl, &a);
                 sys.recycle(std::mem::replace(&mut a, trial));
             }
             None => return Err(inverted(last_bad.unwrap_or(0))),
@@ -1138,6 +1274,8 @@ fn predict(
             rhs = Some(b);
         }
     }
+    // The assembly the predictor linearised (its recovery data gives the condensed modes).
+    let mut fresh = None;
     let rhs = match rhs {
         Some(b) => b,
         None => {
@@ -1147,9 +1285,14 @@ fn predict(
                 Some(b) => sys.pattern.solve(&a.values, b, symmetric(prep, step)),
                 None => Err(String::new()),
             };
-            sys.recycle(a);
-            solved.ok()?;
-            b?
+            fresh = Some(a);
+            match (solved, b) {
+                (Ok(()), Some(b)) => b,
+                _ => {
+                    fresh.into_iter().for_each(|a| sys.recycle(a));
+                    return None;
+                }
+            }
         }
     };
     let mut trial = st.clone();
@@ -1162,6 +1305,12 @@ fn predict(
         if pe != NONE {
             trial.p[c] = old.p[c] + rhs[pe];
         }
+    }
+    if let Some(lin) = fresh.as_ref().or(last) {
+        recover_modes(prep, &mut trial, &base, 1.0, lin);
+    }
+    if let Some(a) = fresh {
+        sys.recycle(a);
     }
     let at = assemble(prep, step, sys, &trial, v_target, s).ok()?;
     *st = trial;
@@ -1179,13 +1328,9 @@ fn predictor_rhs(
     v_target: &[f64],
 ) -> Option<Vec<f64>> {
     let m = prep.model;
-    let mut rhs = vec![0.0; sys.pattern.dim()];
-    for (g, &e) in sys.eq.iter().enumerate() {
-        if e != NONE {
-            rhs[e] = -a.r[g];
-        }
-    }
+    let mut rhs = free_rhs(sys, a);
     let x = positions(m, &base.u);
+    let mut scratch = [0.0; RECOVERY];
     let mut xe = [[0.0; 3]; MAX_NODES];
     let mut out = element::ElementResponse::zero();
     let mut eps = [0.0; MAX_NODES];
@@ -1202,6 +1347,9 @@ fn predictor_rhs(
         let th = element::Thermal { strain: &eps[..k], rule: m.thermal_rule };
         let mat = &m.materials[e.material];
         element::respond_into(&prep.pre[ei], &xe[..n], mat, &e.directions, th, true, &mut out)?;
+        if prep.condensed(ei).is_some() {
+            condense::condense(&mut out, &mut scratch)?;
+        }
         for (i, &gi) in dofs.iter().enumerate() {
             let ei_ = sys.eq[gi];
             if ei_ == NONE {
@@ -1410,48 +1558,6 @@ fn record(
         reactions,
         strains,
     }
-}
-
-/// Master triangle nodes, closest-point weights, unit normal and overclosure of a closed contact.
-type ContactPoint = ([usize; 3], [f64; 3], [f64; 3], f64);
-
-/// The master triangle (index into `master`) nearest to slave `s` among `tris`, with the closest point's weights.
-fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<(usize, [f64; 3])> {
-    let p = &x[s];
-    let mut best: Option<(usize, [f64; 3], f64)> = None;
-    for &t in tris {
-        let [a, b, c] = master[t];
-        let (w, dist) = closest_on_triangle(p, &x[a], &x[b], &x[c]);
-        if best.as_ref().map_or(true, |bst| dist < bst.2) {
-            best = Some((t, w, dist));
-        }
-    }
-    best.map(|(t, w, _)| (t, w))
-}
-
-/// The active contact of slave `s` on the `tris` (indices into `master`): the closest triangle's nodes, the
-/// closest point's weights, the triangle's unit normal and the overclosure d > 0; None if it is not closed.
-///
-/// The assembly passes the one triangle that was nearest at the start of the increment: on a faceted master
-/// the normal jumps from one triangle to the next, and a slave that crossed an edge between two Newton
-/// iterates made the contact force jump with it, which stalled Newton on the finer disc meshes (the residual
-/// halving at every iteration around one master node). Across increments the slave moves on to the nearest
-/// facet. (Interpolated nodal normals also remove the jump but, without their derivatives in the tangent,
-/// doubled the iterations per increment of the refine-1 disc deck.)
-fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<ContactPoint> {
-    let p = &x[s];
-    let (t, w) = nearest(x, s, master, tris)?;
-    let [a, b, c] = master[t];
-    let e1: [f64; 3] = std::array::from_fn(|k| x[b][k] - x[a][k]);
-    let e2: [f64; 3] = std::array::from_fn(|k| x[c][k] - x[a][k]);
-    let nr = cavity::cross(&e1, &e2);
-    let len = cavity::dot(&nr, &nr).sqrt();
-    if len <= 0.0 {
-        return None;
-    }
-    let n = nr.map(|v| v / len);
-    let gap: f64 = (0..3).map(|k| (p[k] - (w[0] * x[a][k] + w[1] * x[b][k] + w[2] * x[c][k])) * n[k]).sum();
-    (gap < 0.0).then_some((master[t], w, n, -gap))
 }
 
 /// Nodal thermal strains α(T − T₀) of element `e` into `out`; returns how many were written (0: no expansion).

@@ -1,0 +1,57 @@
+//! Frictionless node-to-facet contact geometry: which master triangle a slave meets, and the signed distance
+//! from the triangle's plane with its exact first and second derivatives (the penalty's force and tangent).
+
+use crate::fe::ad::{Hd, Real};
+use crate::fe::cavity;
+use crate::fe::deck_geometry::closest_on_triangle;
+
+/// Signed distance g = (x_s − x_a)·n of slave `s` from the plane of master triangle (a, b, c), n = (b − a) ×
+/// (c − a) / |…|, with its gradient and Hessian in (x_s, x_a, x_b, x_c).
+pub fn plane_gap(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Hd<12> {
+    let v: [[Hd<12>; 3]; 4] =
+        std::array::from_fn(|p| std::array::from_fn(|i| Hd::var(3 * p + i, x[[s, a, b, c][p]][i], 1.0)));
+    let d = |p: usize, q: usize| -> [Hd<12>; 3] { std::array::from_fn(|i| v[p][i] - v[q][i]) };
+    let (r, e1, e2) = (d(0, 1), d(2, 1), d(3, 1));
+    let m = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+    let len = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
+    (r[0] * m[0] + r[1] * m[1] + r[2] * m[2]) / len
+}
+
+/// The master triangle (index into `master`) nearest to slave `s` among `tris`, with the closest point's weights.
+pub fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<(usize, [f64; 3])> {
+    let p = &x[s];
+    let mut best: Option<(usize, [f64; 3], f64)> = None;
+    for &t in tris {
+        let [a, b, c] = master[t];
+        let (w, dist) = closest_on_triangle(p, &x[a], &x[b], &x[c]);
+        if best.as_ref().map_or(true, |bst| dist < bst.2) {
+            best = Some((t, w, dist));
+        }
+    }
+    best.map(|(t, w, _)| (t, w))
+}
+
+/// The master triangle slave `s` meets among `tris` (indices into `master`; the nearest) and the signed
+/// distance from its plane (negative: closed); None if there is none or it is degenerate.
+///
+/// The assembly passes the one triangle that was nearest at the start of the increment: on a faceted master
+/// the normal jumps from one triangle to the next, and a slave that crossed an edge between two Newton
+/// iterates made the contact force jump with it, which stalled Newton on the finer disc meshes (the residual
+/// halving at every iteration around one master node). Across increments the slave moves on to the nearest
+/// facet. (Interpolated nodal normals also remove the jump but, without their derivatives in the tangent,
+/// doubled the iterations per increment of the refine-1 disc deck.) The energy ½ k A g² uses the held
+/// facet's [`plane_gap`], whose Hessian enters the tangent: without it (the n ⊗ n tangent alone) Newton
+/// converged only linearly in the motion step.
+pub fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<([usize; 3], f64)> {
+    let p = &x[s];
+    let (t, _) = nearest(x, s, master, tris)?;
+    let [a, b, c] = master[t];
+    let e1: [f64; 3] = std::array::from_fn(|k| x[b][k] - x[a][k]);
+    let e2: [f64; 3] = std::array::from_fn(|k| x[c][k] - x[a][k]);
+    let nr = cavity::cross(&e1, &e2);
+    let len = cavity::dot(&nr, &nr).sqrt();
+    if len <= 0.0 {
+        return None;
+    }
+    Some((master[t], (0..3).map(|k| (p[k] - x[a][k]) * nr[k] / len).sum()))
+}
