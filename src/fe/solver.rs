@@ -1215,7 +1215,10 @@ fn newton(
             match assemble(prep, step, sys, st, v_target, s) {
                 Ok(trial) => {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
-                    let better = best.as_ref().map(|b| e2 < b.0).unwrap_or(true);
+                    // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:
+                    // as the first trial it used to become `best`, and no shorter step could replace it.
+                    let e2 = if e2.is_finite() { e2 } else { f64::INFINITY };
+                    let better = e2.is_finite() && best.as_ref().map(|b| e2 < b.0).unwrap_or(true);
                     if better {
                         if let Some((_, _, old)) = best.replace((e2, step_len, trial)) {
                             sys.recycle(old);
@@ -1236,7 +1239,18 @@ fn newton(
                 apply(prep, sys, st, &base, &rhs, sl, &a);
                 sys.recycle(std::mem::replace(&mut a, trial));
             }
-            None => return Err(inverted(last_bad.unwrap_or(0))),
+            None => {
+                return Err(match last_bad {
+                    Some(ei) => inverted(ei),
+                    None => Failure {
+                        reason: "non-finite residual at every line-search step".into(),
+                        residual: rn,
+                        tolerance: tol,
+                        worst_node: worst_node(prep, sys, &a),
+                        worst_element: None,
+                    },
+                })
+            }
         }
     }
     unreachable!("the loop returns at max_iterations")
