@@ -365,8 +365,9 @@ fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Prepared<'a>,
     Ok(Prepared { model, pre, rigid_of, tie_k, v_ref, f_floor, unsymmetric, contact_near, cond_prefix, mode_dofs })
 }
 
-/// Which C3D8I elements have their modes condensed: those whose internal nodes belong to no other element
-/// and are never prescribed (always, for the adapter's); returns the prefix counts and the modes' DOFs.
+/// Which C3D8I elements have their modes condensed: those whose internal nodes belong to no other element,
+/// constraint or load and are never prescribed (always, for the adapter's); returns the prefix counts and the
+/// modes' DOFs.
 fn condensable(model: &FeModel, enabled: bool) -> (Vec<usize>, Vec<usize>) {
     let ne = model.elements.len();
     let mut uses = vec![0usize; model.nodes.len()];
@@ -375,13 +376,37 @@ fn condensable(model: &FeModel, enabled: bool) -> (Vec<usize>, Vec<usize>) {
     }
     for s in &model.steps {
         for p in &s.prescribed {
+            // Checked later (`drivers`): an out-of-range node only stops condensing.
             if let Dof::Node { node, .. } = p.dof {
-                uses[node] += 2;
+                if let Some(u) = uses.get_mut(node) {
+                    *u += 2;
+                }
             }
         }
     }
     for b in &model.rigid_bodies {
         b.nodes.iter().for_each(|&n| uses[n] += 2);
+    }
+    // Nodes that ties, contacts, cavities or pressure loads also reach are not the element's own.
+    let mut elsewhere: Vec<usize> = Vec::new();
+    for t in &model.ties {
+        elsewhere.push(t.slave);
+        elsewhere.extend(t.masters.iter().map(|m| m.0));
+    }
+    for c in &model.contacts {
+        elsewhere.extend(c.slaves.iter().map(|s| s.0));
+        elsewhere.extend(c.master.iter().flatten());
+    }
+    for c in &model.cavities {
+        elsewhere.extend(c.triangles.iter().flatten());
+    }
+    for s in &model.steps {
+        elsewhere.extend(s.pressures.iter().flat_map(|p| p.faces.iter().flatten()));
+    }
+    for n in elsewhere {
+        if let Some(u) = uses.get_mut(n) {
+            *u += 2;
+        }
     }
     let mut prefix = Vec::with_capacity(ne + 1);
     let mut dofs = Vec::new();
