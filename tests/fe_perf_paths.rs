@@ -96,7 +96,7 @@ fn nested_dissection_ordering_gives_the_amd_solution_with_less_fill() {
     let amd = solve(&m, &SolverOptions { ordering: Ordering::Amd, ..Default::default() }).expect("AMD");
     let nd = solve(&m, &SolverOptions { ordering: Ordering::NestedDissection, ..Default::default() }).expect("ND");
     // The custom permutation was accepted (a non-permutation is an error, not a silent fallback to AMD).
-    assert!(nd.linear.iter().all(|l| l.custom_ordering) && amd.linear.iter().all(|l| !l.custom_ordering));
+    assert!(nd.linear.iter().all(|l| l.custom_ordering()) && amd.linear.iter().all(|l| !l.custom_ordering()));
     assert!(nd.linear[0].factor_nnz > 0 && amd.linear[0].factor_nnz > 0);
     assert_eq!(amd.increments.len(), nd.increments.len());
     let (gap, umax) = field_gap(&amd.displacements, &nd.displacements);
@@ -121,7 +121,7 @@ fn nested_dissection_covers_cavity_multipliers_ties_and_rigid_bodies() {
     let amd = solve(&m, &SolverOptions { ordering: Ordering::Amd, ..Default::default() }).expect("AMD");
     for ordering in [Ordering::NestedDissection, Ordering::Metis] {
         let nd = solve(&m, &SolverOptions { ordering, ..Default::default() }).expect("ND / METIS");
-        assert!(nd.linear.iter().all(|l| l.custom_ordering), "{ordering:?}");
+        assert!(nd.linear.iter().all(|l| l.custom_ordering()), "{ordering:?}");
         assert_eq!(amd.increments.len(), nd.increments.len());
         let (gap, umax) = field_gap(&amd.displacements, &nd.displacements);
         assert!(umax > 0.1 && gap <= 1e-9 * umax, "{ordering:?} differs from AMD by {gap} (max |u| {umax})");

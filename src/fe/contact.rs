@@ -17,18 +17,24 @@ pub fn plane_gap(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Hd<12> {
     (r[0] * m[0] + r[1] * m[1] + r[2] * m[2]) / len
 }
 
-/// The master triangle (index into `master`) nearest to slave `s` among `tris`, with the closest point's weights.
-pub fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<(usize, [f64; 3])> {
-    let p = &x[s];
-    let mut best: Option<(usize, [f64; 3], f64)> = None;
-    for &t in tris {
-        let [a, b, c] = master[t];
-        let (w, dist) = closest_on_triangle(p, &x[a], &x[b], &x[c]);
-        if best.as_ref().map_or(true, |bst| dist < bst.2) {
-            best = Some((t, w, dist));
-        }
+/// The master triangle (index into `master`) nearest to slave `s` among `tris` (the only one when there is one,
+/// as for the facet held through an increment).
+pub fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<usize> {
+    if let [t] = tris {
+        return Some(*t);
     }
-    best.map(|(t, w, _)| (t, w))
+    let p = &x[s];
+    let dist = |t: usize| {
+        let [a, b, c] = master[t];
+        closest_on_triangle(p, &x[a], &x[b], &x[c]).1
+    };
+    tris.iter()
+        .map(|&t| (t, dist(t)))
+        .fold(None, |best: Option<(usize, f64)>, (t, d)| match best {
+            Some((_, bd)) if bd <= d => best,
+            _ => Some((t, d)),
+        })
+        .map(|(t, _)| t)
 }
 
 /// The master triangle slave `s` meets among `tris` (indices into `master`; the nearest) and the signed
@@ -44,7 +50,7 @@ pub fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) 
 /// converged only linearly in the motion step.
 pub fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<([usize; 3], f64)> {
     let p = &x[s];
-    let (t, _) = nearest(x, s, master, tris)?;
+    let t = nearest(x, s, master, tris)?;
     let [a, b, c] = master[t];
     let e1: [f64; 3] = std::array::from_fn(|k| x[b][k] - x[a][k]);
     let e2: [f64; 3] = std::array::from_fn(|k| x[c][k] - x[a][k]);

@@ -67,8 +67,6 @@ pub struct SolveStats {
     pub lu_s: f64,
     /// Seconds in symbolic analyses.
     pub symbolic_s: f64,
-    /// The symbolic LDLᵀ used a custom ordering (nested dissection, METIS) rather than faer's AMD.
-    pub custom_ordering: bool,
     /// Name of the ordering the symbolic LDLᵀ used ("amd", "nd", "metis"; empty before the first one).
     pub ordering: &'static str,
     /// Stored entries of the LDLᵀ factor (its fill).
@@ -79,6 +77,13 @@ pub struct SolveStats {
     pub krylov_its: usize,
     /// GMRES attempts that did not converge within their budget (then the matrix was factorised).
     pub krylov_failed: usize,
+}
+
+impl SolveStats {
+    /// The symbolic LDLᵀ used a custom ordering (nested dissection, METIS) rather than faer's AMD.
+    pub fn custom_ordering(&self) -> bool {
+        !self.ordering.is_empty() && self.ordering != "amd"
+    }
 }
 
 /// Symbolic LDLᵀ of K_ff with its value storage and workspace, allocated once.
@@ -189,7 +194,6 @@ impl Pattern {
             && old.compare_amd == self.compare_amd
         {
             self.ldlt = old.ldlt;
-            self.stats.custom_ordering = old.stats.custom_ordering;
             self.stats.ordering = old.stats.ordering;
             self.stats.factor_nnz = old.stats.factor_nnz;
             self.lu = old.lu;
@@ -292,11 +296,7 @@ impl Pattern {
     /// correction needs no more).
     fn residual_ok(&self, b: &[f64], x: &[f64]) -> bool {
         let mut ax = vec![0.0; self.n];
-        for c in 0..self.n {
-            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
-                ax[self.rows[k]] += self.last_values[k] * x[c];
-            }
-        }
+        self.matvec(x, &mut ax);
         let (mut rn, mut bn) = (0.0, 0.0);
         for i in 0..self.n {
             rn += (ax[i] - b[i]) * (ax[i] - b[i]);
@@ -338,13 +338,11 @@ impl Pattern {
                 keep(analyse(cholesky::SymmetricOrdering::Amd)?, "amd");
             }
             let (symbolic, name) = best.ok_or("no ordering")?;
-            let is_custom = name != "amd";
             let req = symbolic
                 .factorize_numeric_ldlt_req::<f64>(false, self.parallelism)
                 .and_then(|a| symbolic.solve_in_place_req::<f64>(1).map(|b| a.or(b)))
                 .map_err(|e| format!("{e:?}"))?;
             let l_values = vec![0.0; symbolic.len_values()];
-            self.stats.custom_ordering = is_custom;
             self.stats.ordering = name;
             self.stats.factor_nnz = symbolic.len_values();
             self.ldlt = Some(Ldlt { symbolic, l_values, stack: GlobalPodBuffer::new(req) });

@@ -374,21 +374,18 @@ fn condensable(model: &FeModel, enabled: bool) -> (Vec<usize>, Vec<usize>) {
     for e in &model.elements {
         e.nodes.iter().for_each(|&n| uses[n] += 1);
     }
+    // Nodes that prescriptions, rigid bodies, ties, contacts, cavities or pressure loads also reach are not
+    // the element's own (prescribed nodes are range-checked later, in `drivers`).
+    let mut elsewhere: Vec<usize> = Vec::new();
     for s in &model.steps {
-        for p in &s.prescribed {
-            // Checked later (`drivers`): an out-of-range node only stops condensing.
-            if let Dof::Node { node, .. } = p.dof {
-                if let Some(u) = uses.get_mut(node) {
-                    *u += 2;
-                }
-            }
-        }
+        elsewhere.extend(s.prescribed.iter().filter_map(|p| match p.dof {
+            Dof::Node { node, .. } => Some(node),
+            Dof::Rigid { .. } => None,
+        }));
     }
     for b in &model.rigid_bodies {
-        b.nodes.iter().for_each(|&n| uses[n] += 2);
+        elsewhere.extend(&b.nodes);
     }
-    // Nodes that ties, contacts, cavities or pressure loads also reach are not the element's own.
-    let mut elsewhere: Vec<usize> = Vec::new();
     for t in &model.ties {
         elsewhere.push(t.slave);
         elsewhere.extend(t.masters.iter().map(|m| m.0));
@@ -403,9 +400,10 @@ fn condensable(model: &FeModel, enabled: bool) -> (Vec<usize>, Vec<usize>) {
     for s in &model.steps {
         elsewhere.extend(s.pressures.iter().flat_map(|p| p.faces.iter().flatten()));
     }
+    let mut shared = vec![false; model.nodes.len()];
     for n in elsewhere {
-        if let Some(u) = uses.get_mut(n) {
-            *u += 2;
+        if let Some(f) = shared.get_mut(n) {
+            *f = true;
         }
     }
     let mut prefix = Vec::with_capacity(ne + 1);
@@ -413,7 +411,10 @@ fn condensable(model: &FeModel, enabled: bool) -> (Vec<usize>, Vec<usize>) {
     prefix.push(0);
     for e in &model.elements {
         let modes = &e.nodes[e.kind.geometry_nodes().min(e.nodes.len())..];
-        let ok = enabled && e.kind == ElementKind::Hex8I && modes.len() == 3 && modes.iter().all(|&n| uses[n] == 1);
+        let ok = enabled
+            && e.kind == ElementKind::Hex8I
+            && modes.len() == 3
+            && modes.iter().all(|&n| uses[n] == 1 && !shared[n]);
         if ok {
             dofs.extend(modes.iter().flat_map(|&n| (0..3).map(move |i| 3 * n + i)));
         }
@@ -602,9 +603,9 @@ fn system(
     }
     // Node graph of K_ff from the pattern itself (elements, ties, contacts, cavity and pressure faces alike):
     // the orderings work on mesh nodes (3× fewer vertices than unknowns) and are expanded to the free DOFs.
-    let use_nd =
-        matches!(ordering, Ordering::NestedDissection) || (ordering == Ordering::Auto && m.elements.len() >= 500);
-    let use_metis = matches!(ordering, Ordering::Metis) || (ordering == Ordering::Auto && m.elements.len() >= 500);
+    let auto_large = ordering == Ordering::Auto && m.elements.len() >= 500;
+    let use_nd = ordering == Ordering::NestedDissection || auto_large;
+    let use_metis = ordering == Ordering::Metis || auto_large;
     let adj = if use_nd || use_metis {
         let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nn];
         let mut node_of = vec![NONE; n_free];
@@ -968,8 +969,11 @@ fn element_pass(
                 f_sq += fi * fi;
             }
         }
-        // The condensed tangent replaces the corner block; the modes' rows and columns have no slots.
+        // The condensed tangent replaces the corner block; the modes' rows and columns have no slots and are
+        // not scattered.
+        let mut scattered = nd;
         if let Some(c) = prep.condensed(ei) {
+            scattered = CORNERS;
             let q = &mut recovery[(c - cond0) * RECOVERY..(c - cond0 + 1) * RECOVERY];
             let dr = condense::condense(&mut out, q).ok_or(ei)?;
             for (a, &g) in e.nodes[..CORNERS / 3].iter().enumerate() {
@@ -978,9 +982,9 @@ fn element_pass(
                 }
             }
         }
-        for i in 0..nd {
+        for i in 0..scattered {
             let row = &out.k[i];
-            for (j, &sl) in slots[i * nd..(i + 1) * nd].iter().enumerate() {
+            for (j, &sl) in slots[i * nd..i * nd + scattered].iter().enumerate() {
                 if sl != NONE {
                     values[sl] += row[j];
                 }
@@ -1449,9 +1453,7 @@ fn run_step(
                 .iter()
                 .zip(&prep.contact_near)
                 .map(|(c, near)| {
-                    let held = |(&(s, _), tris): (&(usize, f64), &Vec<usize>)| {
-                        nearest(&x_start, s, &c.master, tris).map(|(t, _)| t)
-                    };
+                    let held = |(&(s, _), tris): (&(usize, f64), &Vec<usize>)| nearest(&x_start, s, &c.master, tris);
                     c.slaves.iter().zip(near).map(held).collect()
                 })
                 .collect();
