@@ -11,7 +11,7 @@
 //! FE_DISC_CCX_THREADS=2, FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),
 //! FE_DISC_FACTOR_THREADS, FE_DISC_KRYLOV=10000 (free DOFs from which corrections are first solved by GMRES on
 //! the last factorisation; 0 = off), FE_DISC_FRAME_INC=1 (motion step in fixed one-frame increments), FE_DISC_KEEP=dir to
-//! keep the decks and ccx's output, FE_PROFILE=1 for the solver's time split).
+//! keep the decks and ccx's output, FE_DISC_MODES=0 to solve C3D8I as mean-dilatation C3D8, FE_PROFILE=1 for the solver's time split).
 
 use kdfem::fe::report::{nucleus_pressure, nucleus_source};
 use kdfem::fe::{model_from_input, solve, DeckOptions, Ordering, SolverOptions};
@@ -40,7 +40,11 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
         let np = m.sections.iter().find(|s| s.elset == NP_SET).and_then(|s| s.material.clone()).unwrap_or_default();
         m.materials.get(&np).is_some_and(|m| m.options.iter().any(|o| o.keyword == "HYPERELASTIC"))
     });
-    let deck_opts = DeckOptions { initial_stress: !(label == "calculix" && np_hyperelastic), ..Default::default() };
+    let deck_opts = DeckOptions {
+        initial_stress: !(label == "calculix" && np_hyperelastic),
+        incompatible_modes: std::env::var("FE_DISC_MODES").as_deref() != Ok("0"),
+        ..Default::default()
+    };
     let model = match model_from_input(&parsed, &deck_opts) {
         Ok(m) => m,
         Err(e) => return println!("fe_disc refine {refine} {label}: adapter failed: {e}"),

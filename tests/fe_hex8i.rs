@@ -242,6 +242,19 @@ fn the_deck_adapter_gives_each_c3d8i_three_internal_nodes() {
 }
 
 #[test]
+fn c3d8i_can_be_solved_as_mean_dilatation_c3d8_and_the_report_says_so() {
+    let deck = "*NODE\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n\
+        *ELEMENT, TYPE=C3D8I, ELSET=B\n1,1,2,3,4,5,6,7,8\n*MATERIAL, NAME=M\n*ELASTIC\n10.0, 0.3\n\
+        *SOLID SECTION, ELSET=B, MATERIAL=M\n*STEP, NLGEOM\n*STATIC\n0.5, 1.0\n*BOUNDARY\n1, 1, 3\n*END STEP\n";
+    let parsed = kdfem::inp::parse_str(deck, std::path::Path::new("c3d8i.inp")).expect("parses");
+    let m =
+        model_from_input(&parsed, &DeckOptions { incompatible_modes: false, ..Default::default() }).expect("adapts");
+    assert_eq!(m.elements[0].kind, ElementKind::Hex8);
+    assert_eq!((m.mesh_nodes(), m.nodes.len(), m.internal_nodes), (8, 8, 0));
+    assert_eq!(m.unmodelled, vec!["1 C3D8I element(s) solved as mean-dilatation C3D8".to_string()]);
+}
+
+#[test]
 fn condensing_the_modes_matches_the_full_element_system() {
     use kdfem::fe::condense::{condense, recover, CORNERS, MODES, RECOVERY};
     use kdfem::fe::element::ElementResponse;

@@ -201,6 +201,19 @@ fn krylov_solves_on_an_earlier_factorisation_give_the_direct_solution() {
 }
 
 #[test]
+fn inexact_newton_corrections_converge_to_the_exact_newton_solution() {
+    let m = compressed_block([8, 9, 10]);
+    let exact =
+        solve(&m, &SolverOptions { krylov_min_dofs: 1, inexact_newton: false, ..Default::default() }).expect("exact");
+    let loose = solve(&m, &SolverOptions { krylov_min_dofs: 1, ..Default::default() }).expect("inexact");
+    let (e, l) = (&exact.linear[0], &loose.linear[0]);
+    assert!(l.krylov > 0 && l.krylov_its <= e.krylov_its, "inexact {l:?} vs exact {e:?}");
+    // Both stop at the same force tolerance: the fields agree to a small multiple of it, as GMRES and LDLᵀ do.
+    let (gap, umax) = field_gap(&exact.displacements, &loose.displacements);
+    assert!(umax > 0.5 && gap <= 1e-5 * umax, "inexact Newton differs by {gap} (max |u| {umax})");
+}
+
+#[test]
 fn two_thread_factorisation_gives_the_sequential_solution() {
     let m = compressed_block([8, 9, 10]);
     let one = solve(&m, &SolverOptions { factor_threads: 1, ..Default::default() }).expect("1 thread");

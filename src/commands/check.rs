@@ -43,6 +43,19 @@ pub struct CheckArgs {
     /// (`<stem>_0001.vtu`, … and the time series `<stem>.pvd`).
     #[arg(long, requires = "solve")]
     pub vtu: bool,
+    /// With --solve, how C3D8I elements are solved: `modes` (their incompatible modes, as ccx and ABAQUS do) or
+    /// `mean-dilatation` (as C3D8, stable under the large compressions where the modes stall Newton).
+    #[arg(long, value_enum, default_value = "modes", requires = "solve")]
+    pub c3d8i: C3d8i,
+}
+
+/// How `kdfem check --solve` treats C3D8I elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum C3d8i {
+    /// Incompatible modes (the deck's element).
+    Modes,
+    /// Mean-dilatation C3D8.
+    MeanDilatation,
 }
 
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
@@ -115,7 +128,15 @@ fn angles(model: &FeModel, sol: &Solution, h: Option<&VksHistory>) -> Vec<Option
 /// Adapt, solve and write the results; returns the summary and the exit code.
 fn solve_deck(args: &CheckArgs, h: Option<&VksHistory>) -> Result<(String, u8)> {
     let (dir, stem) = outputs(args);
-    let o = solve_to_files(&args.deck, h, &dir, &stem, "Nucleus pressure (kdfem check --solve)", args.vtu)?;
+    let o = solve_to_files(
+        &args.deck,
+        h,
+        &dir,
+        &stem,
+        "Nucleus pressure (kdfem check --solve)",
+        args.vtu,
+        &DeckOptions { incompatible_modes: args.c3d8i == C3d8i::Modes, ..Default::default() },
+    )?;
     Ok((o.text, o.exit))
 }
 
@@ -152,7 +173,7 @@ pub(crate) struct CurvePoint {
     pub pressure: f64,
 }
 
-/// Adapt the deck at `deck`, solve it, write `<stem>.{solve.json,increments.csv,cavity.csv,pressure.svg}` in
+/// Adapt the deck at `deck` with `deck_opts`, solve it, write `<stem>.{solve.json,increments.csv,cavity.csv,pressure.svg}` in
 /// `dir` (nothing on failure), and with `vtu` the VTU series and `<stem>.pvd`; `h` labels the increments with
 /// the MSD thorax-pelvis angle.
 pub(crate) fn solve_to_files(
@@ -162,6 +183,7 @@ pub(crate) fn solve_to_files(
     stem: &str,
     title: &str,
     vtu: bool,
+    deck_opts: &DeckOptions,
 ) -> Result<SolveOutcome> {
     let parsed = crate::inp::parse_file(deck)?;
     let fail = |text: String, exit: u8| SolveOutcome {
@@ -173,7 +195,7 @@ pub(crate) fn solve_to_files(
         time: 0.0,
         duration: 0.0,
     };
-    let model = match model_from_input(&parsed, &DeckOptions::default()) {
+    let model = match model_from_input(&parsed, deck_opts) {
         Ok(m) => m,
         Err(e) => return Ok(fail(format!("--solve: the deck cannot be solved: {e}"), 1)),
     };

@@ -298,7 +298,15 @@ fn solve_stage(
     let dir = deck.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let stem = deck.file_stem().and_then(|x| x.to_str()).unwrap_or("deck");
     let t = std::time::Instant::now();
-    let o = super::check::solve_to_files(deck, Some(h), dir, stem, "Nucleus pressure (kdfem pipeline)", false)?;
+    let o = super::check::solve_to_files(
+        deck,
+        Some(h),
+        dir,
+        stem,
+        "Nucleus pressure (kdfem pipeline)",
+        false,
+        &crate::fe::DeckOptions::default(),
+    )?;
     let secs = t.elapsed().as_secs_f64();
     let reached = o.exit == 0 && (o.time - o.duration).abs() <= 1e-9 * o.duration.max(1.0);
     let _ = writeln!(s, "  FE solve of the abaqus deck ({secs:.1} s):");

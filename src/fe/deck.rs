@@ -37,11 +37,20 @@ pub struct DeckOptions {
     /// How thermal strains enter hyperelastic materials: `Multiplicative` (objective, ABAQUS) or `Ccx`
     /// (CalculiX 2.20's F − εI, for a cross-check against ccx).
     pub thermal: ThermalRule,
+    /// Solve C3D8I with its incompatible modes (ccx's and ABAQUS's element); false solves them as
+    /// mean-dilatation C3D8, which stays stable where the modes' known large-strain compression instability
+    /// stalls Newton (docs/fe.md, Elements).
+    pub incompatible_modes: bool,
 }
 
 impl Default for DeckOptions {
     fn default() -> Self {
-        DeckOptions { initial_stress: true, incompressible_ratio: 1000.0, thermal: ThermalRule::Multiplicative }
+        DeckOptions {
+            initial_stress: true,
+            incompressible_ratio: 1000.0,
+            thermal: ThermalRule::Multiplicative,
+            incompatible_modes: true,
+        }
     }
 }
 
@@ -49,9 +58,9 @@ fn at(span: &Span) -> Location {
     Location::new(format!("<deck file {}>", span.file), span.line as usize, 0)
 }
 
-fn kind_of(kind: &str) -> Option<ElementKind> {
+fn kind_of(kind: &str, modes: bool) -> Option<ElementKind> {
     let k = kind.to_ascii_uppercase();
-    if k == "C3D8I" {
+    if k == "C3D8I" && modes {
         Some(ElementKind::Hex8I)
     } else if k.starts_with("C3D8") {
         Some(ElementKind::Hex8)
@@ -278,12 +287,18 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
         if rigid_elems.contains(&e.id) {
             continue;
         }
-        let (Some(kind), Some((material, orient))) = (kind_of(&e.kind), section_of.get(&e.id)) else {
+        let (Some(kind), Some((material, orient))) = (kind_of(&e.kind, opts.incompatible_modes), section_of.get(&e.id))
+        else {
             *skipped.entry(e.kind.to_string()).or_default() += 1;
             continue;
         };
         let upper = e.kind.to_ascii_uppercase();
-        if !matches!(upper.as_str(), "C3D8" | "C3D8H" | "C3D8I" | "C3D4" | "C3D4H") {
+        let as_written = match upper.as_str() {
+            "C3D8" | "C3D8H" | "C3D4" | "C3D4H" => true,
+            "C3D8I" => kind == ElementKind::Hex8I,
+            _ => false,
+        };
+        if !as_written {
             *stand_in.entry(upper).or_default() += 1;
         }
         let mut nodes = Vec::with_capacity(e.nodes.len());

@@ -47,10 +47,15 @@ pub struct Pattern {
     krylov: bool,
     /// The LDLᵀ factor storage holds a factorisation usable as a preconditioner.
     precond: bool,
+    /// Relative residual ‖A x − b‖ / ‖b‖ a GMRES solution is accepted at (see [`Pattern::set_krylov_tol`]).
+    krylov_tol: f64,
     /// Seconds of the last numeric LDLᵀ factorisation and of the last preconditioner application.
     factor_s: f64,
     apply_s: f64,
 }
+
+/// Relative residual a direct (LDLᵀ) solution is accepted at.
+const DIRECT_TOL: f64 = 1e-6;
 
 /// Factorisations done on a pattern and their wall time.
 #[derive(Clone, Copy, Debug, Default)]
@@ -144,6 +149,7 @@ impl Pattern {
             compare_amd: false,
             krylov: false,
             precond: false,
+            krylov_tol: DIRECT_TOL,
             factor_s: 0.0,
             apply_s: 0.0,
         })
@@ -176,6 +182,12 @@ impl Pattern {
     /// converge within a budget of about one factorisation's time.
     pub fn set_krylov(&mut self, on: bool) {
         self.krylov = on;
+    }
+
+    /// Accept the next GMRES solutions at ‖A x − b‖ ≤ `rel` ‖b‖ (clamped to [1e-6, 0.1]; 1e-6, the default, is
+    /// the residual a direct solution is accepted at): an inexact Newton method needs less far from convergence.
+    pub fn set_krylov_tol(&mut self, rel: f64) {
+        self.krylov_tol = if rel.is_finite() { rel.clamp(DIRECT_TOL, 0.1) } else { DIRECT_TOL };
     }
 
     /// Use `threads` threads in the numeric factorisation (1 = sequential).
@@ -295,6 +307,11 @@ impl Pattern {
     /// ‖A x − b‖ ≤ 1e-6 ‖b‖ on the full system (catches an unstable pivot of the unpivoted LDLᵀ; a Newton
     /// correction needs no more).
     fn residual_ok(&self, b: &[f64], x: &[f64]) -> bool {
+        self.residual_within(b, x, DIRECT_TOL)
+    }
+
+    /// ‖A x − b‖ ≤ rel ‖b‖.
+    fn residual_within(&self, b: &[f64], x: &[f64], rel: f64) -> bool {
         let mut ax = vec![0.0; self.n];
         self.matvec(x, &mut ax);
         let (mut rn, mut bn) = (0.0, 0.0);
@@ -302,7 +319,7 @@ impl Pattern {
             rn += (ax[i] - b[i]) * (ax[i] - b[i]);
             bn += b[i] * b[i];
         }
-        rn.is_finite() && rn <= 1e-12 * bn.max(1e-300)
+        rn.is_finite() && rn <= rel * rel * bn.max(1e-300)
     }
 
     fn factor_ldlt(&mut self) -> Result<(), String> {
@@ -453,7 +470,7 @@ impl Pattern {
         if max_it == 0 {
             return false;
         }
-        let tol = 0.9e-6 * beta;
+        let tol = 0.9 * self.krylov_tol * beta;
         let mut v: Vec<Vec<f64>> = vec![b.iter().map(|x| x / beta).collect()];
         let mut z: Vec<Vec<f64>> = Vec::new();
         // Hessenberg columns after the Givens rotations, the rotations, and the rotated residual vector.
@@ -516,7 +533,7 @@ impl Pattern {
         for (zl, yl) in z.iter().zip(&y) {
             rhs.iter_mut().zip(zl).for_each(|(x, zv)| *x += yl * zv);
         }
-        finite(rhs).is_ok() && self.residual_ok(&b, rhs)
+        finite(rhs).is_ok() && self.residual_within(&b, rhs, self.krylov_tol)
     }
 
     fn solve_lu(&mut self, rhs: &mut [f64]) -> Result<(), String> {

@@ -49,6 +49,8 @@ pub struct SolverOptions {
     /// Eliminate C3D8I's incompatible modes inside each element (static condensation, [`crate::fe::condense`])
     /// instead of carrying them as global unknowns; the Newton iterates are the same.
     pub condense_modes: bool,
+    /// Solve Newton corrections by GMRES only as accurately as the nonlinear convergence needs (inexact Newton).
+    pub inexact_newton: bool,
 }
 
 /// Fill-reducing ordering of the stiffness factorisation (the solution is the same to round-off).
@@ -106,6 +108,7 @@ impl Default for SolverOptions {
             ordering: Ordering::Auto,
             krylov_min_dofs: 10_000,
             condense_modes: true,
+            inexact_newton: true,
         }
     }
 }
@@ -1178,6 +1181,7 @@ fn newton(
         None => assemble(prep, step, sys, st, v_target, s).map_err(inverted)?,
     };
     let mut frozen = opts.reuse_factorisation && sys.pattern.can_resolve();
+    let (mut rn_prev, mut eta_prev): (Option<f64>, f64) = (None, 0.0);
     for it in 0..=opts.max_iterations {
         let (err, rn, tol) = error_measure(prep, opts, sys, &a);
         if std::env::var_os("FE_DEBUG").is_some() {
@@ -1226,7 +1230,13 @@ fn newton(
         }
         frozen = opts.reuse_factorisation;
         let values = std::mem::take(&mut a.values);
+        if opts.inexact_newton {
+            eta_prev = forcing_term(rn, rn_prev, eta_prev, tol);
+            sys.pattern.set_krylov_tol(eta_prev);
+        }
+        rn_prev = Some(rn);
         let solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
+        sys.pattern.set_krylov_tol(0.0);
         sys.give(values);
         solved.map_err(|reason| Failure {
             reason,
@@ -1265,6 +1275,13 @@ fn newton(
         }
         match best {
             Some((_, sl, trial)) => {
+                if std::env::var_os("FE_DEBUG").is_some() {
+                    let wn = worst_node(prep, sys, &trial);
+                    let g = (0..prep.model.nodes.len()).find(|&g| prep.model.node_label(g) == wn).unwrap_or(0);
+                    let xg = prep.model.nodes[g];
+                    let rr: f64 = (0..3).map(|i| trial.r[3 * g + i].powi(2)).sum::<f64>().sqrt();
+                    eprintln!("    sl {sl} worst {wn} at {:.1} {:.1} {:.1} |r| {rr:.3e}", xg[0], xg[1], xg[2]);
+                }
                 apply(prep, sys, st, &base, &rhs, sl, &a);
                 sys.recycle(std::mem::replace(&mut a, trial));
             }
@@ -1283,6 +1300,23 @@ fn newton(
         }
     }
     unreachable!("the loop returns at max_iterations")
+}
+
+/// Loosest relative residual an inexact Newton correction is solved to.
+const ETA_MAX: f64 = 1e-2;
+
+/// Relative linear residual for the next Newton correction (inexact Newton, Eisenstat and Walker's second
+/// forcing term 0.9 (‖r_k‖/‖r_k−1‖)² with their safeguard): loose while the nonlinear iteration contracts
+/// slowly, tight once it converges quadratically, never tighter than needed to bring the residual to half the
+/// tolerance `tol`, and exact for the first correction of an increment (`rn_prev` none: a loose first
+/// correction cost the motion increments an extra iteration). A direct solve is exact regardless.
+fn forcing_term(rn: f64, rn_prev: Option<f64>, eta_prev: f64, tol: f64) -> f64 {
+    let Some(p) = rn_prev.filter(|p| *p > 0.0) else { return 0.0 };
+    let mut eta = 0.9 * (rn / p).powi(2);
+    if 0.9 * eta_prev * eta_prev > 0.1 {
+        eta = eta.max(0.9 * eta_prev * eta_prev);
+    }
+    eta.min(ETA_MAX).max(0.5 * tol / rn.max(1e-300))
 }
 
 /// Consistent predictor: linearise about the last converged state so the prescribed increment spreads into the
