@@ -97,3 +97,23 @@ fn unknown_dialect_is_a_usage_error() {
     assert_ne!(code, 0);
     assert!(text.contains("nastran"), "{text}");
 }
+
+#[test]
+fn solve_runs_c3d8i_with_its_modes_unless_told_mean_dilatation() {
+    let dir = tempfile::tempdir().unwrap();
+    let deck = dir.path().join("i.inp");
+    let cube = "*NODE, NSET=N\n1,0,0,0\n2,1,0,0\n3,1,1,0\n4,0,1,0\n5,0,0,1\n6,1,0,1\n7,1,1,1\n8,0,1,1\n\
+        *ELEMENT, TYPE=C3D8I, ELSET=E\n1,1,2,3,4,5,6,7,8\n*MATERIAL, NAME=M\n*ELASTIC\n100., 0.3\n\
+        *SOLID SECTION, ELSET=E, MATERIAL=M\n*STEP\n*STATIC\n*BOUNDARY\n1, 1, 3\n2, 2, 3\n3, 3\n4, 1\n4, 3\n\
+        5, 1, 2\n5, 3, 3, -0.01\n6, 2\n6, 3, 3, -0.01\n7, 3, 3, -0.01\n8, 1\n8, 3, 3, -0.01\n*END STEP\n";
+    std::fs::write(&deck, cube).unwrap();
+    let note = "1 C3D8I element(s) solved as mean-dilatation C3D8";
+    let (code, text) = kdfem(&["check", deck.to_str().unwrap(), "--solve"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("increments converged") && !text.contains(note), "{text}");
+    let (code, text) = kdfem(&["check", deck.to_str().unwrap(), "--solve", "--c3d8i", "mean-dilatation"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(text.contains("increments converged") && text.contains(note), "{text}");
+    let (code, _) = kdfem(&["check", deck.to_str().unwrap(), "--solve", "--c3d8i", "reduced"]);
+    assert_eq!(code, 2, "clap rejects an unknown treatment");
+}
