@@ -206,8 +206,10 @@ fn inexact_newton_corrections_converge_to_the_exact_newton_solution() {
     let exact =
         solve(&m, &SolverOptions { krylov_min_dofs: 1, inexact_newton: false, ..Default::default() }).expect("exact");
     let loose = solve(&m, &SolverOptions { krylov_min_dofs: 1, ..Default::default() }).expect("inexact");
-    let (e, l) = (&exact.linear[0], &loose.linear[0]);
-    assert!(l.krylov > 0 && l.krylov_its <= e.krylov_its, "inexact {l:?} vs exact {e:?}");
+    // How many corrections GMRES takes before a refactorisation depends on the measured factorisation time, so
+    // the work counts vary from machine to machine; the converged field does not.
+    assert!(loose.linear[0].krylov > 0, "{:?}", loose.linear[0]);
+    assert_eq!(exact.increments.len(), loose.increments.len());
     // Both stop at the same force tolerance: the fields agree to a small multiple of it, as GMRES and LDLᵀ do.
     let (gap, umax) = field_gap(&exact.displacements, &loose.displacements);
     assert!(umax > 0.5 && gap <= 1e-5 * umax, "inexact Newton differs by {gap} (max |u| {umax})");

@@ -1089,13 +1089,18 @@ fn error_measure(prep: &Prepared, opts: &SolverOptions, sys: &System, a: &Assemb
 }
 
 fn worst_node(prep: &Prepared, sys: &System, a: &Assembled) -> u64 {
+    prep.model.node_label(worst_index(sys, a))
+}
+
+/// Index of the node with the largest free residual component.
+fn worst_index(sys: &System, a: &Assembled) -> usize {
     let mut best = (0.0, 0);
     for (g, &e) in sys.eq.iter().enumerate() {
         if e != NONE && a.r[g].abs() >= best.0 {
             best = (a.r[g].abs(), g / 3);
         }
     }
-    prep.model.node_label(best.1)
+    best.1
 }
 
 /// Unknown vector update: displacements of free DOFs and cavity multipliers, then the condensed modes from
@@ -1236,6 +1241,7 @@ fn newton(
         }
         rn_prev = Some(rn);
         let solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
+        // Back to exact: the predictor's resolve and any other solve must not inherit a loose tolerance.
         sys.pattern.set_krylov_tol(0.0);
         sys.give(values);
         solved.map_err(|reason| Failure {
@@ -1276,9 +1282,8 @@ fn newton(
         match best {
             Some((_, sl, trial)) => {
                 if std::env::var_os("FE_DEBUG").is_some() {
-                    let wn = worst_node(prep, sys, &trial);
-                    let g = (0..prep.model.nodes.len()).find(|&g| prep.model.node_label(g) == wn).unwrap_or(0);
-                    let xg = prep.model.nodes[g];
+                    let g = worst_index(sys, &trial);
+                    let (xg, wn) = (prep.model.nodes[g], prep.model.node_label(g));
                     let rr: f64 = (0..3).map(|i| trial.r[3 * g + i].powi(2)).sum::<f64>().sqrt();
                     eprintln!("    sl {sl} worst {wn} at {:.1} {:.1} {:.1} |r| {rr:.3e}", xg[0], xg[1], xg[2]);
                 }
