@@ -11,7 +11,9 @@
 //! FE_DISC_CCX_THREADS=2, FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),
 //! FE_DISC_FACTOR_THREADS, FE_DISC_KRYLOV=10000 (free DOFs from which corrections are first solved by GMRES on
 //! the last factorisation; 0 = off), FE_DISC_FRAME_INC=1 (motion step in fixed one-frame increments), FE_DISC_KEEP=dir to
-//! keep the decks and ccx's output, FE_DISC_MODES=0 to solve C3D8I as mean-dilatation C3D8, FE_PROFILE=1 for the solver's time split).
+//! keep the decks and ccx's output, FE_DISC_MODES=0 to solve C3D8I as mean-dilatation C3D8,
+//! FE_DISC_ACTIVE_SET=0 without the contact active-set correction, FE_DISC_EXTRAPOLATE=0 without the extrapolated
+//! start of load-only increments, FE_PROFILE=1 for the solver's time split).
 
 use kdfem::fe::report::{nucleus_pressure, nucleus_source};
 use kdfem::fe::{model_from_input, solve, DeckOptions, Ordering, SolverOptions};
@@ -56,6 +58,8 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
         reuse_factorisation: std::env::var("FE_DISC_REUSE").as_deref() == Ok("1"),
         factor_threads: env("FE_DISC_FACTOR_THREADS", 0),
         krylov_min_dofs: env("FE_DISC_KRYLOV", SolverOptions::default().krylov_min_dofs),
+        contact_active_set: std::env::var("FE_DISC_ACTIVE_SET").as_deref() != Ok("0"),
+        extrapolate: std::env::var("FE_DISC_EXTRAPOLATE").as_deref() != Ok("0"),
         ..Default::default()
     };
     let t = Instant::now();

@@ -130,3 +130,97 @@ fn plane_gap_has_the_projection_weights_as_gradient_and_a_consistent_hessian() {
         }
     }
 }
+
+/// A soft block (E = 0.01 MPa, top face held in z only) 0.05 mm above a stiff one, heated to a free expansion
+/// of 0.1 mm in one increment: the first Newton correction is linearised with its bottom face open and, left
+/// alone, would push it 0.05 mm into the stiff block (a penalty force 500× the thermal load).
+fn expanding_block() -> FeModel {
+    let text = "*NODE
+1, 0, 0, 0
+2, 1, 0, 0
+3, 1, 1, 0
+4, 0, 1, 0
+5, 0, 0, 1
+6, 1, 0, 1
+7, 1, 1, 1
+8, 0, 1, 1
+11, 0, 0, 1.05
+12, 1, 0, 1.05
+13, 1, 1, 1.05
+14, 0, 1, 1.05
+15, 0, 0, 2.05
+16, 1, 0, 2.05
+17, 1, 1, 2.05
+18, 0, 1, 2.05
+*ELEMENT, TYPE=C3D8, ELSET=LOW
+1, 1, 2, 3, 4, 5, 6, 7, 8
+*ELEMENT, TYPE=C3D8, ELSET=UP
+2, 11, 12, 13, 14, 15, 16, 17, 18
+*NSET, NSET=BASE
+1, 2, 3, 4
+*NSET, NSET=UPN
+11, 12, 13, 14, 15, 16, 17, 18
+*MATERIAL, NAME=STIFF
+*ELASTIC
+1e6, 0.3
+*MATERIAL, NAME=SOFT
+*ELASTIC
+0.01, 0.3
+*EXPANSION, ZERO=0.
+0.1
+*SOLID SECTION, ELSET=LOW, MATERIAL=STIFF
+*SOLID SECTION, ELSET=UP, MATERIAL=SOFT
+*SURFACE, NAME=UP_BOTTOM, TYPE=ELEMENT
+2, S1
+*SURFACE, NAME=LOW_TOP, TYPE=ELEMENT
+1, S2
+*SURFACE INTERACTION, NAME=PEN
+*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR
+10., 0.001
+*CONTACT PAIR, INTERACTION=PEN, TYPE=NODE TO SURFACE
+UP_BOTTOM, LOW_TOP
+*INITIAL CONDITIONS, TYPE=TEMPERATURE
+UPN, 0.
+*STEP, NLGEOM
+*STATIC
+1., 1., 1e-5, 1.
+*BOUNDARY
+BASE, 1, 3
+15, 1, 3
+16, 2, 3
+18, 1, 1
+18, 3, 3
+17, 3, 3
+*TEMPERATURE
+UPN, 1.
+*END STEP
+";
+    adapt(text)
+}
+
+#[test]
+fn a_correction_that_closes_an_open_contact_is_relinearised_with_it_closed() {
+    let fe = expanding_block();
+    assert_eq!(fe.contacts.len(), 1, "{:?}", fe.unmodelled);
+    let run = |active: bool| {
+        let opts = SolverOptions { keep_fields: true, contact_active_set: active, ..Default::default() };
+        solve(&fe, &opts).expect("solves")
+    };
+    let (with, without) = (run(true), run(false));
+    // Closed form: the bottom face rests on the stiff block (z = 1) pressed in by p = F / (k A) with F ≈ E·4.5 %
+    // compression × ≈ 1.2 mm² of expanded area ≈ 5e-4 N, k A = 10 N/mm: p ≈ 5e-5 mm.
+    let bottom = |sol: &kdfem::fe::Solution| -> Vec<f64> {
+        let u = sol.fields.last().expect("a field");
+        (0..4).map(|k| fe.nodes[8 + k][2] + u[8 + k][2]).collect()
+    };
+    for z in bottom(&with) {
+        assert!(z < 1.0 && z > 1.0 - 2e-4, "bottom face at z = {z}");
+    }
+    // The same equilibrium either way, in fewer Newton iterations with the closure predicted.
+    for (a, b) in bottom(&with).iter().zip(bottom(&without)) {
+        assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+    }
+    let its = |sol: &kdfem::fe::Solution| sol.increments.iter().map(|r| r.iterations).sum::<usize>();
+    let (n_with, n_without) = (its(&with), its(&without));
+    assert!(n_with < n_without, "{n_with} iterations with the active-set step, {n_without} without");
+}

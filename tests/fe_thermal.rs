@@ -142,3 +142,22 @@ fn rigidly_rotated_swollen_block_is_stress_free_only_under_the_objective_rule() 
         assert!((p - want).abs() < 1e-9, "{rule:?}: p = {p}, expected {want}");
     }
 }
+
+/// A free block heated in four equal increments expands as u = αΔT(t)·X, linear in the load: the extrapolation
+/// of the last two converged increments is the exact next state, so from the third increment on Newton starts
+/// converged (0 iterations) and the field is the closed form either way.
+#[test]
+fn load_only_increments_start_from_the_extrapolated_displacements() {
+    let d = kdfem::inp::parse_str(&deck(false, TEMPERATURE), Path::new("t.inp")).expect("parses");
+    let fe = model_from_input(&d, &DeckOptions::default()).expect("adapts");
+    let run = |extrapolate: bool| solve(&fe, &SolverOptions { extrapolate, ..Default::default() }).expect("solves");
+    let (with, without) = (run(true), run(false));
+    let its = |s: &kdfem::fe::Solution| s.increments.iter().map(|r| r.iterations).collect::<Vec<_>>();
+    assert_eq!(its(&with).len(), 4);
+    assert!(its(&without).iter().all(|&n| n >= 1), "{:?}", its(&without));
+    assert!(its(&with)[2..].iter().all(|&n| n == 0), "{:?}", its(&with));
+    for sol in [&with, &without] {
+        let u = sol.displacements[node(&fe, 7)];
+        assert!(u.iter().all(|uk| (uk - 0.1).abs() < 1e-8), "u7 = {u:?}, expected αΔT·L = 0.1");
+    }
+}

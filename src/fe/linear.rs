@@ -62,8 +62,10 @@ const DIRECT_TOL: f64 = 1e-6;
 pub struct SolveStats {
     /// LDLᵀ factorisations.
     pub ldlt: usize,
-    /// Seconds in LDLᵀ factorisations and solves.
+    /// Seconds in LDLᵀ factorisations and solves, GMRES included.
     pub ldlt_s: f64,
+    /// Seconds of `ldlt_s` in GMRES (its back-substitutions and matrix products).
+    pub krylov_s: f64,
     /// LDLᵀ solutions rejected by the residual check.
     pub rejected: usize,
     /// LU factorisations.
@@ -239,6 +241,7 @@ impl Pattern {
                 let t = std::time::Instant::now();
                 let done = self.gmres(rhs, self.krylov_budget());
                 self.stats.ldlt_s += t.elapsed().as_secs_f64();
+                self.stats.krylov_s += t.elapsed().as_secs_f64();
                 if done {
                     self.stats.krylov += 1;
                     self.last = Some(Last::Krylov);
@@ -533,7 +536,11 @@ impl Pattern {
         for (zl, yl) in z.iter().zip(&y) {
             rhs.iter_mut().zip(zl).for_each(|(x, zv)| *x += yl * zv);
         }
-        finite(rhs).is_ok() && self.residual_within(&b, rhs, self.krylov_tol)
+        let ok = finite(rhs).is_ok() && self.residual_within(&b, rhs, self.krylov_tol);
+        if std::env::var_os("FE_DEBUG").is_some() {
+            eprintln!("    gmres {k}/{max_it} its ok {ok} ratio {:.2e} tol {:.1e}", g[k].abs() / beta, self.krylov_tol);
+        }
+        ok
     }
 
     fn solve_lu(&mut self, rhs: &mut [f64]) -> Result<(), String> {

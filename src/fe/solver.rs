@@ -51,6 +51,12 @@ pub struct SolverOptions {
     pub condense_modes: bool,
     /// Solve Newton corrections by GMRES only as accurately as the nonlinear convergence needs (inexact Newton).
     pub inexact_newton: bool,
+    /// Solve a Newton correction again with the open contact slaves it would press into their facets linearised
+    /// as closed (an active-set prediction; see `relinearise_closures`).
+    pub contact_active_set: bool,
+    /// Start an increment that moves no prescribed displacement from the last two converged increments'
+    /// displacements extrapolated linearly (when that lowers the starting residual).
+    pub extrapolate: bool,
 }
 
 /// Fill-reducing ordering of the stiffness factorisation (the solution is the same to round-off).
@@ -109,6 +115,8 @@ impl Default for SolverOptions {
             krylov_min_dofs: 10_000,
             condense_modes: true,
             inexact_newton: true,
+            contact_active_set: true,
+            extrapolate: true,
         }
     }
 }
@@ -826,37 +834,10 @@ fn assemble(
             }
         }
     }
-    for (ci, (c, near)) in m.contacts.iter().zip(&prep.contact_near).enumerate() {
-        let facets = sys.contact_facets.get(ci);
-        for (k, (&(s, area), tris)) in c.slaves.iter().zip(near).enumerate() {
-            let held = facets.and_then(|f| f.get(k).copied().flatten());
-            let tris = held.as_ref().map(std::slice::from_ref).unwrap_or(tris);
-            let Some((nodes, g)) = contact_point(&x, s, &c.master, tris) else { continue };
-            if g >= 0.0 {
-                continue;
-            }
-            // Penalty energy ½ k A g², g = (x_s − x_a)·n the signed distance to the facet's plane (g < 0
-            // closed): a frictionless normal force −k A g on the slave, and the tangent's k A g ∇²g term
-            // (the facet's turning) keeps Newton quadratic with the soft penalties of the decks.
-            let ka = c.stiffness * area;
-            let gap = plane_gap(&x, s, nodes);
-            let dofs = [s, nodes[0], nodes[1], nodes[2]];
-            for (p, &a) in dofs.iter().enumerate() {
-                for i in 0..3 {
-                    let gi = gap.g[3 * p + i];
-                    r[3 * a + i] += ka * gap.v * gi;
-                    for (q, &b) in dofs.iter().enumerate() {
-                        for j in 0..3 {
-                            let gj = gap.g[3 * q + j];
-                            add(
-                                &mut values,
-                                3 * a + i,
-                                3 * b + j,
-                                ka * (gi * gj + gap.v * gap.h[3 * p + i][3 * q + j]),
-                            );
-                        }
-                    }
-                }
+    for (ci, c) in m.contacts.iter().enumerate() {
+        for k in 0..c.slaves.len() {
+            if let Some((dofs, ka, _)) = contact_term(prep, sys, &x, ci, k).filter(|t| t.2 < 0.0) {
+                add_contact(sys, &x, dofs, ka, true, &mut r, &mut values);
             }
         }
     }
@@ -918,6 +899,90 @@ fn assemble(
         g.1 += clock.elapsed().as_secs_f64();
     }
     Ok(Assembled { r, rs, recovery, rv, values, f_ref: f_sq.sqrt(), c_mean })
+}
+
+/// Slave `k` of contact pair `ci` at positions `x`: its node and the held facet's nodes, k·A, and the signed
+/// distance from the facet's plane (`None` without a facet).
+fn contact_term(prep: &Prepared, sys: &System, x: &[[f64; 3]], ci: usize, k: usize) -> Option<([usize; 4], f64, f64)> {
+    let c = &prep.model.contacts[ci];
+    let (s, area) = c.slaves[k];
+    let held = sys.contact_facets.get(ci).and_then(|f| f.get(k).copied().flatten());
+    let near = &prep.contact_near[ci][k];
+    let tris = held.as_ref().map(std::slice::from_ref).unwrap_or(near);
+    let (nodes, g) = contact_point(x, s, &c.master, tris)?;
+    Some(([s, nodes[0], nodes[1], nodes[2]], c.stiffness * area, g))
+}
+
+/// Adds a closed slave's penalty to the residual and the tangent: energy ½ k A g², g = (x_s − x_a)·n the signed
+/// distance to the facet's plane (g < 0 closed), a frictionless normal force −k A g on the slave, and the
+/// tangent's k A g ∇²g term (the facet's turning), which keeps Newton quadratic with the decks' soft penalties.
+fn add_contact(
+    sys: &System,
+    x: &[[f64; 3]],
+    dofs: [usize; 4],
+    ka: f64,
+    turning: bool,
+    r: &mut [f64],
+    values: &mut [f64],
+) {
+    let gap = plane_gap(x, dofs[0], [dofs[1], dofs[2], dofs[3]]);
+    let gh = if turning { gap.v } else { 0.0 };
+    for (p, &a) in dofs.iter().enumerate() {
+        for i in 0..3 {
+            let gi = gap.g[3 * p + i];
+            r[3 * a + i] += ka * gap.v * gi;
+            let er = sys.eq[3 * a + i];
+            if er == NONE {
+                continue;
+            }
+            for (q, &b) in dofs.iter().enumerate() {
+                for j in 0..3 {
+                    let ec = sys.eq[3 * b + j];
+                    if ec == NONE {
+                        continue;
+                    }
+                    if let Some(sl) = sys.pattern.slot(er, ec) {
+                        values[sl] += ka * (gi * gap.g[3 * q + j] + gh * gap.h[3 * p + i][3 * q + j]);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Slaves open at `st` that the full Newton correction `dx` would press into their facet hard enough to matter
+/// (penalty force above `force`), skipping those in `skip`: the linearisation knew nothing of their contact.
+fn predicted_closures(
+    prep: &Prepared,
+    sys: &System,
+    st: &State,
+    dx: &[f64],
+    a: &Assembled,
+    force: f64,
+    skip: &[(usize, usize)],
+) -> Vec<(usize, usize)> {
+    let m = prep.model;
+    let x0 = positions(m, &st.u);
+    let mut full = st.clone();
+    apply(prep, sys, &mut full, st, dx, 1.0, a);
+    let x1 = positions(m, &full.u);
+    let mut out = Vec::new();
+    for (ci, c) in m.contacts.iter().enumerate() {
+        for k in 0..c.slaves.len() {
+            if skip.contains(&(ci, k)) {
+                continue;
+            }
+            let (Some((_, ka, g0)), Some((_, _, g1))) =
+                (contact_term(prep, sys, &x0, ci, k), contact_term(prep, sys, &x1, ci, k))
+            else {
+                continue;
+            };
+            if g0 >= 0.0 && g1 < 0.0 && ka * -g1 > force {
+                out.push((ci, k));
+            }
+        }
+    }
+    out
 }
 
 /// Where one element pass writes (a thread's share of the element loop).
@@ -1139,10 +1204,15 @@ fn recover_modes(prep: &Prepared, st: &mut State, base: &State, s: f64, at: &Ass
 
 /// Right-hand side −r* of the global system at an assembly: the condensed free residuals, the volume defects.
 fn free_rhs(sys: &System, a: &Assembled) -> Vec<f64> {
+    free_rhs_of(sys, &a.r, a)
+}
+
+/// [`free_rhs`] with the residual `r` in place of the assembly's own.
+fn free_rhs_of(sys: &System, r: &[f64], a: &Assembled) -> Vec<f64> {
     let mut rhs = vec![0.0; sys.pattern.dim()];
     for (g, &e) in sys.eq.iter().enumerate() {
         if e != NONE {
-            rhs[e] = -a.r[g] - a.rs.get(g).copied().unwrap_or(0.0);
+            rhs[e] = -r[g] - a.rs.get(g).copied().unwrap_or(0.0);
         }
     }
     for (c, &pe) in sys.p_eq.iter().enumerate() {
@@ -1240,7 +1310,11 @@ fn newton(
             sys.pattern.set_krylov_tol(eta_prev);
         }
         rn_prev = Some(rn);
-        let solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
+        let mut values = values;
+        let mut solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
+        if solved.is_ok() && opts.contact_active_set && !prep.model.contacts.is_empty() {
+            solved = relinearise_closures(prep, sys, step, st, &a, rn, &mut values, &mut rhs);
+        }
         // Back to exact: the predictor's resolve and any other solve must not inherit a loose tolerance.
         sys.pattern.set_krylov_tol(0.0);
         sys.give(values);
@@ -1263,6 +1337,9 @@ fn newton(
                     // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:
                     // as the first trial it used to become `best`, and no shorter step could replace it.
                     let e2 = if e2.is_finite() { e2 } else { f64::INFINITY };
+                    if std::env::var_os("FE_DEBUG").is_some() {
+                        eprintln!("      trial {step_len}: err {e2:.3e}");
+                    }
                     let better = e2.is_finite() && best.as_ref().map(|b| e2 < b.0).unwrap_or(true);
                     if better {
                         if let Some((_, _, old)) = best.replace((e2, step_len, trial)) {
@@ -1305,6 +1382,50 @@ fn newton(
         }
     }
     unreachable!("the loop returns at max_iterations")
+}
+
+/// Rounds of [`relinearise_closures`] per Newton iteration.
+const CLOSURE_ROUNDS: usize = 2;
+
+/// Active-set correction of a Newton step `rhs` solved at assembly `a` (tangent `values`): an open slave that the
+/// step would press into its facet was linearised without its contact, so the step overshoots (a soft ligament
+/// node moved 0.5 mm into the L4 side and the line search backtracked to 1/16 for three iterations running);
+/// such slaves are linearised as closed (their penalty at the current, positive gap added to the residual and
+/// the tangent) and the step is solved again, as a semismooth Newton method predicts the active set from the
+/// step. Only slaves whose predicted penalty force exceeds the residual norm `rn` count.
+#[allow(clippy::too_many_arguments)]
+fn relinearise_closures(
+    prep: &Prepared,
+    sys: &mut System,
+    step: &Step,
+    st: &State,
+    a: &Assembled,
+    rn: f64,
+    values: &mut [f64],
+    rhs: &mut Vec<f64>,
+) -> Result<(), String> {
+    let x = positions(prep.model, &st.u);
+    let mut forced: Vec<(usize, usize)> = Vec::new();
+    let mut r = a.r.clone();
+    for _ in 0..CLOSURE_ROUNDS {
+        let new = predicted_closures(prep, sys, st, rhs, a, rn, &forced);
+        if new.is_empty() {
+            break;
+        }
+        for &(ci, k) in &new {
+            if let Some((dofs, ka, _)) = contact_term(prep, sys, &x, ci, k) {
+                add_contact(sys, &x, dofs, ka, false, &mut r, values);
+            }
+        }
+        forced.extend(new);
+        if std::env::var_os("FE_DEBUG").is_some() {
+            eprintln!("    {} slave(s) linearised as closed", forced.len());
+        }
+        let mut b = free_rhs_of(sys, &r, a);
+        sys.pattern.solve(values, &mut b, symmetric(prep, step))?;
+        *rhs = b;
+    }
+    Ok(())
 }
 
 /// Loosest relative residual an inexact Newton correction is solved to.
@@ -1399,6 +1520,49 @@ fn predict(
     Some(at)
 }
 
+/// Start of an increment that moves no prescribed displacement (a temperature, pressure or cavity load changes):
+/// the displacements extrapolated linearly from the last two converged increments, u_n + ρ (u_n − u_n−1) with
+/// ρ = Δt_new/Δt_old, as ABAQUS/Standard's `*STEP, EXTRAPOLATION=LINEAR` default does, if its residual is
+/// smaller than that of the last converged state (otherwise `None`: Newton starts there). `st` holds the
+/// imposed values on entry and the chosen start on return.
+#[allow(clippy::too_many_arguments)]
+fn extrapolate(
+    prep: &Prepared,
+    opts: &SolverOptions,
+    step: &Step,
+    sys: &System,
+    (u_prev, u_now, ratio): (&[f64], &[f64], f64),
+    st: &mut State,
+    v_target: &[f64],
+    s: f64,
+) -> Option<Assembled> {
+    let mut trial = st.clone();
+    let free = |g: usize| sys.eq[g] != NONE;
+    for g in (0..trial.u.len()).filter(|&g| free(g)).chain(prep.mode_dofs.iter().copied()) {
+        trial.u[g] = u_now[g] + ratio * (u_now[g] - u_prev[g]);
+    }
+    let ex = assemble(prep, step, sys, &trial, v_target, s).ok()?;
+    let plain = match assemble(prep, step, sys, st, v_target, s) {
+        Ok(a) => a,
+        Err(_) => {
+            *st = trial;
+            return Some(ex);
+        }
+    };
+    let (e_ex, e_plain) = (error_measure(prep, opts, sys, &ex).0, error_measure(prep, opts, sys, &plain).0);
+    if std::env::var_os("FE_DEBUG").is_some() {
+        eprintln!("  extrapolated start: err {e_ex:.3e} (last converged state {e_plain:.3e})");
+    }
+    if e_ex < e_plain {
+        sys.recycle(plain);
+        *st = trial;
+        Some(ex)
+    } else {
+        sys.recycle(ex);
+        Some(plain)
+    }
+}
+
 /// Right-hand side of the predictor at `base` (the last converged displacements): −r_f − K_fp Δu_p for the
 /// displacements, the volume defect for cavities; `None` if an element is inverted there.
 fn predictor_rhs(
@@ -1481,8 +1645,11 @@ fn run_step(
     // The converged assembly at `st` (the predictor of the next increment starts from it).
     let mut last: Option<Assembled> = None;
     let mut last_iters = 0;
+    // The displacements before the last converged increment and that increment's length (extrapolation).
+    let mut before: Option<(Vec<f64>, f64)> = None;
     while t < step.duration * (1.0 - 1e-12) {
         let t_new = (t + dt).min(step.duration);
+        let t_old = t;
         let saved = st.clone();
         if !prep.model.contacts.is_empty() {
             let x_start = positions(prep.model, &saved.u);
@@ -1503,7 +1670,14 @@ fn run_step(
         // The factorisation left by the previous increment is a usable predictor tangent only if Newton made it
         // there (after a 0-iteration increment it is older, from a less deformed state).
         let frozen = last.as_ref().filter(|_| last_iters > 0);
-        let start = predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen);
+        let moved = st.u != saved.u;
+        let mut start = predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen);
+        if start.is_none() && !moved && opts.extrapolate {
+            if let Some((u_prev, dt_prev)) = before.as_ref() {
+                start =
+                    extrapolate(prep, opts, step, &sys, (u_prev, &saved.u, (t_new - t) / dt_prev), st, &v_target, s);
+            }
+        }
         let report = |inc: usize, t: f64, iterations: usize, cutback: bool| Progress {
             step: si + 1,
             steps: clock.steps,
@@ -1532,6 +1706,7 @@ fn run_step(
                 if let Some(old) = last.replace(a) {
                     sys.recycle(old);
                 }
+                before = Some((saved.u, t_new - t_old));
                 last_iters = iters;
                 progress(&report(inc, t, iters, false));
                 if iters <= 4 {
