@@ -473,6 +473,7 @@ impl Pattern {
         if max_it == 0 {
             return false;
         }
+        let t0 = std::time::Instant::now();
         let tol = 0.9 * self.krylov_tol * beta;
         let mut v: Vec<Vec<f64>> = vec![b.iter().map(|x| x / beta).collect()];
         let mut z: Vec<Vec<f64>> = Vec::new();
@@ -538,7 +539,14 @@ impl Pattern {
         }
         let ok = finite(rhs).is_ok() && self.residual_within(&b, rhs, self.krylov_tol);
         if std::env::var_os("FE_DEBUG").is_some() {
-            eprintln!("    gmres {k}/{max_it} its ok {ok} ratio {:.2e} tol {:.1e}", g[k].abs() / beta, self.krylov_tol);
+            eprintln!(
+                "    gmres {k}/{max_it} its ok {ok} ratio {:.2e} tol {:.1e} ({:.3} s; back-substitution {:.3} s, factorisation {:.2} s)",
+                g[k].abs() / beta,
+                self.krylov_tol,
+                t0.elapsed().as_secs_f64(),
+                self.apply_s,
+                self.factor_s
+            );
         }
         ok
     }
