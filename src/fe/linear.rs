@@ -518,7 +518,7 @@ impl Pattern {
             g.push(-s_ * g[j]);
             g[j] *= c;
             h.push(hj);
-            if g[j + 1].abs() <= tol || wn == 0.0 {
+            if g[j + 1].abs() <= tol || wn == 0.0 || hopeless(j + 1, g[j + 1].abs() / beta, tol / beta, max_it) {
                 break;
             }
             v.push(w.iter().map(|x| x / wn).collect());
@@ -670,4 +670,36 @@ pub fn metis_order(adj: &[Vec<usize>], weights: &[usize]) -> Result<Vec<usize>, 
     }
     // METIS: row i of the permuted matrix is row perm[i] of the original (new position → old).
     perm.into_iter().map(|p| usize::try_from(p).map_err(|_| "METIS returned a negative index".to_string())).collect()
+}
+
+/// GMRES iterations before [`hopeless`] judges the convergence rate.
+const RATE_AFTER: usize = 8;
+
+/// After `its` ≥ [`RATE_AFTER`] iterations with relative residual `ratio`, reaching `target` at the average rate
+/// so far would take more than twice the budget `max_it`: give up and factorise rather than spend the rest of the
+/// budget (refine-4 disc: half the failed attempts ended 100–47,500× short of their target, after 13–28
+/// iterations of 0.05 s each). The average rate is pessimistic when the convergence speeds up later (the usual
+/// superlinear GMRES), hence the factor 2.
+fn hopeless(its: usize, ratio: f64, target: f64, max_it: usize) -> bool {
+    if its < RATE_AFTER || ratio <= target || ratio >= 1.0 {
+        return its >= RATE_AFTER && ratio >= 1.0;
+    }
+    (its as f64) * target.ln() / ratio.ln() > 2.0 * max_it as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::hopeless;
+
+    #[test]
+    fn gmres_gives_up_only_when_the_average_rate_misses_the_target_by_far() {
+        // 8 iterations to 0.1: 1e-6 needs 48 at that rate, within 2 × 30 but not within 2 × 20.
+        assert!(!hopeless(8, 0.1, 1e-6, 30));
+        assert!(hopeless(8, 0.1, 1e-6, 20));
+        // Too early to judge, or already there.
+        assert!(!hopeless(7, 0.5, 1e-6, 10));
+        assert!(!hopeless(9, 1e-7, 1e-6, 10));
+        // No progress at all after 8 iterations.
+        assert!(hopeless(8, 1.0, 1e-6, 60));
+    }
 }
