@@ -7,18 +7,14 @@
 use kdfem::fe::{model_from_input, solve, DeckOptions, FeModel, SolverOptions};
 use std::path::Path;
 
+/// The lower, stiff unit cube of both decks.
+const LOW_NODES: &str =
+    "1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1, 0\n4, 0, 1, 0\n5, 0, 0, 1\n6, 1, 0, 1\n7, 1, 1, 1\n8, 0, 1, 1\n";
+
 fn deck(behaviour: &str) -> String {
     format!(
         "*NODE
-1, 0, 0, 0
-2, 1, 0, 0
-3, 1, 1, 0
-4, 0, 1, 0
-5, 0, 0, 1
-6, 1, 0, 1
-7, 1, 1, 1
-8, 0, 1, 1
-11, 0, 0, 1
+{LOW_NODES}11, 0, 0, 1
 12, 1, 0, 1
 13, 1, 1, 1
 14, 0, 1, 1
@@ -135,16 +131,9 @@ fn plane_gap_has_the_projection_weights_as_gradient_and_a_consistent_hessian() {
 /// of 0.1 mm in one increment: the first Newton correction is linearised with its bottom face open and, left
 /// alone, would push it 0.05 mm into the stiff block (a penalty force 500× the thermal load).
 fn expanding_block() -> FeModel {
-    let text = "*NODE
-1, 0, 0, 0
-2, 1, 0, 0
-3, 1, 1, 0
-4, 0, 1, 0
-5, 0, 0, 1
-6, 1, 0, 1
-7, 1, 1, 1
-8, 0, 1, 1
-11, 0, 0, 1.05
+    let text = format!(
+        "*NODE
+{LOW_NODES}11, 0, 0, 1.05
 12, 1, 0, 1.05
 13, 1, 1, 1.05
 14, 0, 1, 1.05
@@ -194,8 +183,9 @@ BASE, 1, 3
 *TEMPERATURE
 UPN, 1.
 *END STEP
-";
-    adapt(text)
+"
+    );
+    adapt(&text)
 }
 
 #[test]
