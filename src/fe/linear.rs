@@ -192,6 +192,21 @@ impl Pattern {
         self.krylov_tol = if rel.is_finite() { rel.clamp(DIRECT_TOL, 0.1) } else { DIRECT_TOL };
     }
 
+    /// The relative residual GMRES solutions are accepted at (see [`Pattern::set_krylov_tol`]).
+    pub fn krylov_tol(&self) -> f64 {
+        self.krylov_tol
+    }
+
+    /// y = A x for the matrix with `values` on this pattern (the full bordered matrix).
+    pub fn multiply(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (c, &xc) in x.iter().enumerate() {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                y[self.rows[k]] += values[k] * xc;
+            }
+        }
+    }
+
     /// Use `threads` threads in the numeric factorisation (1 = sequential).
     pub fn set_threads(&mut self, threads: usize) {
         self.parallelism = if threads > 1 { Parallelism::Rayon(threads) } else { Parallelism::None };
@@ -451,12 +466,7 @@ impl Pattern {
 
     /// y = A x with the values of the current solve (`last_values`, the full pattern).
     fn matvec(&self, x: &[f64], y: &mut [f64]) {
-        y.iter_mut().for_each(|v| *v = 0.0);
-        for (c, &xc) in x.iter().enumerate() {
-            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
-                y[self.rows[k]] += self.last_values[k] * xc;
-            }
-        }
+        self.multiply(&self.last_values, x, y);
     }
 
     /// Right-preconditioned GMRES on A x = rhs (A = `last_values`, preconditioner = the stored LDLᵀ factor of an

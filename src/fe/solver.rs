@@ -1421,9 +1421,26 @@ fn relinearise_closures(
         if std::env::var_os("FE_DEBUG").is_some() {
             eprintln!("    {} slave(s) linearised as closed", forced.len());
         }
-        let mut b = free_rhs_of(sys, &r, a);
-        sys.pattern.solve(values, &mut b, symmetric(prep, step))?;
-        *rhs = b;
+        // From the last correction: the changed tangent and residual differ from the old ones at a few slaves,
+        // so the defect there is small and GMRES (if it solves) needs fewer iterations than from zero.
+        let b = free_rhs_of(sys, &r, a);
+        let mut kx = vec![0.0; b.len()];
+        sys.pattern.multiply(values, rhs, &mut kx);
+        let mut d: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let (nb, nd) = (norm(&b), norm(&d));
+        let tol = sys.pattern.krylov_tol();
+        if nd > 0.0 && nd < nb {
+            sys.pattern.set_krylov_tol(tol * nb / nd);
+            let solved = sys.pattern.solve(values, &mut d, symmetric(prep, step));
+            sys.pattern.set_krylov_tol(tol);
+            solved?;
+            rhs.iter_mut().zip(&d).for_each(|(x, dx)| *x += dx);
+        } else {
+            let mut b = b;
+            sys.pattern.solve(values, &mut b, symmetric(prep, step))?;
+            *rhs = b;
+        }
     }
     Ok(())
 }
