@@ -7,22 +7,27 @@
 use kdfem::fe::{model_from_input, solve, DeckOptions, FeModel, SolverOptions};
 use std::path::Path;
 
-/// The lower, stiff unit cube of both decks.
-const LOW_NODES: &str =
-    "1, 0, 0, 0\n2, 1, 0, 0\n3, 1, 1, 0\n4, 0, 1, 0\n5, 0, 0, 1\n6, 1, 0, 1\n7, 1, 1, 1\n8, 0, 1, 1\n";
+/// `*NODE` lines of a unit cube with labels first..first + 7, bottom face at z = z0 (C3D8 node order).
+fn cube(first: u64, z0: f64) -> String {
+    let corners = [[0, 0], [1, 0], [1, 1], [0, 1]];
+    (0..8)
+        .map(|n| {
+            format!(
+                "{}, {}, {}, {}\n",
+                first + n,
+                corners[n as usize % 4][0],
+                corners[n as usize % 4][1],
+                z0 + (n / 4) as f64
+            )
+        })
+        .collect()
+}
 
 fn deck(behaviour: &str) -> String {
+    let (low, up) = (cube(1, 0.0), cube(11, 1.0));
     format!(
         "*NODE
-{LOW_NODES}11, 0, 0, 1
-12, 1, 0, 1
-13, 1, 1, 1
-14, 0, 1, 1
-15, 0, 0, 2
-16, 1, 0, 2
-17, 1, 1, 2
-18, 0, 1, 2
-100, 0.5, 0.5, 1.5
+{low}{up}100, 0.5, 0.5, 1.5
 *ELEMENT, TYPE=C3D8, ELSET=LOW
 1, 1, 2, 3, 4, 5, 6, 7, 8
 *ELEMENT, TYPE=C3D8, ELSET=UP
@@ -131,17 +136,10 @@ fn plane_gap_has_the_projection_weights_as_gradient_and_a_consistent_hessian() {
 /// of 0.1 mm in one increment: the first Newton correction is linearised with its bottom face open and, left
 /// alone, would push it 0.05 mm into the stiff block (a penalty force 500× the thermal load).
 fn expanding_block() -> FeModel {
+    let (low, up) = (cube(1, 0.0), cube(11, 1.05));
     let text = format!(
         "*NODE
-{LOW_NODES}11, 0, 0, 1.05
-12, 1, 0, 1.05
-13, 1, 1, 1.05
-14, 0, 1, 1.05
-15, 0, 0, 2.05
-16, 1, 0, 2.05
-17, 1, 1, 2.05
-18, 0, 1, 2.05
-*ELEMENT, TYPE=C3D8, ELSET=LOW
+{low}{up}*ELEMENT, TYPE=C3D8, ELSET=LOW
 1, 1, 2, 3, 4, 5, 6, 7, 8
 *ELEMENT, TYPE=C3D8, ELSET=UP
 2, 11, 12, 13, 14, 15, 16, 17, 18

@@ -255,8 +255,9 @@ impl Pattern {
             if self.krylov && self.precond && self.krylov_budget() >= 2 {
                 let t = std::time::Instant::now();
                 let done = self.gmres(rhs, self.krylov_budget());
-                self.stats.ldlt_s += t.elapsed().as_secs_f64();
-                self.stats.krylov_s += t.elapsed().as_secs_f64();
+                let took = t.elapsed().as_secs_f64();
+                self.stats.ldlt_s += took;
+                self.stats.krylov_s += took;
                 if done {
                     self.stats.krylov += 1;
                     self.last = Some(Last::Krylov);
@@ -691,10 +692,10 @@ const RATE_AFTER: usize = 8;
 /// iterations of 0.05 s each). The average rate is pessimistic when the convergence speeds up later (the usual
 /// superlinear GMRES), hence the factor 2.
 fn hopeless(its: usize, ratio: f64, target: f64, max_it: usize) -> bool {
-    if its < RATE_AFTER || ratio <= target || ratio >= 1.0 {
-        return its >= RATE_AFTER && ratio >= 1.0;
+    if its < RATE_AFTER || ratio <= target {
+        return false;
     }
-    (its as f64) * target.ln() / ratio.ln() > 2.0 * max_it as f64
+    ratio >= 1.0 || (its as f64) * target.ln() / ratio.ln() > 2.0 * max_it as f64
 }
 
 #[cfg(test)]

@@ -950,35 +950,31 @@ fn add_contact(
     }
 }
 
-/// Slaves open at `st` that the full Newton correction `dx` would press into their facet hard enough to matter
-/// (penalty force above `force`), skipping those in `skip`: the linearisation knew nothing of their contact.
+/// Slaves open at positions `x0` (displacements `u`) that the full Newton correction `dx` would press into their
+/// facet hard enough to matter (penalty force above `force`), skipping those in `skip`: the linearisation knew
+/// nothing of their contact. Returns each one's pair, slave index, nodes and k·A.
 fn predicted_closures(
     prep: &Prepared,
     sys: &System,
-    st: &State,
+    (x0, u): (&[[f64; 3]], &[f64]),
     dx: &[f64],
-    a: &Assembled,
     force: f64,
     skip: &[(usize, usize)],
-) -> Vec<(usize, usize)> {
+) -> Vec<(usize, usize, [usize; 4], f64)> {
     let m = prep.model;
-    let x0 = positions(m, &st.u);
-    let mut full = st.clone();
-    apply(prep, sys, &mut full, st, dx, 1.0, a);
-    let x1 = positions(m, &full.u);
+    // The displacements only: condensed modes (not in `eq`) belong to internal nodes, which no contact uses.
+    let u1: Vec<f64> = u.iter().zip(&sys.eq).map(|(&ug, &e)| if e == NONE { ug } else { ug + dx[e] }).collect();
+    let x1 = positions(m, &u1);
     let mut out = Vec::new();
     for (ci, c) in m.contacts.iter().enumerate() {
-        for k in 0..c.slaves.len() {
-            if skip.contains(&(ci, k)) {
-                continue;
-            }
-            let (Some((_, ka, g0)), Some((_, _, g1))) =
-                (contact_term(prep, sys, &x0, ci, k), contact_term(prep, sys, &x1, ci, k))
+        for k in (0..c.slaves.len()).filter(|&k| !skip.contains(&(ci, k))) {
+            let (Some((dofs, ka, g0)), Some((_, _, g1))) =
+                (contact_term(prep, sys, x0, ci, k), contact_term(prep, sys, &x1, ci, k))
             else {
                 continue;
             };
             if g0 >= 0.0 && g1 < 0.0 && ka * -g1 > force {
-                out.push((ci, k));
+                out.push((ci, k, dofs, ka));
             }
         }
     }
@@ -1408,16 +1404,14 @@ fn relinearise_closures(
     let mut forced: Vec<(usize, usize)> = Vec::new();
     let mut r = a.r.clone();
     for _ in 0..CLOSURE_ROUNDS {
-        let new = predicted_closures(prep, sys, st, rhs, a, rn, &forced);
+        let new = predicted_closures(prep, sys, (&x, &st.u), rhs, rn, &forced);
         if new.is_empty() {
             break;
         }
-        for &(ci, k) in &new {
-            if let Some((dofs, ka, _)) = contact_term(prep, sys, &x, ci, k) {
-                add_contact(sys, &x, dofs, ka, false, &mut r, values);
-            }
+        for &(ci, k, dofs, ka) in &new {
+            add_contact(sys, &x, dofs, ka, false, &mut r, values);
+            forced.push((ci, k));
         }
-        forced.extend(new);
         if std::env::var_os("FE_DEBUG").is_some() {
             eprintln!("    {} slave(s) linearised as closed", forced.len());
         }
@@ -1482,10 +1476,10 @@ fn predict(
     let mut base = old.clone();
     base.p = st.p.clone();
     base.temp = st.temp.clone();
-    let du: Vec<f64> = st.u.iter().zip(&old.u).map(|(n, o)| n - o).collect();
-    if du.iter().all(|v| *v == 0.0) && v_target.is_empty() {
+    if load_only(old, st, v_target) {
         return None;
     }
+    let du: Vec<f64> = st.u.iter().zip(&old.u).map(|(n, o)| n - o).collect();
     let frozen = step.pressures.is_empty() && base.p == old.p && base.temp == old.temp;
     let mut rhs = None;
     if let (true, Some(a)) = (frozen, last) {
@@ -1535,6 +1529,12 @@ fn predict(
     let at = assemble(prep, step, sys, &trial, v_target, s).ok()?;
     *st = trial;
     Some(at)
+}
+
+/// The increment moves no prescribed displacement and no cavity volume (only temperatures or pressures change):
+/// the consistent predictor has nothing to spread, [`extrapolate`] may start it instead.
+fn load_only(old: &State, st: &State, v_target: &[f64]) -> bool {
+    v_target.is_empty() && st.u == old.u
 }
 
 /// Start of an increment that moves no prescribed displacement (a temperature, pressure or cavity load changes):
@@ -1666,7 +1666,7 @@ fn run_step(
     let mut before: Option<(Vec<f64>, f64)> = None;
     while t < step.duration * (1.0 - 1e-12) {
         let t_new = (t + dt).min(step.duration);
-        let t_old = t;
+        let dt_now = t_new - t;
         let saved = st.clone();
         if !prep.model.contacts.is_empty() {
             let x_start = positions(prep.model, &saved.u);
@@ -1687,14 +1687,12 @@ fn run_step(
         // The factorisation left by the previous increment is a usable predictor tangent only if Newton made it
         // there (after a 0-iteration increment it is older, from a less deformed state).
         let frozen = last.as_ref().filter(|_| last_iters > 0);
-        let moved = st.u != saved.u;
-        let mut start = predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen);
-        if start.is_none() && !moved && opts.extrapolate {
-            if let Some((u_prev, dt_prev)) = before.as_ref() {
-                start =
-                    extrapolate(prep, opts, step, &sys, (u_prev, &saved.u, (t_new - t) / dt_prev), st, &v_target, s);
+        let start = match before.as_ref() {
+            Some((u_prev, dt_prev)) if opts.extrapolate && load_only(&saved, st, &v_target) => {
+                extrapolate(prep, opts, step, &sys, (u_prev, &saved.u, dt_now / dt_prev), st, &v_target, s)
             }
-        }
+            _ => predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen),
+        };
         let report = |inc: usize, t: f64, iterations: usize, cutback: bool| Progress {
             step: si + 1,
             steps: clock.steps,
@@ -1723,7 +1721,7 @@ fn run_step(
                 if let Some(old) = last.replace(a) {
                     sys.recycle(old);
                 }
-                before = Some((saved.u, t_new - t_old));
+                before = Some((saved.u, dt_now));
                 last_iters = iters;
                 progress(&report(inc, t, iters, false));
                 if iters <= 4 {
