@@ -60,6 +60,7 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
         krylov_min_dofs: env("FE_DISC_KRYLOV", SolverOptions::default().krylov_min_dofs),
         contact_active_set: std::env::var("FE_DISC_ACTIVE_SET").as_deref() != Ok("0"),
         extrapolate: std::env::var("FE_DISC_EXTRAPOLATE").as_deref() != Ok("0"),
+        force_tol: env("FE_DISC_FORCE_TOL", SolverOptions::default().force_tol),
         ..Default::default()
     };
     let t = Instant::now();
@@ -86,6 +87,10 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
                 p.last().copied().unwrap_or(f64::NAN),
                 sol.increments.last().map(|r| r.total_time).unwrap_or(f64::NAN),
             );
+            if std::env::var_os("FE_DISC_CURVE").is_some() {
+                let curve: Vec<String> = p.iter().map(|v| format!("{v:.6}")).collect();
+                println!("    nucleus curve (MPa): {}", curve.join(" "));
+            }
             for n in &model.unmodelled {
                 println!("    not modelled by ours ({label}): {n}");
             }

@@ -117,3 +117,31 @@ fn solve_runs_c3d8i_with_its_modes_unless_told_mean_dilatation() {
     let (code, _) = kdfem(&["check", deck.to_str().unwrap(), "--solve", "--c3d8i", "reduced"]);
     assert_eq!(code, 2, "clap rejects an unknown treatment");
 }
+
+#[test]
+fn solve_takes_a_force_tolerance_and_rejects_one_outside_0_to_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let deck = dir.path().join("t.inp");
+    // A neo-Hooke tetrahedron stretched 20 %: nonlinear, so a tighter tolerance needs more Newton iterations.
+    let text = "*NODE, NSET=N\n1, 0., 0., 0.\n2, 1., 0., 0.\n3, 0., 1., 0.\n4, 0., 0., 1.\n\
+        *ELEMENT, TYPE=C3D4, ELSET=E\n1, 1, 2, 3, 4\n*MATERIAL, NAME=M\n*HYPERELASTIC, NEO HOOKE\n1., 0.1\n\
+        *SOLID SECTION, ELSET=E, MATERIAL=M\n*STEP, NLGEOM\n*STATIC\n1., 1.\n*BOUNDARY\n1, 1, 3\n2, 2, 3\n3, 3\n\
+        4, 1, 2\n4, 3, 3, 0.2\n*END STEP\n";
+    std::fs::write(&deck, text).unwrap();
+    let iterations = |tol: &str| {
+        let out = dir.path().join(tol);
+        let args = ["check", deck.to_str().unwrap(), "--solve", "--force-tol", tol, "-o", out.to_str().unwrap()];
+        let (code, text) = kdfem(&args);
+        assert_eq!(code, 0, "{text}");
+        let csv = std::fs::read_to_string(out.join("t.increments.csv")).unwrap();
+        let col = csv.lines().next().unwrap().split(',').position(|h| h == "iterations").unwrap();
+        csv.lines().skip(1).map(|l| l.split(',').nth(col).unwrap().parse::<usize>().unwrap()).sum::<usize>()
+    };
+    let (loose, tight) = (iterations("1e-2"), iterations("1e-12"));
+    assert!(tight > loose && loose >= 1, "{tight} iterations at 1e-12, {loose} at 1e-2");
+    for bad in ["0", "1.5", "tight"] {
+        let (code, text) = kdfem(&["check", deck.to_str().unwrap(), "--solve", "--force-tol", bad]);
+        assert_eq!(code, 2, "{text}");
+        assert!(text.contains("--force-tol") && text.contains(bad), "{text}");
+    }
+}

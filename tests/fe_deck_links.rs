@@ -208,7 +208,8 @@ fn free_block_with_hydrostatic_initial_stress_expands_to_j_1_plus_p0_over_k() {
     );
     let fe = adapt(&text, &DeckOptions::default());
     assert_eq!(fe.prestress.len(), 1);
-    let sol = solve(&fe, &SolverOptions { keep_fields: true, ..Default::default() }).expect("solves");
+    // The closed form is checked to 1e-8 mm (6e-7 of the displacement): solve tighter than the default 1e-5.
+    let sol = solve(&fe, &SolverOptions { keep_fields: true, force_tol: 1e-8, ..Default::default() }).expect("solves");
     let stretch = 1.05f64.cbrt();
     let u7 = sol.displacements[index_of(&fe, 7)];
     for u in u7 {

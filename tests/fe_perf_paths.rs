@@ -185,11 +185,16 @@ fn metis_order_is_a_permutation_and_rejects_malformed_graphs() {
     assert!(metis_order(&[vec![1], vec![0]], &[1]).is_err());
 }
 
+/// Force tolerance of the solution-path comparisons: two paths that each stop at the default 1e-5 differ by about
+/// that much, which would hide a real difference in the paths.
+const TIGHT: f64 = 1e-7;
+
 #[test]
 fn krylov_solves_on_an_earlier_factorisation_give_the_direct_solution() {
     let m = compressed_block([8, 9, 10]);
-    let direct = solve(&m, &SolverOptions { krylov_min_dofs: 0, ..Default::default() }).expect("direct");
-    let kry = solve(&m, &SolverOptions { krylov_min_dofs: 1, ..Default::default() }).expect("GMRES");
+    let direct =
+        solve(&m, &SolverOptions { krylov_min_dofs: 0, force_tol: TIGHT, ..Default::default() }).expect("direct");
+    let kry = solve(&m, &SolverOptions { krylov_min_dofs: 1, force_tol: TIGHT, ..Default::default() }).expect("GMRES");
     assert!(direct.linear.iter().all(|l| l.krylov == 0));
     let (k, kd) = (&kry.linear[0], &direct.linear[0]);
     assert!(k.krylov > 0 && k.krylov_its >= k.krylov && k.ldlt < kd.ldlt, "{k:?} vs {kd:?}");
@@ -203,9 +208,10 @@ fn krylov_solves_on_an_earlier_factorisation_give_the_direct_solution() {
 #[test]
 fn inexact_newton_corrections_converge_to_the_exact_newton_solution() {
     let m = compressed_block([8, 9, 10]);
-    let exact =
-        solve(&m, &SolverOptions { krylov_min_dofs: 1, inexact_newton: false, ..Default::default() }).expect("exact");
-    let loose = solve(&m, &SolverOptions { krylov_min_dofs: 1, ..Default::default() }).expect("inexact");
+    let exact = SolverOptions { krylov_min_dofs: 1, inexact_newton: false, force_tol: TIGHT, ..Default::default() };
+    let exact = solve(&m, &exact).expect("exact");
+    let loose =
+        solve(&m, &SolverOptions { krylov_min_dofs: 1, force_tol: TIGHT, ..Default::default() }).expect("inexact");
     // How many corrections GMRES takes before a refactorisation depends on the measured factorisation time, so
     // the work counts vary from machine to machine; the converged field does not.
     assert!(loose.linear[0].krylov > 0, "{:?}", loose.linear[0]);

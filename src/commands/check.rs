@@ -47,6 +47,19 @@ pub struct CheckArgs {
     /// `mean-dilatation` (as C3D8, stable under the large compressions where the modes stall Newton).
     #[arg(long, value_enum, default_value = "modes", requires = "solve")]
     pub c3d8i: C3d8i,
+    /// With --solve, the Newton force tolerance: converged when the residual norm is at most this fraction of the
+    /// reference force norm (default 1e-5; tighter costs about one iteration per increment per decade).
+    #[arg(long, value_parser = relative_tolerance, requires = "solve")]
+    pub force_tol: Option<f64>,
+}
+
+/// A relative tolerance in (0, 1).
+fn relative_tolerance(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
+        Ok(v) => Err(format!("expected a relative tolerance between 0 and 1, found {v}")),
+        Err(_) => Err(format!("expected a number such as 1e-5, found `{s}`")),
+    }
 }
 
 /// How `kdfem check --solve` treats C3D8I elements.
@@ -136,6 +149,7 @@ fn solve_deck(args: &CheckArgs, h: Option<&VksHistory>) -> Result<(String, u8)> 
         "Nucleus pressure (kdfem check --solve)",
         args.vtu,
         &DeckOptions { incompatible_modes: args.c3d8i == C3d8i::Modes, ..Default::default() },
+        args.force_tol.unwrap_or(SolverOptions::default().force_tol),
     )?;
     Ok((o.text, o.exit))
 }
@@ -175,7 +189,8 @@ pub(crate) struct CurvePoint {
 
 /// Adapt the deck at `deck` with `deck_opts`, solve it, write `<stem>.{solve.json,increments.csv,cavity.csv,pressure.svg}` in
 /// `dir` (nothing on failure), and with `vtu` the VTU series and `<stem>.pvd`; `h` labels the increments with
-/// the MSD thorax-pelvis angle.
+/// the MSD thorax-pelvis angle; Newton stops at the relative residual `force_tol`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_to_files(
     deck: &Path,
     h: Option<&VksHistory>,
@@ -184,6 +199,7 @@ pub(crate) fn solve_to_files(
     title: &str,
     vtu: bool,
     deck_opts: &DeckOptions,
+    force_tol: f64,
 ) -> Result<SolveOutcome> {
     let parsed = crate::inp::parse_file(deck)?;
     let fail = |text: String, exit: u8| SolveOutcome {
@@ -212,8 +228,11 @@ pub(crate) fn solve_to_files(
         let _ = writeln!(text, "  not modelled: {n}");
     }
     let source = nucleus_source(&model, NP_SET);
-    let opts =
-        SolverOptions { keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))), ..Default::default() };
+    let opts = SolverOptions {
+        keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))),
+        force_tol,
+        ..Default::default()
+    };
     // A progress bar on stderr when it is a terminal (silent in pipes, tests and CI).
     let sol = match crate::fe::progress::solve_with_bar(&model, &opts) {
         Ok(s) => s,

@@ -10,7 +10,6 @@
 //! non-symmetric systems of follower loads, go to faer's pivoting sparse LU instead.
 
 use faer::dyn_stack::{GlobalPodBuffer, PodStack};
-use faer::reborrow::ReborrowMut;
 use faer::sparse::linalg::cholesky::{self, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SpSolver, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
@@ -97,7 +96,20 @@ impl SolveStats {
 struct Ldlt {
     symbolic: SymbolicCholesky<usize>,
     l_values: Vec<f64>,
+    /// The factor rounded to single precision: GMRES's preconditioner, whose back-substitutions are memory bound
+    /// (refine-4 disc, 19 M entries: half the bytes per iteration).
+    l_single: Vec<f32>,
     stack: GlobalPodBuffer,
+    /// The multiplier columns of the factorised matrix (none without cavities).
+    border: Option<Border>,
+}
+
+/// The bordered part of A = [K B; Bᵀ 0] at a factorisation: B restricted to the displacement rows, Y = K⁻¹ B and
+/// the LU of the Schur complement Bᵀ Y, computed once per factorisation instead of once per solve.
+struct Border {
+    b: Vec<Vec<f64>>,
+    y: Vec<Vec<f64>>,
+    schur: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
 }
 
 enum Last {
@@ -268,7 +280,7 @@ impl Pattern {
             }
             let t = std::time::Instant::now();
             self.precond = false;
-            let ok = self.factor_ldlt().is_ok() && self.solve_ldlt(rhs).is_ok();
+            let ok = self.factor_ldlt().is_ok() && self.solve_ldlt(rhs, false).is_ok();
             self.stats.ldlt += 1;
             self.stats.ldlt_s += t.elapsed().as_secs_f64();
             if ok && self.residual_ok(&keep, rhs) {
@@ -302,7 +314,7 @@ impl Pattern {
     pub fn resolve(&mut self, rhs: &mut [f64]) -> Result<(), String> {
         match self.last.take() {
             Some(Last::Ldlt) => {
-                let r = self.solve_ldlt(rhs);
+                let r = self.solve_ldlt(rhs, false);
                 self.last = Some(Last::Ldlt);
                 r
             }
@@ -321,6 +333,41 @@ impl Pattern {
             }
             None => Err("no factorisation to reuse".into()),
         }
+    }
+
+    /// [`Pattern::solve`] (`values` given) or [`Pattern::resolve`] (`None`: the last matrix) of A x = rhs from
+    /// the guess `x0`: solves A d = rhs − A x0 to the same absolute residual and returns x0 + d in `rhs`; from
+    /// zero when the guess does not lower the residual. A good guess saves GMRES iterations (an increment's
+    /// predictor from the last increment's displacement change).
+    pub fn solve_from(
+        &mut self,
+        values: Option<&[f64]>,
+        rhs: &mut [f64],
+        x0: &[f64],
+        symmetric: bool,
+    ) -> Result<(), String> {
+        let mut ax = vec![0.0; self.n];
+        match values {
+            Some(v) => self.multiply(v, x0, &mut ax),
+            None => self.matvec(x0, &mut ax),
+        }
+        let mut d: Vec<f64> = rhs.iter().zip(&ax).map(|(b, a)| b - a).collect();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let (nb, nd) = (norm(rhs), norm(&d));
+        let solve = |p: &mut Self, b: &mut [f64]| match values {
+            Some(v) => p.solve(v, b, symmetric),
+            None => p.resolve(b),
+        };
+        if x0.len() != self.n || !nd.is_finite() || nd >= nb {
+            return solve(self, rhs);
+        }
+        let tol = self.krylov_tol;
+        self.set_krylov_tol(tol * nb / nd);
+        let out = solve(self, &mut d);
+        self.krylov_tol = tol;
+        out?;
+        rhs.iter_mut().zip(x0.iter().zip(&d)).for_each(|(r, (x, dx))| *r = x + dx);
+        Ok(())
     }
 
     /// ‖A x − b‖ ≤ 1e-6 ‖b‖ on the full system (catches an unstable pivot of the unpivoted LDLᵀ; a Newton
@@ -377,11 +424,13 @@ impl Pattern {
             let req = symbolic
                 .factorize_numeric_ldlt_req::<f64>(false, self.parallelism)
                 .and_then(|a| symbolic.solve_in_place_req::<f64>(1).map(|b| a.or(b)))
+                .and_then(|a| symbolic.solve_in_place_req::<f32>(1).map(|b| a.or(b)))
                 .map_err(|e| format!("{e:?}"))?;
             let l_values = vec![0.0; symbolic.len_values()];
             self.stats.ordering = name;
             self.stats.factor_nnz = symbolic.len_values();
-            self.ldlt = Some(Ldlt { symbolic, l_values, stack: GlobalPodBuffer::new(req) });
+            let stack = GlobalPodBuffer::new(req);
+            self.ldlt = Some(Ldlt { symbolic, l_values, l_single: Vec::new(), stack, border: None });
             self.stats.symbolic_s += t.elapsed().as_secs_f64();
         }
         self.kv.clear();
@@ -397,58 +446,86 @@ impl Pattern {
             self.parallelism,
             PodStack::new(&mut ld.stack),
         );
+        ld.border = None;
+        if !ld.l_values.iter().all(|v| v.is_finite()) {
+            return Err("non-finite factor".into());
+        }
+        ld.l_single.clear();
+        ld.l_single.extend(ld.l_values.iter().map(|&v| v as f32));
         self.factor_s = t.elapsed().as_secs_f64();
-        if ld.l_values.iter().all(|v| v.is_finite()) {
-            Ok(())
+        self.factor_border()
+    }
+
+    /// [`Border`] of the matrix just factorised (`last_values`); Err if its Schur complement is singular.
+    fn factor_border(&mut self) -> Result<(), String> {
+        let nf = self.n_free;
+        let nm = self.n - nf;
+        if nm == 0 {
+            return Ok(());
+        }
+        let mut b = vec![vec![0.0; nf]; nm];
+        for (j, bj) in b.iter_mut().enumerate() {
+            let c = nf + j;
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                if self.rows[k] < nf {
+                    bj[self.rows[k]] = self.last_values[k];
+                }
+            }
+        }
+        let mut y = b.clone();
+        for yj in y.iter_mut() {
+            self.back_substitute(yj, false);
+        }
+        let s = nalgebra::DMatrix::from_fn(nm, nm, |i, j| dot(&b[i], &y[j]));
+        let schur = s.lu();
+        if !schur.is_invertible() {
+            return Err("singular cavity Schur complement".into());
+        }
+        if let Some(ld) = self.ldlt.as_mut() {
+            ld.border = Some(Border { b, y, schur });
+        }
+        Ok(())
+    }
+
+    /// v ← K⁻¹ v with the current factor of K_ff, in single precision with `single` (the GMRES preconditioner).
+    fn back_substitute(&mut self, v: &mut [f64], single: bool) {
+        let par = self.parallelism;
+        let Some(ld) = self.ldlt.as_mut() else { return };
+        let stack = PodStack::new(&mut ld.stack);
+        if single {
+            let mut w: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+            let fac = cholesky::LdltRef::<usize, f32>::new(&ld.symbolic, &ld.l_single);
+            fac.solve_in_place_with_conj(Conj::No, faer::col::from_slice_mut(&mut w).as_2d_mut(), par, stack);
+            v.iter_mut().zip(&w).for_each(|(x, &y)| *x = f64::from(y));
         } else {
-            Err("non-finite factor".into())
+            let fac = cholesky::LdltRef::<usize, f64>::new(&ld.symbolic, &ld.l_values);
+            fac.solve_in_place_with_conj(Conj::No, faer::col::from_slice_mut(v).as_2d_mut(), par, stack);
         }
     }
 
-    /// Solve with the current LDLᵀ factor of K_ff, eliminating the multipliers by their Schur complement.
-    fn solve_ldlt(&mut self, rhs: &mut [f64]) -> Result<(), String> {
+    /// Solve with the current LDLᵀ factor of K_ff, eliminating the multipliers by their Schur complement; in
+    /// single precision with `single` (a preconditioner application).
+    fn solve_ldlt(&mut self, rhs: &mut [f64], single: bool) -> Result<(), String> {
         let t = std::time::Instant::now();
-        let r = self.solve_ldlt_inner(rhs);
+        let r = self.solve_ldlt_inner(rhs, single);
         self.apply_s = t.elapsed().as_secs_f64();
         r
     }
 
-    fn solve_ldlt_inner(&mut self, rhs: &mut [f64]) -> Result<(), String> {
+    fn solve_ldlt_inner(&mut self, rhs: &mut [f64], single: bool) -> Result<(), String> {
         let nf = self.n_free;
-        let nm = self.n - nf;
-        let par = self.parallelism;
-        let ld = self.ldlt.as_mut().ok_or("no factorisation")?;
-        let fac = cholesky::LdltRef::<usize, f64>::new(&ld.symbolic, &ld.l_values);
-        let mut stack = PodStack::new(&mut ld.stack);
-        let sol = |v: &mut [f64], stack: &mut PodStack| {
-            fac.solve_in_place_with_conj(Conj::No, faer::col::from_slice_mut(v).as_2d_mut(), par, stack.rb_mut());
-        };
-        // G columns: the multiplier columns restricted to the displacement rows.
-        let mut g = vec![vec![0.0; nf]; nm];
-        for (j, gj) in g.iter_mut().enumerate() {
-            let c = nf + j;
-            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
-                if self.rows[k] < nf {
-                    gj[self.rows[k]] = self.last_values[k];
-                }
-            }
+        if self.ldlt.is_none() {
+            return Err("no factorisation".into());
         }
         let mut z = rhs[..nf].to_vec();
-        sol(&mut z, &mut stack);
-        if nm > 0 {
-            // A = [K B; Bᵀ 0] with B = the stored multiplier columns: Δu = z − Y Δp, (Bᵀ Y) Δp = Bᵀ z − b_p.
-            let mut y = g.clone();
-            for yj in y.iter_mut() {
-                sol(yj, &mut stack);
-            }
-            let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-            let s = nalgebra::DMatrix::from_fn(nm, nm, |i, j| dot(&g[i], &y[j]));
-            let r = nalgebra::DVector::from_fn(nm, |i, _| dot(&g[i], &z) - rhs[nf + i]);
-            let dp = s.lu().solve(&r).ok_or("singular cavity Schur complement")?;
-            for i in 0..nf {
-                z[i] -= (0..nm).map(|j| y[j][i] * dp[j]).sum::<f64>();
-            }
-            for j in 0..nm {
+        self.back_substitute(&mut z, single);
+        if let Some(bd) = self.ldlt.as_ref().and_then(|ld| ld.border.as_ref()) {
+            // A = [K B; Bᵀ 0]: Δu = z − Y Δp, (Bᵀ Y) Δp = Bᵀ z − b_p.
+            let nm = bd.b.len();
+            let r = nalgebra::DVector::from_fn(nm, |i, _| dot(&bd.b[i], &z) - rhs[nf + i]);
+            let dp = bd.schur.solve(&r).ok_or("singular cavity Schur complement")?;
+            for (j, yj) in bd.y.iter().enumerate() {
+                z.iter_mut().zip(yj).for_each(|(zi, yi)| *zi -= yi * dp[j]);
                 rhs[nf + j] = dp[j];
             }
         }
@@ -495,7 +572,7 @@ impl Pattern {
         let mut w = vec![0.0; n];
         for j in 0..max_it {
             let mut zj = v[j].clone();
-            if self.solve_ldlt(&mut zj).is_err() {
+            if self.solve_ldlt(&mut zj, true).is_err() {
                 break;
             }
             self.stats.krylov_its += 1;
@@ -574,6 +651,10 @@ impl Pattern {
         self.last = Some(Last::Lu(Box::new(lu)));
         Ok(())
     }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 fn finite(v: &[f64]) -> Result<(), String> {

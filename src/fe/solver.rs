@@ -102,7 +102,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             max_iterations: 20,
-            force_tol: 1e-7,
+            force_tol: 1e-5,
             volume_tol: 1e-9,
             cutback: 0.25,
             line_search: true,
@@ -1472,6 +1472,7 @@ fn predict(
     v_target: &[f64],
     s: f64,
     last: Option<&Assembled>,
+    guess: Option<&[f64]>,
 ) -> Option<Assembled> {
     let mut base = old.clone();
     base.p = st.p.clone();
@@ -1484,7 +1485,11 @@ fn predict(
     let mut rhs = None;
     if let (true, Some(a)) = (frozen, last) {
         let mut b = predictor_rhs(prep, sys, a, &base, &du, v_target)?;
-        if sys.pattern.resolve(&mut b).is_ok() {
+        let solved = match guess {
+            Some(x0) => sys.pattern.solve_from(None, &mut b, x0, true),
+            None => sys.pattern.resolve(&mut b),
+        };
+        if solved.is_ok() {
             rhs = Some(b);
         }
     }
@@ -1495,9 +1500,11 @@ fn predict(
         None => {
             let a = assemble(prep, step, sys, &base, v_target, s).ok()?;
             let mut b = predictor_rhs(prep, sys, &a, &base, &du, v_target);
-            let solved = match b.as_mut() {
-                Some(b) => sys.pattern.solve(&a.values, b, symmetric(prep, step)),
-                None => Err(String::new()),
+            let sym = symmetric(prep, step);
+            let solved = match (b.as_mut(), guess) {
+                (Some(b), Some(x0)) => sys.pattern.solve_from(Some(&a.values), b, x0, sym),
+                (Some(b), None) => sys.pattern.solve(&a.values, b, sym),
+                (None, _) => Err(String::new()),
             };
             fresh = Some(a);
             match (solved, b) {
@@ -1691,7 +1698,21 @@ fn run_step(
             Some((u_prev, dt_prev)) if opts.extrapolate && load_only(&saved, st, &v_target) => {
                 extrapolate(prep, opts, step, &sys, (u_prev, &saved.u, dt_now / dt_prev), st, &v_target, s)
             }
-            _ => predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen),
+            _ => {
+                // The last increment's change, rescaled, as the predictor's first guess (the prescribed motion
+                // advances steadily, so the linear response changes little between increments).
+                let guess = before.as_ref().filter(|_| opts.extrapolate).map(|(u_prev, dt_prev)| {
+                    let rho = dt_now / dt_prev;
+                    let mut x0 = vec![0.0; sys.pattern.dim()];
+                    for (g, &e) in sys.eq.iter().enumerate() {
+                        if e != NONE {
+                            x0[e] = rho * (saved.u[g] - u_prev[g]);
+                        }
+                    }
+                    x0
+                });
+                predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen, guess.as_deref())
+            }
         };
         let report = |inc: usize, t: f64, iterations: usize, cutback: bool| Progress {
             step: si + 1,
