@@ -53,6 +53,10 @@ pub struct Pattern {
     apply_s: f64,
 }
 
+/// Stored entries from which [`Pattern::multiply`] uses two threads (a thread start costs about as much as
+/// 50,000 multiply-adds).
+const PARALLEL_PRODUCT_NNZ: usize = 500_000;
+
 /// Relative residual a direct (LDLᵀ) solution is accepted at.
 const DIRECT_TOL: f64 = 1e-6;
 
@@ -209,10 +213,28 @@ impl Pattern {
         self.krylov_tol
     }
 
-    /// y = A x for the matrix with `values` on this pattern (the full bordered matrix).
+    /// y = A x for the matrix with `values` on this pattern (the full bordered matrix); on large systems the
+    /// columns are split between two threads (GMRES does one product per iteration).
     pub fn multiply(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        let n = x.len().min(self.n);
+        if self.rows.len() < PARALLEL_PRODUCT_NNZ {
+            return self.multiply_columns(values, x, 0..n, y);
+        }
+        // Split where half the entries are.
+        let mid = self.col_ptr.partition_point(|&p| p < self.rows.len() / 2).min(n);
+        let mut upper = vec![0.0; y.len()];
+        std::thread::scope(|s| {
+            s.spawn(|| self.multiply_columns(values, x, mid..n, &mut upper));
+            self.multiply_columns(values, x, 0..mid, y);
+        });
+        y.iter_mut().zip(&upper).for_each(|(a, b)| *a += b);
+    }
+
+    /// y = (the columns `cols` of A) x.
+    fn multiply_columns(&self, values: &[f64], x: &[f64], cols: std::ops::Range<usize>, y: &mut [f64]) {
         y.iter_mut().for_each(|v| *v = 0.0);
-        for (c, &xc) in x.iter().enumerate() {
+        for c in cols {
+            let xc = x[c];
             for k in self.col_ptr[c]..self.col_ptr[c + 1] {
                 y[self.rows[k]] += values[k] * xc;
             }
@@ -781,7 +803,52 @@ fn hopeless(its: usize, ratio: f64, target: f64, max_it: usize) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::hopeless;
+    use super::{hopeless, Pattern, PARALLEL_PRODUCT_NNZ};
+
+    /// Tridiagonal [−1 2 −1] of order n (full pattern, both triangles), SPD.
+    fn laplacian(n: usize) -> (Pattern, Vec<f64>) {
+        let cols: Vec<Vec<usize>> = (0..n).map(|c| (c.saturating_sub(1)..(c + 2).min(n)).collect()).collect();
+        let p = Pattern::new(n, n, cols).expect("pattern");
+        let mut v = vec![0.0; p.nnz()];
+        for c in 0..n {
+            for r in c.saturating_sub(1)..(c + 2).min(n) {
+                v[p.slot(r, c).expect("in the pattern")] = if r == c { 2.0 } else { -1.0 };
+            }
+        }
+        (p, v)
+    }
+
+    #[test]
+    fn a_solve_from_a_guess_gives_the_solution_whatever_the_guess() {
+        // [−1 2 −1] x = e_1 + e_n has the solution x = 1 everywhere (by hand: 2 − 1 = 1 at the ends, 0 inside).
+        let n = 6;
+        let (mut p, v) = laplacian(n);
+        let b: Vec<f64> = (0..n).map(|i| if i == 0 || i == n - 1 { 1.0 } else { 0.0 }).collect();
+        for guess in [vec![0.9; n], vec![1e3; n], vec![1.0; n]] {
+            let mut x = b.clone();
+            p.solve_from(Some(&v), &mut x, &guess, true).expect("solves");
+            assert!(x.iter().all(|xi| (xi - 1.0).abs() < 1e-12), "{x:?} from {guess:?}");
+        }
+        // From the last factorisation (no values given).
+        let mut x = b.clone();
+        p.solve_from(None, &mut x, &[0.5; 6], true).expect("resolves");
+        assert!(x.iter().all(|xi| (xi - 1.0).abs() < 1e-12), "{x:?}");
+    }
+
+    #[test]
+    fn the_two_thread_product_equals_the_one_by_hand() {
+        // Large enough for two threads; A x with x_i = i is, row by row, 2i − (i − 1) − (i + 1) = 0 inside and
+        // 2·0 − 1 = −1, 2(n−1) − (n−2) = n at the ends.
+        let n = PARALLEL_PRODUCT_NNZ / 3 + 10;
+        let (p, v) = laplacian(n);
+        assert!(p.nnz() >= PARALLEL_PRODUCT_NNZ);
+        let x: Vec<f64> = (0..n).map(|i| i as f64).collect();
+        let mut y = vec![f64::NAN; n];
+        p.multiply(&v, &x, &mut y);
+        assert_eq!(y[0], -1.0);
+        assert_eq!(y[n - 1], n as f64);
+        assert!(y[1..n - 1].iter().all(|yi| *yi == 0.0));
+    }
 
     #[test]
     fn gmres_gives_up_only_when_the_average_rate_misses_the_target_by_far() {
