@@ -208,11 +208,6 @@ impl Pattern {
         self.krylov_tol = if rel.is_finite() { rel.clamp(DIRECT_TOL, 0.1) } else { DIRECT_TOL };
     }
 
-    /// The relative residual GMRES solutions are accepted at (see [`Pattern::set_krylov_tol`]).
-    pub fn krylov_tol(&self) -> f64 {
-        self.krylov_tol
-    }
-
     /// y = A x for the matrix with `values` on this pattern (the full bordered matrix); on large systems the
     /// columns are split between two threads (GMRES does one product per iteration).
     pub fn multiply(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
@@ -472,8 +467,11 @@ impl Pattern {
         if !ld.l_values.iter().all(|v| v.is_finite()) {
             return Err("non-finite factor".into());
         }
+        // Only GMRES reads the single-precision copy.
         ld.l_single.clear();
-        ld.l_single.extend(ld.l_values.iter().map(|&v| v as f32));
+        if self.krylov {
+            ld.l_single.extend(ld.l_values.iter().map(|&v| v as f32));
+        }
         self.factor_s = t.elapsed().as_secs_f64();
         self.factor_border()
     }
@@ -509,12 +507,13 @@ impl Pattern {
         Ok(())
     }
 
-    /// v ← K⁻¹ v with the current factor of K_ff, in single precision with `single` (the GMRES preconditioner).
+    /// v ← K⁻¹ v with the current factor of K_ff, in single precision with `single` (the GMRES preconditioner)
+    /// when the factor was rounded.
     fn back_substitute(&mut self, v: &mut [f64], single: bool) {
         let par = self.parallelism;
         let Some(ld) = self.ldlt.as_mut() else { return };
         let stack = PodStack::new(&mut ld.stack);
-        if single {
+        if single && ld.l_single.len() == ld.l_values.len() {
             let mut w: Vec<f32> = v.iter().map(|&x| x as f32).collect();
             let fac = cholesky::LdltRef::<usize, f32>::new(&ld.symbolic, &ld.l_single);
             fac.solve_in_place_with_conj(Conj::No, faer::col::from_slice_mut(&mut w).as_2d_mut(), par, stack);

@@ -1300,13 +1300,12 @@ fn newton(
             }
         }
         frozen = opts.reuse_factorisation;
-        let values = std::mem::take(&mut a.values);
+        let mut values = std::mem::take(&mut a.values);
         if opts.inexact_newton {
             eta_prev = forcing_term(rn, rn_prev, eta_prev, tol);
             sys.pattern.set_krylov_tol(eta_prev);
         }
         rn_prev = Some(rn);
-        let mut values = values;
         let mut solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
         if solved.is_ok() && opts.contact_active_set && !prep.model.contacts.is_empty() {
             solved = relinearise_closures(prep, sys, step, st, &a, rn, &mut values, &mut rhs);
@@ -1417,24 +1416,9 @@ fn relinearise_closures(
         }
         // From the last correction: the changed tangent and residual differ from the old ones at a few slaves,
         // so the defect there is small and GMRES (if it solves) needs fewer iterations than from zero.
-        let b = free_rhs_of(sys, &r, a);
-        let mut kx = vec![0.0; b.len()];
-        sys.pattern.multiply(values, rhs, &mut kx);
-        let mut d: Vec<f64> = b.iter().zip(&kx).map(|(bi, ki)| bi - ki).collect();
-        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let (nb, nd) = (norm(&b), norm(&d));
-        let tol = sys.pattern.krylov_tol();
-        if nd > 0.0 && nd < nb {
-            sys.pattern.set_krylov_tol(tol * nb / nd);
-            let solved = sys.pattern.solve(values, &mut d, symmetric(prep, step));
-            sys.pattern.set_krylov_tol(tol);
-            solved?;
-            rhs.iter_mut().zip(&d).for_each(|(x, dx)| *x += dx);
-        } else {
-            let mut b = b;
-            sys.pattern.solve(values, &mut b, symmetric(prep, step))?;
-            *rhs = b;
-        }
+        let mut b = free_rhs_of(sys, &r, a);
+        sys.pattern.solve_from(Some(values), &mut b, rhs, symmetric(prep, step))?;
+        *rhs = b;
     }
     Ok(())
 }
