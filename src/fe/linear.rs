@@ -5,7 +5,8 @@
 //! compressive geometric stiffness) take the same Cholesky-cost route. The symbolic analysis and the factor
 //! storage are computed once per sparsity pattern and reused by every Newton iteration and increment; on large
 //! systems a new tangent is first solved by GMRES preconditioned with the last factorisation, to the residual a
-//! direct solve is accepted at, and refactorised only when that would cost more than a factorisation. Cavity multipliers are eliminated through the Schur complement S = Gᵀ K⁻¹ G (one
+//! direct solve is accepted at, and refactorised only when that would cost more than a factorisation (the
+//! preconditioner's back-substitutions run in single precision on all threads: [`super::tree_solve`]). Cavity multipliers are eliminated through the Schur complement S = Gᵀ K⁻¹ G (one
 //! extra solve per cavity). A solution whose residual check fails (a near-zero pivot without pivoting), and the
 //! non-symmetric systems of follower loads, go to faer's pivoting sparse LU instead.
 
@@ -14,6 +15,8 @@ use faer::sparse::linalg::cholesky::{self, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SpSolver, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Parallelism, Side};
+
+use super::tree_solve::TreeSolve;
 
 /// A fixed sparsity pattern (CSC), built once per step, with a reusable symbolic factorisation.
 pub struct Pattern {
@@ -103,6 +106,9 @@ struct Ldlt {
     /// The factor rounded to single precision: GMRES's preconditioner, whose back-substitutions are memory bound
     /// (refine-4 disc, 19 M entries: half the bytes per iteration).
     l_single: Vec<f32>,
+    /// The split of the factor's supernodes between threads for the single-precision solves (none on one thread
+    /// or with a simplicial factor: faer's solve then).
+    tree: Option<TreeSolve>,
     stack: GlobalPodBuffer,
     /// The multiplier columns of the factorised matrix (none without cavities).
     border: Option<Border>,
@@ -447,7 +453,15 @@ impl Pattern {
             self.stats.ordering = name;
             self.stats.factor_nnz = symbolic.len_values();
             let stack = GlobalPodBuffer::new(req);
-            self.ldlt = Some(Ldlt { symbolic, l_values, l_single: Vec::new(), stack, border: None });
+            let threads = match self.parallelism {
+                Parallelism::Rayon(t) => t,
+                _ => 1,
+            };
+            let tree = if threads > 1 { TreeSolve::new(&symbolic, threads) } else { None };
+            if let (true, Some(t)) = (profile, &tree) {
+                eprintln!("FE_PROFILE tree solve: thread shares {:.3?}, ancestors {:.3}", t.balance().0, t.balance().1);
+            }
+            self.ldlt = Some(Ldlt { symbolic, l_values, l_single: Vec::new(), tree, stack, border: None });
             self.stats.symbolic_s += t.elapsed().as_secs_f64();
         }
         self.kv.clear();
@@ -514,6 +528,9 @@ impl Pattern {
         let Some(ld) = self.ldlt.as_mut() else { return };
         let stack = PodStack::new(&mut ld.stack);
         if single && ld.l_single.len() == ld.l_values.len() {
+            if let Some(tree) = &ld.tree {
+                return tree.solve(&ld.l_single, v);
+            }
             let mut w: Vec<f32> = v.iter().map(|&x| x as f32).collect();
             let fac = cholesky::LdltRef::<usize, f32>::new(&ld.symbolic, &ld.l_single);
             fac.solve_in_place_with_conj(Conj::No, faer::col::from_slice_mut(&mut w).as_2d_mut(), par, stack);
