@@ -54,6 +54,8 @@ pub struct Pattern {
     /// Seconds of the last numeric LDLᵀ factorisation and of the last preconditioner application.
     factor_s: f64,
     apply_s: f64,
+    /// GMRES iterations of the last tight-tolerance solve on the current preconditioner.
+    tight_its: Option<usize>,
 }
 
 /// Stored entries from which [`Pattern::multiply`] uses two threads (a thread start costs about as much as
@@ -62,6 +64,11 @@ const PARALLEL_PRODUCT_NNZ: usize = 500_000;
 
 /// Relative residual a direct (LDLᵀ) solution is accepted at.
 const DIRECT_TOL: f64 = 1e-6;
+
+/// GMRES tolerances from which a solve counts as tight (a predictor, a first correction), and the share of the
+/// budget a tight solve may have used for the next one still to be tried by GMRES on the same factor.
+const TIGHT_TOL: f64 = 1e-5;
+const STALE_SHARE: f64 = 0.5;
 
 /// Factorisations done on a pattern and their wall time.
 #[derive(Clone, Copy, Debug, Default)]
@@ -90,6 +97,9 @@ pub struct SolveStats {
     pub krylov_its: usize,
     /// GMRES attempts that did not converge within their budget (then the matrix was factorised).
     pub krylov_failed: usize,
+    /// Tight-tolerance solves factorised without a GMRES attempt (the last one on this factor came close to its
+    /// budget).
+    pub krylov_skipped: usize,
 }
 
 impl SolveStats {
@@ -176,6 +186,7 @@ impl Pattern {
             krylov_tol: DIRECT_TOL,
             factor_s: 0.0,
             apply_s: 0.0,
+            tight_its: None,
         })
     }
 
@@ -287,12 +298,23 @@ impl Pattern {
         self.last_values.extend_from_slice(values);
         if symmetric {
             let keep = rhs.to_vec();
-            if self.krylov && self.precond && self.krylov_budget() >= 2 {
+            let budget = self.krylov_budget();
+            // The iterations a tight solve needs grow as the tangent drifts from the factor's (on the disc
+            // predictor: 14, 27, 35, then over the budget); once the last one came near the budget the next is
+            // factorised directly instead of spending a failed attempt first.
+            let tight = self.krylov_tol <= TIGHT_TOL;
+            let stale = tight && self.tight_its.is_some_and(|k| k as f64 > STALE_SHARE * budget as f64);
+            self.stats.krylov_skipped += usize::from(stale && self.krylov && self.precond);
+            if self.krylov && self.precond && budget >= 2 && !stale {
                 let t = std::time::Instant::now();
-                let done = self.gmres(rhs, self.krylov_budget());
+                let its0 = self.stats.krylov_its;
+                let done = self.gmres(rhs, budget);
                 let took = t.elapsed().as_secs_f64();
                 self.stats.ldlt_s += took;
                 self.stats.krylov_s += took;
+                if done && tight {
+                    self.tight_its = Some(self.stats.krylov_its - its0);
+                }
                 if done {
                     self.stats.krylov += 1;
                     self.last = Some(Last::Krylov);
@@ -478,6 +500,7 @@ impl Pattern {
             PodStack::new(&mut ld.stack),
         );
         ld.border = None;
+        self.tight_its = None;
         if !ld.l_values.iter().all(|v| v.is_finite()) {
             return Err("non-finite factor".into());
         }
@@ -546,7 +569,10 @@ impl Pattern {
     fn solve_ldlt(&mut self, rhs: &mut [f64], single: bool) -> Result<(), String> {
         let t = std::time::Instant::now();
         let r = self.solve_ldlt_inner(rhs, single);
-        self.apply_s = t.elapsed().as_secs_f64();
+        // The budget counts preconditioner applications: a direct solve's time is not one.
+        if single {
+            self.apply_s = t.elapsed().as_secs_f64();
+        }
         r
     }
 
