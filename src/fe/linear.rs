@@ -33,6 +33,8 @@ pub struct Pattern {
     ldlt: Option<Ldlt>,
     /// Threads for the numeric factorisation.
     parallelism: Parallelism<'static>,
+    /// Threads for the single-precision back-substitutions ([`TreeSolve`]).
+    solve_threads: usize,
     /// The last successful factorisation (for [`Pattern::resolve`]).
     last: Option<Last>,
     /// Values the last factorisation was computed from (for the Schur complement and residual checks).
@@ -175,6 +177,7 @@ impl Pattern {
             sub_map,
             ldlt: None,
             parallelism: Parallelism::None,
+            solve_threads: 1,
             last: None,
             last_values: Vec::new(),
             kv: Vec::new(),
@@ -256,6 +259,12 @@ impl Pattern {
     /// Use `threads` threads in the numeric factorisation (1 = sequential).
     pub fn set_threads(&mut self, threads: usize) {
         self.parallelism = if threads > 1 { Parallelism::Rayon(threads) } else { Parallelism::None };
+    }
+
+    /// Use `threads` threads in GMRES's single-precision back-substitutions (1 = faer's sequential solve); takes
+    /// effect at the next symbolic analysis.
+    pub fn set_solve_threads(&mut self, threads: usize) {
+        self.solve_threads = threads.max(1);
     }
 
     /// Take over the symbolic factorisations of `old` if it has the same structure (a later step with the same
@@ -475,11 +484,7 @@ impl Pattern {
             self.stats.ordering = name;
             self.stats.factor_nnz = symbolic.len_values();
             let stack = GlobalPodBuffer::new(req);
-            let threads = match self.parallelism {
-                Parallelism::Rayon(t) => t,
-                _ => 1,
-            };
-            let tree = if threads > 1 { TreeSolve::new(&symbolic, threads) } else { None };
+            let tree = if self.solve_threads > 1 { TreeSolve::new(&symbolic, self.solve_threads) } else { None };
             if let (true, Some(t)) = (profile, &tree) {
                 eprintln!("FE_PROFILE tree solve: thread shares {:.3?}, ancestors {:.3}", t.balance().0, t.balance().1);
             }

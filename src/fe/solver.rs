@@ -649,6 +649,9 @@ fn system(
     let ft = if factor_threads == 0 && n_free >= AUTO_FACTOR_THREADS_DOFS { cores.min(2) } else { factor_threads };
     pattern.set_threads(ft);
     pattern.set_krylov(opts.krylov_min_dofs > 0 && n_free >= opts.krylov_min_dofs);
+    // GMRES's back-substitutions are memory bound and a second thread nearly doubles the bandwidth (16.5 against
+    // 9.4 GB/s here), whatever the factorisation uses; `factor_threads: 1` keeps everything sequential.
+    pattern.set_solve_threads(if factor_threads == 1 { 1 } else { cores.min(2) });
     let expand = |order: &[usize]| -> Vec<usize> {
         order.iter().flat_map(|&a| (0..3).map(move |i| 3 * a + i)).map(|g| eq[g]).filter(|&e| e < n_free).collect()
     };
