@@ -49,8 +49,17 @@ fn distorted() -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
 /// Largest difference between the analytic tangent and central differences of the internal force,
 /// relative to the largest tangent entry, and between the force and central differences of the energy.
 fn fd_errors(mat: &Material, dirs: &[[f64; 3]], strain: &[f64], rule: ThermalRule) -> (f64, f64) {
-    let (x0, x) = distorted();
-    let pre = precompute(ElementKind::Hex8I, &x0).expect("a valid element");
+    fd_errors_of(ElementKind::Hex8I, mat, dirs, strain, rule)
+}
+
+/// [`fd_errors`] for `kind`: Hex8I on the 11 nodes, Hex8 (mean dilatation) on the 8 corners.
+fn fd_errors_of(kind: ElementKind, mat: &Material, dirs: &[[f64; 3]], strain: &[f64], rule: ThermalRule) -> (f64, f64) {
+    let (mut x0, mut x) = distorted();
+    if kind == ElementKind::Hex8 {
+        x0.truncate(8);
+        x.truncate(8);
+    }
+    let pre = precompute(kind, &x0).expect("a valid element");
     let th = Thermal { strain, rule };
     let r = respond(&pre, &x, mat, dirs, th, true).expect("not inverted");
     let n = 3 * x.len();
@@ -91,6 +100,21 @@ fn tangent_and_force_match_finite_differences() {
     // CalculiX's rule is not the gradient of an energy: only its (non-symmetric) tangent is checked.
     let (k, _) = fd_errors(&nh, &[], &eps, ThermalRule::Ccx);
     assert!(k < 1e-6, "ccx thermal rule: tangent {k:e}");
+}
+
+#[test]
+fn mean_dilatation_hex8_tangent_and_force_match_finite_differences() {
+    // The C3D8 the disc benchmark runs (`FE_DISC_MODES=0`): its volumetric geometric term is formed from
+    // Σ w J q qᵀ after the Gauss loop.
+    let s = 0.5f64.sqrt();
+    let dirs = [[s, s, 0.0], [s, -s, 0.0]];
+    let af = Material::Yeoh { c: [0.1, 0.02, 0.001], d1: 0.0685, fibre: Some(FibreLaw { k1: 0.06, k2: 120.0 }) };
+    let (k, f) = fd_errors_of(ElementKind::Hex8, &af, &dirs, &[], ThermalRule::Multiplicative);
+    assert!(k < 1e-6 && f < 1e-6, "Yeoh + fibres: tangent {k:e}, force {f:e}");
+    let nh = Material::NeoHooke { mu: 0.2, kappa: 29.2 };
+    let eps = [0.01, 0.02, 0.015, 0.0, 0.03, 0.01, 0.02, 0.025];
+    let (k, f) = fd_errors_of(ElementKind::Hex8, &nh, &[], &eps, ThermalRule::Multiplicative);
+    assert!(k < 1e-6 && f < 1e-6, "neo-Hooke, multiplicative thermal: tangent {k:e}, force {f:e}");
 }
 
 /// A model of Hex8I elements on a generated brick mesh.

@@ -380,7 +380,9 @@ fn kernel<const N: usize>(
     let mut v_th = 0.0;
     let mut s_dot_c = 0.0;
     let mut gvol = [0.0; 3 * MAX_NODES];
-    let mut hvol = [[0.0; 3 * MAX_NODES]; 3 * MAX_NODES];
+    // Σ w J q qᵀ (upper block triangle): the volumetric geometric term is its block-wise antisymmetric part,
+    // H[(a,i),(b,j)] = Σ w J (q_ai q_bj − q_aj q_bi), formed once after the Gauss loop.
+    let mut qq = [[0.0; 3 * MAX_NODES]; 3 * MAX_NODES];
     // CalculiX rule: ∂J̄_m/∂x·V0 and Σ w Bᵀ(F) C_m⁻¹ (the two factors of the volumetric rank-one tangent).
     let mut gvol_m = [0.0; 3 * MAX_NODES];
     let mut h_ci = [0.0; 3 * MAX_NODES];
@@ -514,15 +516,22 @@ fn kernel<const N: usize>(
         }
         // (w/θ)·D·B per node, then Bᵀ D B + geometric term (∇N_a · S ∇N_b) I; upper block triangle only (the
         // tangent is symmetric), mirrored after the Gauss loop (the CalculiX rule took `ccx_tangent` above).
-        let mut db = [[[0.0; 3]; 6]; N];
+        // Bᵀ_a rows and (D B_b)ᵀ rows as contiguous 6-vectors: each entry of a 3×3 block is one 6-term dot.
+        let mut bt = [[[0.0; 6]; 3]; N];
+        let mut dbt = [[[0.0; 6]; 3]; N];
         for a in 0..N {
+            for i in 0..3 {
+                for m in 0..6 {
+                    bt[a][i][m] = b[a][m][i];
+                }
+            }
             for m in 0..6 {
                 for i in 0..3 {
                     let mut acc = 0.0;
                     for l in 0..6 {
                         acc += r.d[m][l] * b[a][l][i];
                     }
-                    db[a][m][i] = acc * wt;
+                    dbt[a][i][m] = acc * wt;
                 }
             }
         }
@@ -543,21 +552,25 @@ fn kernel<const N: usize>(
                 for i in 0..3 {
                     let row = &mut out.k[3 * a + i];
                     for j in 0..3 {
-                        let mut kij = 0.0;
-                        for m in 0..6 {
-                            kij += b[a][m][i] * db[bb][m][j];
-                        }
+                        let mut kij = dot6(&bt[a][i], &dbt[bb][j]);
                         if i == j {
                             kij += geo;
                         }
-                        let h = wj * (q[a][i] * q[bb][j] - q[a][j] * q[bb][i]);
-                        match pw {
-                            Some((u1, c2)) => kij += u1 * h + c2 * wj * wj * q[a][i] * q[bb][j],
-                            None => hvol[3 * a + i][3 * bb + j] += h,
+                        if let Some((u1, c2)) = pw {
+                            let h = wj * (q[a][i] * q[bb][j] - q[a][j] * q[bb][i]);
+                            kij += u1 * h + c2 * wj * wj * q[a][i] * q[bb][j];
                         }
                         row[3 * bb + j] += kij;
                     }
                 }
+            }
+        }
+        if pw.is_none() {
+            let qf: [f64; 3 * MAX_NODES] = std::array::from_fn(|r| if r < nd { q[r / 3][r % 3] } else { 0.0 });
+            for r in 0..nd {
+                let sr = wj * qf[r];
+                let c0 = 3 * (r / 3);
+                qq[r][c0..nd].iter_mut().zip(&qf[c0..nd]).for_each(|(h, qc)| *h += sr * qc);
             }
         }
     }
@@ -595,13 +608,21 @@ fn kernel<const N: usize>(
     if want_k {
         for r in 0..nd {
             for c in r..nd {
-                let kij = out.k[r][c] + c2 * gvol[r] * gvol[c] + u1 * hvol[r][c];
+                let (i, j) = (r % 3, c % 3);
+                let h = qq[r][c] - qq[r - i + j][c - j + i];
+                let kij = out.k[r][c] + c2 * gvol[r] * gvol[c] + u1 * h;
                 out.k[r][c] = kij;
                 out.k[c][r] = kij;
             }
         }
     }
     Some(())
+}
+
+/// a · b of two 6-vectors (Voigt rows).
+#[inline(always)]
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
 /// Exact (non-symmetric) tangent of one Gauss point under CalculiX's thermal rule: f_a = w Bᵀ_a(F) S(C_m),
