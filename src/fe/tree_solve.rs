@@ -307,8 +307,10 @@ fn split(
         let Some(i) = (0..roots.len()).max_by_key(|&i| subtree[roots[i]]) else { break };
         let h = roots.swap_remove(i);
         top.push(h);
-        // A large ancestor is itself solved on two threads.
-        serial += if weight[h] >= SPLIT_NODE { weight[h] / 2 } else { weight[h] };
+        // Counted in full although a large ancestor is solved on both threads: its column blocks synchronise
+        // the threads twice per block and ran near one thread's speed (refine-4 disc: expanding only the root
+        // gave 12.4 ms per solve, expanding to ten ancestors 15.4 ms).
+        serial += weight[h];
         roots.extend(&children[h]);
     }
     top.truncate(best.2);
