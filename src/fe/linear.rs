@@ -6,9 +6,10 @@
 //! storage are computed once per sparsity pattern and reused by every Newton iteration and increment; on large
 //! systems a new tangent is first solved by GMRES preconditioned with the last factorisation, to the residual a
 //! direct solve is accepted at, and refactorised only when that would cost more than a factorisation (the
-//! preconditioner's back-substitutions run in single precision on all threads: [`super::tree_solve`]). Cavity multipliers are eliminated through the Schur complement S = Gᵀ K⁻¹ G (one
-//! extra solve per cavity). A solution whose residual check fails (a near-zero pivot without pivoting), and the
-//! non-symmetric systems of follower loads, go to faer's pivoting sparse LU instead.
+//! preconditioner's back-substitutions run in single precision on two threads: [`super::tree_solve`]). Cavity
+//! multipliers are eliminated through the Schur complement S = Gᵀ K⁻¹ G (one extra solve per cavity). A solution
+//! whose residual check fails (a near-zero pivot without pivoting), and the non-symmetric systems of follower
+//! loads, go to faer's pivoting sparse LU instead.
 
 use faer::dyn_stack::{GlobalPodBuffer, PodStack};
 use faer::sparse::linalg::cholesky::{self, SymbolicCholesky};

@@ -136,7 +136,7 @@ impl TreeSolve {
         }
     }
 
-    /// `work` on a copy of `x` for every part, the first on this thread and the others on their own.
+    /// `work` on a copy of `x` for every part, the first on this thread and the others as tasks of rayon's pool.
     fn on_parts(&self, x: &[f32], work: impl Fn(&[usize], &mut Vec<f32>) + Sync) -> Vec<Vec<f32>> {
         let mut copies = vec![x.to_vec(); self.parts.len()];
         rayon::scope(|sc| {
