@@ -314,8 +314,9 @@ impl Pattern {
             // factorised directly instead of spending a failed attempt first.
             let tight = self.krylov_tol <= TIGHT_TOL;
             let stale = tight && self.tight_its.is_some_and(|k| k as f64 > STALE_SHARE * budget as f64);
-            self.stats.krylov_skipped += usize::from(stale && self.krylov && self.precond);
-            if self.krylov && self.precond && budget >= 2 && !stale {
+            let attempt = self.krylov && self.precond && budget >= 2;
+            self.stats.krylov_skipped += usize::from(attempt && stale);
+            if attempt && !stale {
                 let t = std::time::Instant::now();
                 let its0 = self.stats.krylov_its;
                 let done = self.gmres(rhs, budget);
@@ -392,8 +393,8 @@ impl Pattern {
 
     /// [`Pattern::solve`] (`values` given) or [`Pattern::resolve`] (`None`: the last matrix) of A x = rhs from
     /// the guess `x0`: solves A d = rhs − A x0 to the same absolute residual and returns x0 + d in `rhs`; from
-    /// zero when the guess does not lower the residual. A good guess saves GMRES iterations (an increment's
-    /// predictor from the last increment's displacement change).
+    /// zero when there is no guess (`x0` empty) or it does not lower the residual. A good guess saves GMRES
+    /// iterations (an increment's predictor from the last increment's displacement change).
     pub fn solve_from(
         &mut self,
         values: Option<&[f64]>,
@@ -401,6 +402,13 @@ impl Pattern {
         x0: &[f64],
         symmetric: bool,
     ) -> Result<(), String> {
+        let solve = |p: &mut Self, b: &mut [f64]| match values {
+            Some(v) => p.solve(v, b, symmetric),
+            None => p.resolve(b),
+        };
+        if x0.len() != self.n {
+            return solve(self, rhs);
+        }
         let mut ax = vec![0.0; self.n];
         match values {
             Some(v) => self.multiply(v, x0, &mut ax),
@@ -409,11 +417,7 @@ impl Pattern {
         let mut d: Vec<f64> = rhs.iter().zip(&ax).map(|(b, a)| b - a).collect();
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let (nb, nd) = (norm(rhs), norm(&d));
-        let solve = |p: &mut Self, b: &mut [f64]| match values {
-            Some(v) => p.solve(v, b, symmetric),
-            None => p.resolve(b),
-        };
-        if x0.len() != self.n || !nd.is_finite() || nd >= nb {
+        if !nd.is_finite() || nd >= nb {
             return solve(self, rhs);
         }
         let tol = self.krylov_tol;
@@ -487,7 +491,8 @@ impl Pattern {
             let stack = GlobalPodBuffer::new(req);
             let tree = if self.solve_threads > 1 { TreeSolve::new(&symbolic, self.solve_threads) } else { None };
             if let (true, Some(t)) = (profile, &tree) {
-                eprintln!("FE_PROFILE tree solve: thread shares {:.3?}, ancestors {:.3}", t.balance().0, t.balance().1);
+                let (shares, ancestors) = t.balance();
+                eprintln!("FE_PROFILE tree solve: thread shares {shares:.3?}, ancestors {ancestors:.3}");
             }
             self.ldlt = Some(Ldlt { symbolic, l_values, l_single: Vec::new(), tree, stack, border: None });
             self.stats.symbolic_s += t.elapsed().as_secs_f64();

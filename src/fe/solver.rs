@@ -1472,11 +1472,7 @@ fn predict(
     let mut rhs = None;
     if let (true, Some(a)) = (frozen, last) {
         let mut b = predictor_rhs(prep, sys, a, &base, &du, v_target)?;
-        let solved = match guess {
-            Some(x0) => sys.pattern.solve_from(None, &mut b, x0, true),
-            None => sys.pattern.resolve(&mut b),
-        };
-        if solved.is_ok() {
+        if sys.pattern.solve_from(None, &mut b, guess.unwrap_or(&[]), true).is_ok() {
             rhs = Some(b);
         }
     }
@@ -1487,11 +1483,9 @@ fn predict(
         None => {
             let a = assemble(prep, step, sys, &base, v_target, s).ok()?;
             let mut b = predictor_rhs(prep, sys, &a, &base, &du, v_target);
-            let sym = symmetric(prep, step);
-            let solved = match (b.as_mut(), guess) {
-                (Some(b), Some(x0)) => sys.pattern.solve_from(Some(&a.values), b, x0, sym),
-                (Some(b), None) => sys.pattern.solve(&a.values, b, sym),
-                (None, _) => Err(String::new()),
+            let solved = match b.as_mut() {
+                Some(b) => sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), symmetric(prep, step)),
+                None => Err(String::new()),
             };
             fresh = Some(a);
             match (solved, b) {

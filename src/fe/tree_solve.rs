@@ -5,8 +5,8 @@
 //! each, so it runs at the speed of memory. One thread reads about half what the machine's memory delivers (on
 //! the 2-core machine 9.4 of 16.5 GB/s, measured), and faer's solve walks the supernodes one after another. Here
 //! disjoint subtrees of the supernodal elimination tree go to different threads (they touch disjoint unknowns
-//! except their common ancestors), the ancestors — the top separators of a nested-dissection order, a small
-//! part of the factor — are done by one thread.
+//! except their common ancestors), then the ancestors — the top separators of a nested-dissection order — with
+//! their large supernodes split in column blocks between the threads.
 
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 
@@ -72,9 +72,10 @@ impl TreeSolve {
                 children[p].push(s);
             }
         }
-        let (roots, top) = split(&parent, &weight, &subtree, &children, threads);
+        let roots: Vec<usize> = (0..ns).filter(|&s| parent[s].is_none()).collect();
+        let (roots, bins, top) = split(roots, &weight, &subtree, &children, threads);
         let mut parts = vec![Vec::new(); threads];
-        for (bin, &r) in lpt(&roots, &subtree, threads).iter().zip(&roots) {
+        for (bin, &r) in bins.iter().zip(&roots) {
             let mut stack = vec![r];
             while let Some(s) = stack.pop() {
                 parts[*bin].push(s);
@@ -110,11 +111,7 @@ impl TreeSolve {
             let mut below = Vec::new();
             part.iter().for_each(|&s| self.forward(s, l, y, &mut below))
         });
-        for (part, y) in self.parts.iter().zip(&copies) {
-            for &s in part {
-                x[self.begin[s]..self.begin[s + 1]].copy_from_slice(&y[self.begin[s]..self.begin[s + 1]]);
-            }
-        }
+        self.take_parts(&mut x, &copies);
         for &c in &self.top_cols {
             let o = x[c];
             x[c] = o + copies.iter().map(|y| y[c] - o).sum::<f32>();
@@ -126,13 +123,19 @@ impl TreeSolve {
             let mut below = Vec::new();
             part.iter().rev().for_each(|&s| self.backward(s, l, y, &mut below))
         });
-        for (part, y) in self.parts.iter().zip(&copies) {
-            for &s in part {
-                x[self.begin[s]..self.begin[s + 1]].copy_from_slice(&y[self.begin[s]..self.begin[s + 1]]);
-            }
-        }
+        self.take_parts(&mut x, &copies);
         for (&f, &xi) in self.fwd.iter().zip(&x) {
             v[f] = f64::from(xi);
+        }
+    }
+
+    /// Each part's own unknowns from the copy it worked on.
+    fn take_parts(&self, x: &mut [f32], copies: &[Vec<f32>]) {
+        for (part, y) in self.parts.iter().zip(copies) {
+            for &s in part {
+                let cols = self.begin[s]..self.begin[s + 1];
+                x[cols.clone()].copy_from_slice(&y[cols]);
+            }
         }
     }
 
@@ -283,26 +286,26 @@ const SPLIT_NODE: usize = 200_000;
 /// Columns per block of a supernode solved on two threads (each block costs two thread joins).
 const SPLIT_BLOCK: usize = 128;
 
-/// Expand the heaviest subtree into its children until the subtrees fill `threads` bins evenly: the roots of the
-/// subtrees handed to the threads and the expanded ancestors (serial), the split of least estimated time.
+/// Expand the heaviest subtree into its children until the subtrees fill `threads` bins evenly, starting from the
+/// tree's `roots`: the roots of the subtrees handed to the threads, the bin of each, and the expanded ancestors —
+/// the split of least estimated time.
 fn split(
-    parent: &[Option<usize>],
+    mut roots: Vec<usize>,
     weight: &[usize],
     subtree: &[usize],
     children: &[Vec<usize>],
     threads: usize,
-) -> (Vec<usize>, Vec<usize>) {
-    let mut roots: Vec<usize> = (0..parent.len()).filter(|&s| parent[s].is_none()).collect();
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
     let mut top = Vec::new();
     let mut serial = 0;
-    let mut best = (usize::MAX, roots.clone(), 0);
+    let mut best = (usize::MAX, Vec::new(), Vec::new(), 0);
     for _ in 0..256 {
         let bins = lpt(&roots, subtree, threads);
         let mut load = vec![0; threads];
         bins.iter().zip(&roots).for_each(|(&b, &r)| load[b] += subtree[r]);
         let time = serial + load.iter().max().copied().unwrap_or(0);
         if time < best.0 {
-            best = (time, roots.clone(), top.len());
+            best = (time, roots.clone(), bins, top.len());
         }
         let Some(i) = (0..roots.len()).max_by_key(|&i| subtree[roots[i]]) else { break };
         let h = roots.swap_remove(i);
@@ -313,8 +316,8 @@ fn split(
         serial += weight[h];
         roots.extend(&children[h]);
     }
-    top.truncate(best.2);
-    (best.1, top)
+    top.truncate(best.3);
+    (best.1, best.2, top)
 }
 
 /// Longest-processing-time assignment of the subtrees under `roots` to `threads` bins: the bin of each root.
