@@ -50,6 +50,45 @@ fn closed_form_tangents_equal_automatic_differentiation() {
     }
 }
 
+#[test]
+fn ogden_spectral_tangent_matches_central_differences_including_repeated_stretches() {
+    // SPEC table 3.2 ALL and PLL sets; the central difference of the spectral stress (`iso_ad`) is the reference.
+    let mats = [
+        Material::Ogden { mu: vec![0.177, 0.627, -0.357], alpha: vec![-3.08, -13.86, -6.8], d: vec![1.0; 3] },
+        Material::Ogden { mu: vec![0.159, 0.770, -0.390], alpha: vec![-1.126, -18.54, -9.6], d: vec![1.0; 3] },
+    ];
+    let mut cs = states();
+    // C = I (all three stretches equal), uniaxial and equibiaxial (two equal), two nearly equal (gap 1e-7).
+    cs.push([1.0, 1.0, 1.0, 0.0, 0.0, 0.0]);
+    cs.push([1.1025, 1.0 / 1.05, 1.0 / 1.05, 0.0, 0.0, 0.0]);
+    cs.push([0.81, 0.81, 1.0 / 0.6561, 0.0, 0.0, 0.0]);
+    cs.push([1.02, 1.02 + 1e-7, 0.97, 0.0, 0.0, 0.0]);
+    // A rotated uniaxial state: repeated eigenvalues with eigenvectors off the axes.
+    let (co, si) = (0.8f64, 0.6f64);
+    let (a, b) = (1.1025, 1.0 / 1.05);
+    cs.push([co * co * a + si * si * b, si * si * a + co * co * b, b, co * si * (a - b), 0.0, 0.0]);
+    for m in &mats {
+        for c in &cs {
+            let (a, b) = (m.iso(c, &[]), m.iso_ad(c, &[]));
+            let scale = b.d.iter().flatten().fold(0.0f64, |x, v| x.max(v.abs()));
+            assert!((a.w - b.w).abs() <= 1e-13 * (1.0 + b.w.abs()), "W {} vs {}", a.w, b.w);
+            for i in 0..6 {
+                assert!((a.s[i] - b.s[i]).abs() <= 1e-13 * scale, "S{i} {} vs {}", a.s[i], b.s[i]);
+                for j in 0..6 {
+                    let err = (a.d[i][j] - b.d[i][j]).abs();
+                    assert!(err <= 1e-6 * scale, "{c:?}: D{i}{j} {} vs {} (scale {scale})", a.d[i][j], b.d[i][j]);
+                }
+            }
+        }
+    }
+    // At C = I the tangent is 2μ₀ (𝕀 − ⅓ I⊗I) with μ₀ = Σ μ_i: D₀₀ = 4μ₀/3, D₀₁ = −2μ₀/3, D₃₃ = μ₀.
+    let mu0: f64 = 0.177 + 0.627 - 0.357;
+    let d = mats[0].iso(&[1.0, 1.0, 1.0, 0.0, 0.0, 0.0], &[]).d;
+    for (got, want) in [(d[0][0], 4.0 * mu0 / 3.0), (d[0][1], -2.0 * mu0 / 3.0), (d[3][3], mu0), (d[0][3], 0.0)] {
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+}
+
 fn compressed_block(n: [usize; 3]) -> FeModel {
     let l = [n[0] as f64, n[1] as f64, n[2] as f64];
     let mesh = brick(n, l, false);

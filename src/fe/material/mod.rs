@@ -78,13 +78,17 @@ impl Material {
 
     /// Isochoric energy, stress and tangent at C (fibre directions `dirs` in the reference configuration).
     ///
-    /// Neo-Hooke and Yeoh use the closed-form derivatives of [`closed`]; [`Material::iso_ad`] is the same
-    /// response by automatic differentiation of the one energy definition in [`yeoh`].
+    /// Neo-Hooke and Yeoh use the closed-form derivatives of [`closed`], Ogden the spectral tangent of [`ogden`];
+    /// [`Material::iso_ad`] is the same response by automatic differentiation of the one energy definition in
+    /// [`yeoh`] (Ogden: a central difference of the spectral stress).
     pub fn iso(&self, c: &[f64; 6], dirs: &[[f64; 3]]) -> IsoResponse {
         match self {
             Material::NeoHooke { mu, .. } => closed::yeoh_fibre(c, &[0.5 * mu, 0.0, 0.0], None, dirs),
             Material::Yeoh { c: k, fibre, .. } => closed::yeoh_fibre(c, k, fibre.as_ref(), dirs),
-            Material::Ogden { .. } => self.iso_ad(c, dirs),
+            Material::Ogden { mu, alpha, .. } => {
+                let (w, s, d) = ogden::ogden_iso(c, mu, alpha);
+                IsoResponse { w, s, d }
+            }
         }
     }
 
