@@ -10,6 +10,9 @@
 use crate::fe::material::Material;
 use crate::fe::model::ThermalRule;
 use crate::inp::model::HEX8_CORNERS;
+use faer::linalg::matmul::matmul;
+use faer::mat::{from_row_major_slice, from_row_major_slice_mut, from_row_major_slice_with_stride_mut};
+use faer::Parallelism;
 
 /// Most nodes an element can have (C3D8I: 8 corners and 3 internal nodes carrying its incompatible modes).
 pub const MAX_NODES: usize = 11;
@@ -247,6 +250,19 @@ pub struct ElementResponse {
     pub c_mean: [f64; 6],
     /// Mean pressure −tr σ/3 over the element's current volume (MPa).
     pub p_mean: f64,
+    /// Work space of the tangent, kept with the response so a reused response allocates nothing.
+    scratch: Box<Scratch>,
+}
+
+/// Per-Gauss-point B, (w/θ) D B and q rows (row length 3n) and the n×n products of q, for the tangent.
+#[derive(Clone, Debug)]
+struct Scratch {
+    bs: [f64; 48 * 3 * MAX_NODES],
+    dbs: [f64; 48 * 3 * MAX_NODES],
+    qs: [f64; 8 * 3 * MAX_NODES],
+    qw: [f64; 8 * 3 * MAX_NODES],
+    qq: [f64; 9 * MAX_NODES * MAX_NODES],
+    rank: [f64; 9 * MAX_NODES * MAX_NODES],
 }
 
 impl ElementResponse {
@@ -258,6 +274,14 @@ impl ElementResponse {
             energy: 0.0,
             c_mean: [0.0; 6],
             p_mean: 0.0,
+            scratch: Box::new(Scratch {
+                bs: [0.0; 48 * 3 * MAX_NODES],
+                dbs: [0.0; 48 * 3 * MAX_NODES],
+                qs: [0.0; 8 * 3 * MAX_NODES],
+                qw: [0.0; 8 * 3 * MAX_NODES],
+                qq: [0.0; 9 * MAX_NODES * MAX_NODES],
+                rank: [0.0; 9 * MAX_NODES * MAX_NODES],
+            }),
         }
     }
 }
@@ -380,9 +404,11 @@ fn kernel<const N: usize>(
     let mut v_th = 0.0;
     let mut s_dot_c = 0.0;
     let mut gvol = [0.0; 3 * MAX_NODES];
-    // Σ w J q qᵀ (upper block triangle): the volumetric geometric term is its block-wise antisymmetric part,
-    // H[(a,i),(b,j)] = Σ w J (q_ai q_bj − q_aj q_bi), formed once after the Gauss loop.
-    let mut qq = [[0.0; 3 * MAX_NODES]; 3 * MAX_NODES];
+    // Per Gauss point B, (w/θ) D B and q in the caller's scratch; the weights of q qᵀ (see the loop's end) and
+    // the geometric term's node matrix.
+    let sc = &mut *out.scratch;
+    let (mut q_anti, mut q_rank) = ([0.0; 8], [0.0; 8]);
+    let mut geo = [[0.0; MAX_NODES]; MAX_NODES];
     // CalculiX rule: ∂J̄_m/∂x·V0 and Σ w Bᵀ(F) C_m⁻¹ (the two factors of the volumetric rank-one tangent).
     let mut gvol_m = [0.0; 3 * MAX_NODES];
     let mut h_ci = [0.0; 3 * MAX_NODES];
@@ -457,32 +483,30 @@ fn kernel<const N: usize>(
         if let Some((u1, _)) = pw {
             s_dot_c += 3.0 * u1 * jac * w;
         }
-        // B matrix rows per node (E11, E22, E33, 2E12, 2E23, 2E13) × (x, y, z).
-        let b = b_rows::<N>(&f, dn);
+        // B of this Gauss point, row-major: rows δE11, δE22, δE33, 2δE12, 2δE23, 2δE13, columns x, y, z per node.
+        let bg = &mut sc.bs[6 * g * nd..6 * (g + 1) * nd];
+        b_matrix::<N>(&f, dn, bg);
         // q_a = F^(-T) ∂N_a/∂X: ∂J/∂x_a = J q_a.
-        let mut q = [[0.0; 3]; N];
+        let qg = &mut sc.qs[g * nd..(g + 1) * nd];
         for (a, d) in dn.iter().enumerate() {
             for i in 0..3 {
-                q[a][i] = finv[0][i] * d[0] + finv[1][i] * d[1] + finv[2][i] * d[2];
+                qg[3 * a + i] = finv[0][i] * d[0] + finv[1][i] * d[1] + finv[2][i] * d[2];
             }
         }
         v += jac * w;
-        for a in 0..N {
-            for i in 0..3 {
-                let mut fi = 0.0;
-                for m in 0..6 {
-                    fi += b[a][m][i] * s[m];
-                }
-                match pw {
-                    Some((u1, _)) => out.f[3 * a + i] += w * fi + u1 * w * jac * q[a][i],
-                    None => {
-                        out.f[3 * a + i] += w * fi;
-                        gvol[3 * a + i] += w * jac * q[a][i];
-                    }
+        let wj = w * jac;
+        for c in 0..nd {
+            let fi = (0..6).map(|m| sc.bs[(6 * g + m) * nd + c] * s[m]).sum::<f64>();
+            match pw {
+                Some((u1, _)) => out.f[c] += w * fi + u1 * wj * qg[c],
+                None => {
+                    out.f[c] += w * fi;
+                    gvol[c] += wj * qg[c];
                 }
             }
         }
         if let Some((ci, sv)) = ccx_gp {
+            let b = b_rows::<N>(&f, dn);
             let (fm, jm, fminv) = fms[g];
             let bm = b_rows::<N>(&fm, dn);
             let mut gg = [0.0; 3 * MAX_NODES];
@@ -498,7 +522,7 @@ fn kernel<const N: usize>(
                 }
             }
             if want_k {
-                ccx_tangent::<N>(out, dn, &b, &bm, &r.d, &ci, sv, &s, w);
+                ccx_tangent::<N>(&mut out.k, dn, &b, &bm, &r.d, &ci, sv, &s, w);
                 if pre.pointwise_volume {
                     // dU′ = U″ dJ_m at this point: the pointwise form of the element's rank-one term below.
                     let c = pw_u2 / w;
@@ -514,64 +538,29 @@ fn kernel<const N: usize>(
         if !want_k {
             continue;
         }
-        // (w/θ)·D·B per node, then Bᵀ D B + geometric term (∇N_a · S ∇N_b) I; upper block triangle only (the
-        // tangent is symmetric), mirrored after the Gauss loop (the CalculiX rule took `ccx_tangent` above).
-        // Bᵀ_a rows and (D B_b)ᵀ rows as contiguous 6-vectors: each entry of a 3×3 block is one 6-term dot.
-        let mut bt = [[[0.0; 6]; 3]; N];
-        let mut dbt = [[[0.0; 6]; 3]; N];
+        // (w/θ)·D·B of this Gauss point (rows as B's); Σ_gp Bᵀ (w/θ) D B is one product after the loop.
+        let dg = from_row_major_slice_mut(&mut sc.dbs[6 * g * nd..6 * (g + 1) * nd], 6, nd);
+        let bgm = from_row_major_slice(&sc.bs[6 * g * nd..6 * (g + 1) * nd], 6, nd);
+        matmul(dg, from_row_major_slice(r.d.as_flattened(), 6, 6), bgm, None, wt, Parallelism::None);
+        // Geometric term (∇N_a · S ∇N_b) I, upper node triangle.
         for a in 0..N {
-            for i in 0..3 {
-                for m in 0..6 {
-                    bt[a][i][m] = b[a][m][i];
-                }
-            }
-            for m in 0..6 {
-                for i in 0..3 {
-                    let mut acc = 0.0;
-                    for l in 0..6 {
-                        acc += r.d[m][l] * b[a][l][i];
-                    }
-                    dbt[a][i][m] = acc * wt;
-                }
-            }
-        }
-        let mut sdn = [[0.0; 3]; N];
-        for a in 0..N {
-            for l in 0..3 {
-                sdn[a][l] = w * match l {
-                    0 => s[0] * dn[a][0] + s[3] * dn[a][1] + s[5] * dn[a][2],
-                    1 => s[3] * dn[a][0] + s[1] * dn[a][1] + s[4] * dn[a][2],
-                    _ => s[5] * dn[a][0] + s[4] * dn[a][1] + s[2] * dn[a][2],
-                };
-            }
-        }
-        let wj = w * jac;
-        for a in 0..N {
+            let sa = [
+                w * (s[0] * dn[a][0] + s[3] * dn[a][1] + s[5] * dn[a][2]),
+                w * (s[3] * dn[a][0] + s[1] * dn[a][1] + s[4] * dn[a][2]),
+                w * (s[5] * dn[a][0] + s[4] * dn[a][1] + s[2] * dn[a][2]),
+            ];
             for bb in a..N {
-                let geo = dn[a][0] * sdn[bb][0] + dn[a][1] * sdn[bb][1] + dn[a][2] * sdn[bb][2];
-                for i in 0..3 {
-                    let row = &mut out.k[3 * a + i];
-                    for j in 0..3 {
-                        let mut kij = dot6(&bt[a][i], &dbt[bb][j]);
-                        if i == j {
-                            kij += geo;
-                        }
-                        if let Some((u1, c2)) = pw {
-                            let h = wj * (q[a][i] * q[bb][j] - q[a][j] * q[bb][i]);
-                            kij += u1 * h + c2 * wj * wj * q[a][i] * q[bb][j];
-                        }
-                        row[3 * bb + j] += kij;
-                    }
-                }
+                geo[a][bb] += sa[0] * dn[bb][0] + sa[1] * dn[bb][1] + sa[2] * dn[bb][2];
             }
         }
-        if pw.is_none() {
-            let qf: [f64; 3 * MAX_NODES] = std::array::from_fn(|r| if r < nd { q[r / 3][r % 3] } else { 0.0 });
-            for r in 0..nd {
-                let sr = wj * qf[r];
-                let c0 = 3 * (r / 3);
-                qq[r][c0..nd].iter_mut().zip(&qf[c0..nd]).for_each(|(h, qc)| *h += sr * qc);
+        // Weights of q qᵀ: the antisymmetric part carries U′ (per point for C3D8I, per element otherwise),
+        // the rank-one part U″ (C3D8I; per element it is gvol gvolᵀ).
+        match pw {
+            Some((u1, c2)) => {
+                q_anti[g] = u1 * wj;
+                q_rank[g] = c2 * wj * wj;
             }
+            None => q_anti[g] = wj,
         }
     }
     if ccx {
@@ -606,11 +595,36 @@ fn kernel<const N: usize>(
     };
     out.p_mean = -s_dot_c / (3.0 * v);
     if want_k {
+        // Σ_gp Bᵀ (w/θ) D B as one product (faer's kernels, vectorised for the CPU at run time).
+        let rows = 6 * ng;
+        let bmat = from_row_major_slice(&sc.bs[..rows * nd], rows, nd);
+        let dmat = from_row_major_slice(&sc.dbs[..rows * nd], rows, nd);
+        let k = from_row_major_slice_with_stride_mut(out.k.as_flattened_mut(), nd, nd, 3 * MAX_NODES);
+        matmul(k, bmat.transpose(), dmat, None, 1.0, Parallelism::None);
+        // Σ w J q qᵀ weighted: the volumetric geometric term is its block-wise antisymmetric part,
+        // H[(a,i),(b,j)] = Σ w J (q_ai q_bj − q_aj q_bi); C3D8I adds the pointwise rank-one Σ U″ (wJ)² q qᵀ.
+        let q_product = |weights: &[f64; 8], qw: &mut [f64], into: &mut [f64]| {
+            for g in 0..ng {
+                for c in 0..nd {
+                    qw[g * nd + c] = weights[g] * sc.qs[g * nd + c];
+                }
+            }
+            let (lhs, rhs) = (from_row_major_slice(&qw[..ng * nd], ng, nd), from_row_major_slice(&sc.qs[..ng * nd], ng, nd));
+            matmul(from_row_major_slice_mut(&mut into[..nd * nd], nd, nd), lhs.transpose(), rhs, None, 1.0, Parallelism::None);
+        };
+        q_product(&q_anti, &mut sc.qw, &mut sc.qq);
+        let pointwise = pre.pointwise_volume;
+        if pointwise {
+            q_product(&q_rank, &mut sc.qw, &mut sc.rank);
+        }
+        let (anti, qq, rank) = (if pointwise { 1.0 } else { u1 }, &sc.qq, &sc.rank);
         for r in 0..nd {
             for c in r..nd {
                 let (i, j) = (r % 3, c % 3);
-                let h = qq[r][c] - qq[r - i + j][c - j + i];
-                let kij = out.k[r][c] + c2 * gvol[r] * gvol[c] + u1 * h;
+                let h = qq[r * nd + c] - qq[(r - i + j) * nd + c - j + i];
+                let vol = if pointwise { rank[r * nd + c] } else { c2 * gvol[r] * gvol[c] };
+                let g = if i == j { geo[r / 3][c / 3] } else { 0.0 };
+                let kij = out.k[r][c] + g + anti * h + vol;
                 out.k[r][c] = kij;
                 out.k[c][r] = kij;
             }
@@ -619,19 +633,13 @@ fn kernel<const N: usize>(
     Some(())
 }
 
-/// a · b of two 6-vectors (Voigt rows).
-#[inline(always)]
-fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
-    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
-}
-
 /// Exact (non-symmetric) tangent of one Gauss point under CalculiX's thermal rule: f_a = w Bᵀ_a(F) S(C_m),
 /// C_m = F_mᵀF_m, F_m = F − εI, S = S_iso + U′ J_m C_m⁻¹ (U′ held; its variation is added per element):
 /// K_ab = w [Bᵀ_a(F) (D_iso + D_vol) B_b(F_m) + (∇N_a · S ∇N_b) I], D_vol = U′J_m (C⁻¹⊗C⁻¹ − C⁻¹ ⊙ C⁻¹);
 /// `sv` = U′J_m.
 #[allow(clippy::too_many_arguments)]
 fn ccx_tangent<const N: usize>(
-    out: &mut ElementResponse,
+    k: &mut [[f64; 3 * MAX_NODES]; 3 * MAX_NODES],
     dn: &[[f64; 3]; N],
     b: &[[[f64; 3]; 6]; N],
     bm: &[[[f64; 3]; 6]; N],
@@ -673,9 +681,26 @@ fn ccx_tangent<const N: usize>(
                     if i == j {
                         kij += geo;
                     }
-                    out.k[3 * a + i][3 * bb + j] += kij;
+                    k[3 * a + i][3 * bb + j] += kij;
                 }
             }
+        }
+    }
+}
+
+/// The nonlinear B matrix row-major into `out` (6 rows of 3n: δE11, δE22, δE33, 2δE12, 2δE23, 2δE13 per unit
+/// δx, δy, δz of each node) for the deformation gradient `f` and the shape-function gradients `dn`.
+fn b_matrix<const N: usize>(f: &[[f64; 3]; 3], dn: &[[f64; 3]; N], out: &mut [f64]) {
+    let nd = 3 * N;
+    for (a, d) in dn.iter().enumerate() {
+        for i in 0..3 {
+            let c = 3 * a + i;
+            out[c] = f[i][0] * d[0];
+            out[nd + c] = f[i][1] * d[1];
+            out[2 * nd + c] = f[i][2] * d[2];
+            out[3 * nd + c] = f[i][0] * d[1] + f[i][1] * d[0];
+            out[4 * nd + c] = f[i][1] * d[2] + f[i][2] * d[1];
+            out[5 * nd + c] = f[i][0] * d[2] + f[i][2] * d[0];
         }
     }
 }
