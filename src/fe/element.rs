@@ -609,8 +609,16 @@ fn kernel<const N: usize>(
                     qw[g * nd + c] = weights[g] * sc.qs[g * nd + c];
                 }
             }
-            let (lhs, rhs) = (from_row_major_slice(&qw[..ng * nd], ng, nd), from_row_major_slice(&sc.qs[..ng * nd], ng, nd));
-            matmul(from_row_major_slice_mut(&mut into[..nd * nd], nd, nd), lhs.transpose(), rhs, None, 1.0, Parallelism::None);
+            let (lhs, rhs) =
+                (from_row_major_slice(&qw[..ng * nd], ng, nd), from_row_major_slice(&sc.qs[..ng * nd], ng, nd));
+            matmul(
+                from_row_major_slice_mut(&mut into[..nd * nd], nd, nd),
+                lhs.transpose(),
+                rhs,
+                None,
+                1.0,
+                Parallelism::None,
+            );
         };
         q_product(&q_anti, &mut sc.qw, &mut sc.qq);
         let pointwise = pre.pointwise_volume;

@@ -24,6 +24,9 @@ pub struct Pattern {
     n: usize,
     col_ptr: Vec<usize>,
     rows: Vec<usize>,
+    /// `rows` in 4 bytes each: GMRES's matrix product streams the pattern, so its index width is a third of
+    /// the traffic.
+    rows32: Vec<u32>,
     symbolic: SymbolicSparseColMat<usize>,
     lu: Option<SymbolicLu<usize>>,
     /// Number of displacement unknowns (the multipliers come after them).
@@ -64,6 +67,9 @@ pub struct Pattern {
 /// Stored entries from which [`Pattern::multiply`] uses two threads (a thread start costs about as much as
 /// 50,000 multiply-adds).
 const PARALLEL_PRODUCT_NNZ: usize = 500_000;
+
+/// Entries of GMRES's new vector orthogonalised against all basis vectors at a time (16 KB: stays in L1).
+const ORTHO_BLOCK: usize = 2048;
 
 /// Relative residual a direct (LDLᵀ) solution is accepted at.
 const DIRECT_TOL: f64 = 1e-6;
@@ -155,6 +161,8 @@ impl Pattern {
             col_ptr.push(rows.len());
         }
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr.clone(), None, rows.clone());
+        let rows32 =
+            rows.iter().map(|&r| u32::try_from(r).map_err(|_| "more than 2³² unknowns")).collect::<Result<_, _>>()?;
         let (mut sp, mut sr, mut sub_map) = (vec![0], Vec::new(), Vec::new());
         for c in 0..n_free {
             for k in col_ptr[c]..col_ptr[c + 1] {
@@ -171,6 +179,7 @@ impl Pattern {
             n,
             col_ptr,
             rows,
+            rows32,
             symbolic,
             lu: None,
             n_free,
@@ -244,6 +253,26 @@ impl Pattern {
             self.multiply_columns(values, x, 0..mid, y);
         });
         y.iter_mut().zip(&upper).for_each(|(a, b)| *a += b);
+    }
+
+    /// y = A x for a symmetric matrix with `values`, each y_c gathered from column c (= row c): no scattered
+    /// writes, and on large systems the two threads fill disjoint halves of y. GMRES checks its result with
+    /// [`Pattern::multiply`], which does not assume the symmetry.
+    fn multiply_symmetric(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        let n = x.len().min(self.n);
+        let gather = |cols: std::ops::Range<usize>, y: &mut [f64]| {
+            for (c, yc) in cols.zip(y.iter_mut()) {
+                let (k0, k1) = (self.col_ptr[c], self.col_ptr[c + 1]);
+                *yc = gather_dot(&values[k0..k1], &self.rows32[k0..k1], x);
+            }
+        };
+        y[n..].iter_mut().for_each(|v| *v = 0.0);
+        if self.rows.len() < PARALLEL_PRODUCT_NNZ {
+            return gather(0..n, &mut y[..n]);
+        }
+        let mid = self.col_ptr.partition_point(|&p| p < self.rows.len() / 2).min(n);
+        let (y0, y1) = y[..n].split_at_mut(mid);
+        rayon::join(|| gather(0..mid, y0), || gather(mid..n, y1));
     }
 
     /// y = (the columns `cols` of A) x.
@@ -651,18 +680,27 @@ impl Pattern {
                 break;
             }
             self.stats.krylov_its += 1;
-            self.matvec(&zj, &mut w);
+            self.multiply_symmetric(&self.last_values, &zj, &mut w);
             z.push(zj);
             let mut hj = vec![0.0; j + 2];
-            // Modified Gram–Schmidt, twice (the factor of an earlier tangent may leave A M⁻¹ far from normal).
+            // Classical Gram–Schmidt, twice (as stable as modified Gram–Schmidt twice, which the factor of an
+            // earlier tangent needs: it may leave A M⁻¹ far from normal), in blocks of w that stay in cache
+            // while every basis vector passes.
             for _ in 0..2 {
-                for (i, vi) in v.iter().enumerate() {
-                    let d: f64 = vi.iter().zip(&w).map(|(a, b)| a * b).sum();
-                    hj[i] += d;
-                    w.iter_mut().zip(vi).for_each(|(a, b)| *a -= d * b);
+                let mut d = vec![0.0; v.len()];
+                for (blk, wb) in w.chunks(ORTHO_BLOCK).enumerate() {
+                    let at = blk * ORTHO_BLOCK..blk * ORTHO_BLOCK + wb.len();
+                    d.iter_mut().zip(&v).for_each(|(di, vi)| *di += dot(&vi[at.clone()], wb));
                 }
+                for (blk, wb) in w.chunks_mut(ORTHO_BLOCK).enumerate() {
+                    let at = blk * ORTHO_BLOCK..blk * ORTHO_BLOCK + wb.len();
+                    for (di, vi) in d.iter().zip(&v) {
+                        wb.iter_mut().zip(&vi[at.clone()]).for_each(|(a, b)| *a -= di * b);
+                    }
+                }
+                hj.iter_mut().zip(&d).for_each(|(h, di)| *h += di);
             }
-            let wn = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let wn = dot(&w, &w).sqrt();
             hj[j + 1] = wn;
             for i in 0..j {
                 let (a, c) = (hj[i], hj[i + 1]);
@@ -728,8 +766,30 @@ impl Pattern {
     }
 }
 
+/// Σ v_k x[r_k] with four partial sums (one sum chains every addition on the previous one's latency).
+fn gather_dot(v: &[f64], r: &[u32], x: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (vc, rc) = (v.chunks_exact(4), r.chunks_exact(4));
+    let tail: f64 = vc.remainder().iter().zip(rc.remainder()).map(|(a, &i)| a * x[i as usize]).sum();
+    for (a, i) in vc.zip(rc) {
+        for l in 0..4 {
+            acc[l] += a[l] * x[i[l] as usize];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// a · b with four partial sums (vectorisable; one sum is bound by the latency of its additions).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 fn finite(v: &[f64]) -> Result<(), String> {
@@ -889,7 +949,7 @@ mod tests {
     }
 
     #[test]
-    fn the_two_thread_product_equals_the_one_by_hand() {
+    fn the_two_thread_products_equal_the_one_by_hand() {
         // Large enough for two threads; A x with x_i = i is, row by row, 2i − (i − 1) − (i + 1) = 0 inside and
         // 2·0 − 1 = −1, 2(n−1) − (n−2) = n at the ends.
         let n = PARALLEL_PRODUCT_NNZ / 3 + 10;
@@ -901,6 +961,15 @@ mod tests {
         assert_eq!(y[0], -1.0);
         assert_eq!(y[n - 1], n as f64);
         assert!(y[1..n - 1].iter().all(|yi| *yi == 0.0));
+        // The symmetric (gathering) product, on two threads and on one (a small system).
+        let mut y = vec![f64::NAN; n];
+        p.multiply_symmetric(&v, &x, &mut y);
+        assert_eq!((y[0], y[n - 1]), (-1.0, n as f64));
+        assert!(y[1..n - 1].iter().all(|yi| *yi == 0.0));
+        let (p, v) = laplacian(7);
+        let mut y = vec![f64::NAN; 7];
+        p.multiply_symmetric(&v, &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0], &mut y);
+        assert_eq!(y, [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 7.0]);
     }
 
     #[test]
