@@ -407,7 +407,11 @@ impl Pattern {
             // short of convergence the best iterate is still a frozen-tangent step.
             Some(Last::Krylov) => {
                 let budget = self.krylov_budget();
+                let t = std::time::Instant::now();
                 self.gmres(rhs, budget.max(1));
+                let took = t.elapsed().as_secs_f64();
+                self.stats.ldlt_s += took;
+                self.stats.krylov_s += took;
                 self.last = Some(Last::Krylov);
                 finite(rhs)
             }
