@@ -53,6 +53,8 @@ pub fn element_pressures(model: &FeModel, u: &[[f64; 3]], temp: &[f64], elements
     }
     let mut out = Vec::with_capacity(elements.len());
     let mut eps = [0.0; element::MAX_NODES];
+    // One response for all elements (it carries the tangent's work space).
+    let mut r = element::ElementResponse::zero();
     for &e in elements {
         let Some(el) = model.elements.get(e) else { continue };
         let Some(mat) = model.materials.get(el.material) else { continue };
@@ -68,7 +70,9 @@ pub fn element_pressures(model: &FeModel, u: &[[f64; 3]], temp: &[f64], elements
         let Some(pre) = element::precompute(el.kind, &x0) else { continue };
         let k = crate::fe::solver::thermal_strains(model, el, temp, &mut eps);
         let th = element::Thermal { strain: &eps[..k], rule: model.thermal_rule };
-        let Some(r) = element::respond(&pre, &x, mat, &el.directions, th, false) else { continue };
+        if element::respond_into(&pre, &x, mat, &el.directions, th, false, &mut r).is_none() {
+            continue;
+        }
         out.push((pre.v0, p0[e] + r.p_mean));
     }
     out
