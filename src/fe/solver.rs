@@ -227,6 +227,8 @@ struct Assembled {
     recovery: Vec<f64>,
     rv: Vec<f64>,
     values: Vec<f64>,
+    /// `values` hold the elements' tangent (false: a residual-only assembly, see [`assemble_residual`]).
+    tangent: bool,
     f_ref: f64,
     c_mean: Vec<[f64; 6]>,
 }
@@ -761,7 +763,7 @@ fn impose(prep: &Prepared, step: &Step, d: &Drivers, t: f64, t_total: f64, st: &
     }
 }
 
-/// Residual (all DOFs), cavity residuals and tangent values; Err(element index) if an element inverts.
+/// Residual and tangent at `st`.
 fn assemble(
     prep: &Prepared,
     step: &Step,
@@ -769,6 +771,34 @@ fn assemble(
     st: &State,
     v_target: &[f64],
     s: f64,
+) -> Result<Assembled, usize> {
+    assemble_as(prep, step, sys, st, v_target, s, true)
+}
+
+/// Residual at `st` without the elements' tangent (a line-search trial or a comparison state: most are never
+/// factorised, and the element tangent is two thirds of an element's cost); condensed elements still form
+/// theirs, which their residual needs.
+fn assemble_residual(
+    prep: &Prepared,
+    step: &Step,
+    sys: &System,
+    st: &State,
+    v_target: &[f64],
+    s: f64,
+) -> Result<Assembled, usize> {
+    assemble_as(prep, step, sys, st, v_target, s, false)
+}
+
+/// Residual (all DOFs), cavity residuals and, with `tangent`, the tangent values; Err(element index) if an
+/// element inverts.
+fn assemble_as(
+    prep: &Prepared,
+    step: &Step,
+    sys: &System,
+    st: &State,
+    v_target: &[f64],
+    s: f64,
+    tangent: bool,
 ) -> Result<Assembled, usize> {
     let clock = std::time::Instant::now();
     let m = prep.model;
@@ -792,10 +822,10 @@ fn assemble(
         let (a0, a1) = std::thread::scope(|sc| {
             let h = sc.spawn(|| {
                 let out = Pass { r: &mut r1, rs: &mut rs1, values: &mut v1, c_mean: c1, recovery: q1 };
-                element_pass(prep, sys, &x, &st.temp, mid..ne, out)
+                element_pass(prep, sys, &x, &st.temp, mid..ne, tangent, out)
             });
             let out = Pass { r: &mut r, rs: &mut rs, values: &mut values, c_mean: c0, recovery: q0 };
-            let a0 = element_pass(prep, sys, &x, &st.temp, 0..mid, out);
+            let a0 = element_pass(prep, sys, &x, &st.temp, 0..mid, tangent, out);
             (a0, h.join().unwrap_or(Err(mid)))
         });
         let (f0, f1) = (a0?, a1?);
@@ -814,7 +844,7 @@ fn assemble(
         sys.give(rs1);
     } else {
         let out = Pass { r: &mut r, rs: &mut rs, values: &mut values, c_mean: &mut c_mean, recovery: &mut recovery };
-        f_sq = element_pass(prep, sys, &x, &st.temp, 0..ne, out)?;
+        f_sq = element_pass(prep, sys, &x, &st.temp, 0..ne, tangent, out)?;
     }
     let add = |values: &mut Vec<f64>, gr: usize, gc: usize, v: f64| {
         let (er, ec) = (sys.eq[gr], sys.eq[gc]);
@@ -901,7 +931,7 @@ fn assemble(
         g.0 += 1;
         g.1 += clock.elapsed().as_secs_f64();
     }
-    Ok(Assembled { r, rs, recovery, rv, values, f_ref: f_sq.sqrt(), c_mean })
+    Ok(Assembled { r, rs, recovery, rv, values, tangent, f_ref: f_sq.sqrt(), c_mean })
 }
 
 /// Slave `k` of contact pair `ci` at positions `x`: its node and the held facet's nodes, k·A, and the signed
@@ -1006,6 +1036,7 @@ fn element_pass(
     x: &[[f64; 3]],
     temp: &[f64],
     range: std::ops::Range<usize>,
+    tangent: bool,
     out_to: Pass,
 ) -> Result<f64, usize> {
     let Pass { r, rs, values, c_mean, recovery } = out_to;
@@ -1024,7 +1055,8 @@ fn element_pass(
         }
         let k = thermal_strains(m, e, temp, &mut eps);
         let th = element::Thermal { strain: &eps[..k], rule: m.thermal_rule };
-        element::respond_into(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, th, true, &mut out)
+        let want_k = tangent || prep.condensed(ei).is_some();
+        element::respond_into(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, th, want_k, &mut out)
             .ok_or(ei)?;
         c_mean[ei - first] = out.c_mean;
         let slots = &sys.slots[ei];
@@ -1048,6 +1080,9 @@ fn element_pass(
                     rs[3 * g + i] += dr[3 * a + i];
                 }
             }
+        }
+        if !tangent {
+            continue;
         }
         for i in 0..scattered {
             let row = &out.k[i];
@@ -1303,6 +1338,11 @@ fn newton(
             }
         }
         frozen = opts.reuse_factorisation;
+        // A line-search trial was assembled without the tangent: this iteration needs it.
+        if !a.tangent {
+            let full = assemble(prep, step, sys, st, v_target, s).map_err(inverted)?;
+            sys.recycle(std::mem::replace(&mut a, full));
+        }
         let mut values = std::mem::take(&mut a.values);
         if opts.inexact_newton {
             eta_prev = forcing_term(rn, rn_prev, eta_prev, tol);
@@ -1329,7 +1369,9 @@ fn newton(
         let mut step_len = 1.0;
         for _ in 0..if opts.line_search { 5 } else { 1 } {
             apply(prep, sys, st, &base, &rhs, step_len, &a);
-            match assemble(prep, step, sys, st, v_target, s) {
+            // Without the tangent: most trials end the increment or are rejected; the one Newton goes on from
+            // gets its tangent at the top of the next iteration.
+            match assemble_residual(prep, step, sys, st, v_target, s) {
                 Ok(trial) => {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                     // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:
@@ -1547,7 +1589,7 @@ fn extrapolate(
         trial.u[g] = u_now[g] + ratio * (u_now[g] - u_prev[g]);
     }
     let ex = assemble(prep, step, sys, &trial, v_target, s).ok()?;
-    let plain = match assemble(prep, step, sys, st, v_target, s) {
+    let plain = match assemble_residual(prep, step, sys, st, v_target, s) {
         Ok(a) => a,
         Err(_) => {
             *st = trial;
