@@ -227,7 +227,7 @@ struct Assembled {
     recovery: Vec<f64>,
     rv: Vec<f64>,
     values: Vec<f64>,
-    /// `values` hold the elements' tangent (false: a residual-only assembly, see [`assemble_residual`]).
+    /// `values` hold the elements' tangent (false: a residual-only assembly, see [`assemble_as`]).
     tangent: bool,
     f_ref: f64,
     c_mean: Vec<[f64; 6]>,
@@ -775,22 +775,10 @@ fn assemble(
     assemble_as(prep, step, sys, st, v_target, s, true)
 }
 
-/// Residual at `st` without the elements' tangent (a line-search trial or a comparison state: most are never
-/// factorised, and the element tangent is two thirds of an element's cost); condensed elements still form
-/// theirs, which their residual needs.
-fn assemble_residual(
-    prep: &Prepared,
-    step: &Step,
-    sys: &System,
-    st: &State,
-    v_target: &[f64],
-    s: f64,
-) -> Result<Assembled, usize> {
-    assemble_as(prep, step, sys, st, v_target, s, false)
-}
-
 /// Residual (all DOFs), cavity residuals and, with `tangent`, the tangent values; Err(element index) if an
-/// element inverts.
+/// element inverts. Without the tangent (a line-search trial or a comparison state: most are never factorised,
+/// and the element tangent is two thirds of an element's cost) condensed elements still form theirs, which their
+/// residual needs.
 fn assemble_as(
     prep: &Prepared,
     step: &Step,
@@ -1371,7 +1359,7 @@ fn newton(
             apply(prep, sys, st, &base, &rhs, step_len, &a);
             // Without the tangent: most trials end the increment or are rejected; the one Newton goes on from
             // gets its tangent at the top of the next iteration.
-            match assemble_residual(prep, step, sys, st, v_target, s) {
+            match assemble_as(prep, step, sys, st, v_target, s, false) {
                 Ok(trial) => {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                     // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:
@@ -1589,7 +1577,7 @@ fn extrapolate(
         trial.u[g] = u_now[g] + ratio * (u_now[g] - u_prev[g]);
     }
     let ex = assemble(prep, step, sys, &trial, v_target, s).ok()?;
-    let plain = match assemble_residual(prep, step, sys, st, v_target, s) {
+    let plain = match assemble_as(prep, step, sys, st, v_target, s, false) {
         Ok(a) => a,
         Err(_) => {
             *st = trial;
