@@ -506,7 +506,8 @@ fn kernel<const N: usize>(
             }
         }
         if let Some((ci, sv)) = ccx_gp {
-            let b = b_rows::<N>(&f, dn);
+            // B(F) of this point, row-major (built above for the force).
+            let b = &sc.bs[6 * g * nd..6 * (g + 1) * nd];
             let (fm, jm, fminv) = fms[g];
             let bm = b_rows::<N>(&fm, dn);
             let mut gg = [0.0; 3 * MAX_NODES];
@@ -516,13 +517,13 @@ fn kernel<const N: usize>(
                 for i in 0..3 {
                     let qm = fminv[0][i] * d[0] + fminv[1][i] * d[1] + fminv[2][i] * d[2];
                     gg[3 * a + i] = w * jm * qm;
-                    hg[3 * a + i] = w * jm * (0..6).map(|m| b[a][m][i] * civ[m]).sum::<f64>();
+                    hg[3 * a + i] = w * jm * (0..6).map(|m| b[m * nd + 3 * a + i] * civ[m]).sum::<f64>();
                     gvol_m[3 * a + i] += gg[3 * a + i];
                     h_ci[3 * a + i] += hg[3 * a + i];
                 }
             }
             if want_k {
-                ccx_tangent::<N>(&mut out.k, dn, &b, &bm, &r.d, &ci, sv, &s, w);
+                ccx_tangent::<N>(&mut out.k, dn, b, &bm, &r.d, &ci, sv, &s, w);
                 if pre.pointwise_volume {
                     // dU′ = U″ dJ_m at this point: the pointwise form of the element's rank-one term below.
                     let c = pw_u2 / w;
@@ -644,12 +645,12 @@ fn kernel<const N: usize>(
 /// Exact (non-symmetric) tangent of one Gauss point under CalculiX's thermal rule: f_a = w Bᵀ_a(F) S(C_m),
 /// C_m = F_mᵀF_m, F_m = F − εI, S = S_iso + U′ J_m C_m⁻¹ (U′ held; its variation is added per element):
 /// K_ab = w [Bᵀ_a(F) (D_iso + D_vol) B_b(F_m) + (∇N_a · S ∇N_b) I], D_vol = U′J_m (C⁻¹⊗C⁻¹ − C⁻¹ ⊙ C⁻¹);
-/// `sv` = U′J_m.
+/// `sv` = U′J_m; `b` is B(F) row-major (6 rows of 3N, as [`b_matrix`] builds it), `bm` B(F_m) per node.
 #[allow(clippy::too_many_arguments)]
 fn ccx_tangent<const N: usize>(
     k: &mut [[f64; 3 * MAX_NODES]; 3 * MAX_NODES],
     dn: &[[f64; 3]; N],
-    b: &[[[f64; 3]; 6]; N],
+    b: &[f64],
     bm: &[[[f64; 3]; 6]; N],
     d_iso: &[[f64; 6]; 6],
     ci: &[[f64; 3]; 3],
@@ -684,7 +685,7 @@ fn ccx_tangent<const N: usize>(
                 for j in 0..3 {
                     let mut kij = 0.0;
                     for m in 0..6 {
-                        kij += b[a][m][i] * db[bb][m][j];
+                        kij += b[m * 3 * N + 3 * a + i] * db[bb][m][j];
                     }
                     if i == j {
                         kij += geo;
