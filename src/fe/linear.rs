@@ -60,8 +60,9 @@ pub struct Pattern {
     /// Seconds of the last numeric LDLᵀ factorisation and of the last preconditioner application.
     factor_s: f64,
     apply_s: f64,
-    /// GMRES iterations of the last tight-tolerance solve on the current preconditioner.
-    tight_its: Option<usize>,
+    /// Decades of residual reduction per GMRES iteration in the last tight-tolerance solve on the current
+    /// preconditioner.
+    tight_rate: Option<f64>,
 }
 
 /// Stored entries from which [`Pattern::multiply`] uses two threads (a thread start costs about as much as
@@ -75,8 +76,9 @@ const ORTHO_BLOCK: usize = 2048;
 const DIRECT_TOL: f64 = 1e-6;
 
 /// GMRES tolerances from which a solve counts as tight (a predictor, a first correction), and the share of the
-/// budget a tight solve may have used for the next one still to be tried by GMRES on the same factor.
-const TIGHT_TOL: f64 = 1e-5;
+/// budget a tight solve may need, at the last one's rate, for the six decades of a direct solve's accuracy, for
+/// the next one still to be tried by GMRES on the same factor.
+const TIGHT_TOL: f64 = 1e-3;
 const STALE_SHARE: f64 = 0.5;
 
 /// Factorisations done on a pattern and their wall time.
@@ -199,7 +201,7 @@ impl Pattern {
             krylov_tol: DIRECT_TOL,
             factor_s: 0.0,
             apply_s: 0.0,
-            tight_its: None,
+            tight_rate: None,
         })
     }
 
@@ -342,18 +344,20 @@ impl Pattern {
             // predictor: 14, 27, 35, then over the budget); once the last one came near the budget the next is
             // factorised directly instead of spending a failed attempt first.
             let tight = self.krylov_tol <= TIGHT_TOL;
-            let stale = tight && self.tight_its.is_some_and(|k| k as f64 > STALE_SHARE * budget as f64);
+            // Judged at a direct solve's six decades whatever this solve's tolerance, so that looser first
+            // corrections do not let the factor grow staler.
+            let decades = -DIRECT_TOL.log10();
+            let stale = tight && self.tight_rate.is_some_and(|r| decades > r * STALE_SHARE * budget as f64);
             let attempt = self.krylov && self.precond && budget >= 2;
             self.stats.krylov_skipped += usize::from(attempt && stale);
             if attempt && !stale {
                 let t = std::time::Instant::now();
-                let its0 = self.stats.krylov_its;
-                let done = self.gmres(rhs, budget);
+                let (done, rate) = self.gmres(rhs, budget);
                 let took = t.elapsed().as_secs_f64();
                 self.stats.ldlt_s += took;
                 self.stats.krylov_s += took;
                 if done && tight {
-                    self.tight_its = Some(self.stats.krylov_its - its0);
+                    self.tight_rate = Some(rate);
                 }
                 if done {
                     self.stats.krylov += 1;
@@ -408,7 +412,7 @@ impl Pattern {
             Some(Last::Krylov) => {
                 let budget = self.krylov_budget();
                 let t = std::time::Instant::now();
-                self.gmres(rhs, budget.max(1));
+                let _ = self.gmres(rhs, budget.max(1));
                 let took = t.elapsed().as_secs_f64();
                 self.stats.ldlt_s += took;
                 self.stats.krylov_s += took;
@@ -544,7 +548,7 @@ impl Pattern {
             PodStack::new(&mut ld.stack),
         );
         ld.border = None;
-        self.tight_its = None;
+        self.tight_rate = None;
         if !ld.l_values.iter().all(|v| v.is_finite()) {
             return Err("non-finite factor".into());
         }
@@ -658,16 +662,16 @@ impl Pattern {
     /// Right-preconditioned GMRES on A x = rhs (A = `last_values`, preconditioner = the stored LDLᵀ factor of an
     /// earlier matrix) from x = 0, at most `max_it` iterations; true, with x in `rhs`, once ‖A x − b‖ ≤ 1e-6 ‖b‖
     /// (the residual an LDLᵀ solution is accepted at) is verified on the true residual; otherwise `rhs` holds the
-    /// best iterate and false is returned.
-    fn gmres(&mut self, rhs: &mut [f64], max_it: usize) -> bool {
+    /// best iterate and false is returned; with the decades of residual reduction per iteration.
+    fn gmres(&mut self, rhs: &mut [f64], max_it: usize) -> (bool, f64) {
         let n = self.n;
         let b = rhs.to_vec();
         let beta = b.iter().map(|v| v * v).sum::<f64>().sqrt();
         if beta == 0.0 {
-            return true;
+            return (true, f64::INFINITY);
         }
         if max_it == 0 {
-            return false;
+            return (false, 0.0);
         }
         let t0 = std::time::Instant::now();
         let tol = 0.9 * self.krylov_tol * beta;
@@ -730,7 +734,7 @@ impl Pattern {
         }
         let k = h.len();
         if k == 0 {
-            return false;
+            return (false, 0.0);
         }
         // Back-substitution for the least-squares coefficients, x = Z y.
         let mut y = vec![0.0; k];
@@ -753,7 +757,9 @@ impl Pattern {
                 self.factor_s
             );
         }
-        ok
+        // Decades per iteration (the least-squares estimate: the true residual is only checked at the end).
+        let rate = -(g[k].abs() / beta).max(1e-300).log10() / k as f64;
+        (ok, rate)
     }
 
     fn solve_lu(&mut self, rhs: &mut [f64]) -> Result<(), String> {

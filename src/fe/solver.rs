@@ -1456,16 +1456,21 @@ fn relinearise_closures(
     Ok(())
 }
 
+/// Share of the force tolerance the first correction's linear residual may take.
+const FIRST_SHARE: f64 = 0.1;
+
 /// Loosest relative residual an inexact Newton correction is solved to.
 const ETA_MAX: f64 = 1e-2;
 
 /// Relative linear residual for the next Newton correction (inexact Newton, Eisenstat and Walker's second
 /// forcing term 0.9 (‖r_k‖/‖r_k−1‖)² with their safeguard): loose while the nonlinear iteration contracts
 /// slowly, tight once it converges quadratically, never tighter than needed to bring the residual to half the
-/// tolerance `tol`, and exact for the first correction of an increment (`rn_prev` none: a loose first
-/// correction cost the motion increments an extra iteration). A direct solve is exact regardless.
+/// tolerance `tol`; for the first correction of an increment (`rn_prev` none) the linear residual is a tenth of
+/// the tolerance (Eisenstat and Walker's 1e-2 there cost the motion increments an extra iteration: the
+/// corrected state's nonlinear residual is already about half the tolerance). A direct solve is exact
+/// regardless.
 fn forcing_term(rn: f64, rn_prev: Option<f64>, eta_prev: f64, tol: f64) -> f64 {
-    let Some(p) = rn_prev.filter(|p| *p > 0.0) else { return 0.0 };
+    let Some(p) = rn_prev.filter(|p| *p > 0.0) else { return FIRST_SHARE * tol / rn.max(1e-300) };
     let mut eta = 0.9 * (rn / p).powi(2);
     if 0.9 * eta_prev * eta_prev > 0.1 {
         eta = eta.max(0.9 * eta_prev * eta_prev);
