@@ -6,14 +6,19 @@
 //! the calculix deck. What each solver models is printed (the adapter's `unmodelled` list): see docs/fe.md
 //! "Disc benchmark".
 //!
-//! `cargo bench --bench fe_disc` (env FE_DISC_REFINE="2,3,5" refine levels, FE_DISC_STEP_DEG=1 frame spacing,
-//! FE_DISC_DECKS="calculix,abaqus" which decks our solver runs, FE_DISC_CCX=0 to skip ccx,
-//! FE_DISC_CCX_THREADS=2, FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),
+//! `cargo bench --bench fe_disc` runs the benchmark docs/fe.md reports: refine 1-4 (516 to 10,752 elements), the
+//! calculix deck, the motion step in fixed one-frame increments (10 swelling + 30 motion increments), our solver
+//! with the C3D8I solved as mean-dilatation C3D8 (with the modes the refine-4 swelling wanders and the motion
+//! stops at -27°: docs/fe.md "C3D8I under large compression"), ccx with its own C3D8I. Env: FE_DISC_REFINE="1,2,3,4"
+//! refine levels, FE_DISC_STEP_DEG=1 frame spacing, FE_DISC_DECKS="calculix" which decks our solver runs
+//! ("calculix,abaqus" adds the full model), FE_DISC_CCX=0 to skip ccx, FE_DISC_CCX_THREADS=2,
+//! FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),
 //! FE_DISC_FACTOR_THREADS, FE_DISC_KRYLOV=10000 (free DOFs from which corrections are first solved by GMRES on
-//! the last factorisation; 0 = off), FE_DISC_FRAME_INC=1 (motion step in fixed one-frame increments), FE_DISC_KEEP=dir to
-//! keep the decks and ccx's output, FE_DISC_MODES=0 to solve C3D8I as mean-dilatation C3D8,
-//! FE_DISC_ACTIVE_SET=0 without the contact active-set correction, FE_DISC_EXTRAPOLATE=0 without the extrapolated
-//! start of load-only increments, FE_PROFILE=1 for the solver's time split).
+//! the last factorisation; 0 = off), FE_DISC_FRAME_INC=0 for the deck's own motion increments (0.1 s start,
+//! 0.25 s cap: ≥ 120), FE_DISC_KEEP=dir to keep the decks and ccx's output, FE_DISC_MODES=1 to solve C3D8I with
+//! its incompatible modes (as the ccx cross-check does), FE_DISC_ACTIVE_SET=0 without the contact active-set
+//! correction, FE_DISC_EXTRAPOLATE=0 without the extrapolated start of load-only increments, FE_DISC_FORCE_TOL,
+//! FE_DISC_CURVE=1 to print the nucleus curve, FE_PROFILE=1 for the solver's time split.
 
 use kdfem::fe::report::{nucleus_pressure, nucleus_source};
 use kdfem::fe::{model_from_input, solve, DeckOptions, Ordering, SolverOptions};
@@ -44,7 +49,7 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
     });
     let deck_opts = DeckOptions {
         initial_stress: !(label == "calculix" && np_hyperelastic),
-        incompatible_modes: std::env::var("FE_DISC_MODES").as_deref() != Ok("0"),
+        incompatible_modes: std::env::var("FE_DISC_MODES").as_deref() == Ok("1"),
         ..Default::default()
     };
     let model = match model_from_input(&parsed, &deck_opts) {
@@ -136,11 +141,11 @@ fn ccx(path: &Path, refine: usize) {
 }
 
 fn main() {
-    let refines = std::env::var("FE_DISC_REFINE").unwrap_or_else(|_| "2,3,5".into());
+    let refines = std::env::var("FE_DISC_REFINE").unwrap_or_else(|_| "1,2,3,4".into());
     let step_deg: f64 = env("FE_DISC_STEP_DEG", 1.0);
-    let decks = std::env::var("FE_DISC_DECKS").unwrap_or_else(|_| "calculix,abaqus".into());
+    let decks = std::env::var("FE_DISC_DECKS").unwrap_or_else(|_| "calculix".into());
     let run_ccx = std::env::var("FE_DISC_CCX").as_deref() != Ok("0");
-    let frame_inc = std::env::var("FE_DISC_FRAME_INC").as_deref() == Ok("1");
+    let frame_inc = std::env::var("FE_DISC_FRAME_INC").as_deref() != Ok("0");
     let ordering = match std::env::var("FE_DISC_ORDERING").as_deref() {
         Ok("amd") => Ordering::Amd,
         Ok("nd") => Ordering::NestedDissection,
@@ -167,7 +172,7 @@ fn main() {
                 }
             };
             let path = dir.join(format!("disc_r{refine}_{label}.inp"));
-            // FE_DISC_FRAME_INC=1: the motion step in fixed 1-frame increments (30) for both solvers, instead of
+            // The motion step in fixed 1-frame increments (30) for both solvers, unless FE_DISC_FRAME_INC=0 keeps
             // the deck's 0.1 s start and 0.25 s cap (≥ 120 increments).
             let text = inp::write(&deck, dialect).map(|t| {
                 let period = (30.0 / step_deg).round();

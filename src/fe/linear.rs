@@ -17,6 +17,7 @@ use faer::sparse::linalg::solvers::{Lu, SpSolver, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Parallelism, Side};
 
+use super::tree_factor::PermutedLower;
 use super::tree_solve::TreeSolve;
 
 /// A fixed sparsity pattern (CSC), built once per step, with a reusable symbolic factorisation.
@@ -130,6 +131,8 @@ struct Ldlt {
     /// The split of the factor's supernodes between threads for the single-precision solves (none on one thread
     /// or with a simplicial factor: faer's solve then).
     tree: Option<TreeSolve>,
+    /// K_ff's lower triangle in the factor's order, for the tree-split factorisation (with `tree`).
+    permuted: Option<PermutedLower>,
     stack: GlobalPodBuffer,
     /// The multiplier columns of the factorised matrix (none without cavities).
     border: Option<Border>,
@@ -531,7 +534,8 @@ impl Pattern {
                 let (shares, ancestors) = t.balance();
                 eprintln!("FE_PROFILE tree solve: thread shares {shares:.3?}, ancestors {ancestors:.3}");
             }
-            self.ldlt = Some(Ldlt { symbolic, l_values, l_single: Vec::new(), tree, stack, border: None });
+            let permuted = tree.as_ref().map(|t| PermutedLower::new(&self.sub, t.permutation()));
+            self.ldlt = Some(Ldlt { symbolic, l_values, l_single: Vec::new(), tree, permuted, stack, border: None });
             self.stats.symbolic_s += t.elapsed().as_secs_f64();
         }
         self.kv.clear();
@@ -539,14 +543,19 @@ impl Pattern {
         let ld = self.ldlt.as_mut().ok_or("no symbolic factorisation")?;
         let mat = SparseColMatRef::<usize, f64>::new(self.sub.as_ref(), &self.kv);
         let t = std::time::Instant::now();
-        ld.symbolic.factorize_numeric_ldlt::<f64>(
-            &mut ld.l_values,
-            mat,
-            Side::Lower,
-            Default::default(),
-            self.parallelism,
-            PodStack::new(&mut ld.stack),
-        );
+        match (&ld.tree, &ld.permuted) {
+            (Some(tree), Some(a)) => tree.factor(a, &self.kv, &mut ld.l_values, self.parallelism),
+            _ => {
+                ld.symbolic.factorize_numeric_ldlt::<f64>(
+                    &mut ld.l_values,
+                    mat,
+                    Side::Lower,
+                    Default::default(),
+                    self.parallelism,
+                    PodStack::new(&mut ld.stack),
+                );
+            }
+        }
         ld.border = None;
         self.tight_rate = None;
         if !ld.l_values.iter().all(|v| v.is_finite()) {

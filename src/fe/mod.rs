@@ -27,6 +27,7 @@ pub mod progress;
 pub mod report;
 pub mod results;
 pub mod solver;
+pub mod tree_factor;
 pub mod tree_solve;
 
 pub use deck::{model_from_deck, model_from_input, DeckOptions};

@@ -14,21 +14,23 @@ use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 /// symbolic analysis.
 pub struct TreeSolve {
     /// First column of each supernode (one past the last at the end).
-    begin: Vec<usize>,
+    pub(super) begin: Vec<usize>,
     /// Off-diagonal row pattern of each supernode: `rows[row_ptr[s]..row_ptr[s + 1]]`.
-    row_ptr: Vec<usize>,
-    rows: Vec<usize>,
+    pub(super) row_ptr: Vec<usize>,
+    pub(super) rows: Vec<usize>,
     /// Dense column-major block of each supernode in the value array: `val_ptr[s]..val_ptr[s + 1]`.
-    val_ptr: Vec<usize>,
+    pub(super) val_ptr: Vec<usize>,
     /// Fill-reducing order: factor position → original unknown.
-    fwd: Vec<usize>,
+    pub(super) fwd: Vec<usize>,
     /// Supernodes of each thread (whole subtrees, ascending).
-    parts: Vec<Vec<usize>>,
+    pub(super) parts: Vec<Vec<usize>>,
     /// The remaining supernodes (ancestors of the parts), ascending, and their columns.
-    top: Vec<usize>,
+    pub(super) top: Vec<usize>,
     top_cols: Vec<usize>,
     /// Block entries from which an ancestor supernode is solved on two threads ([`SPLIT_NODE`]).
     split_node: usize,
+    /// The supernodes whose rows below reach each supernode's columns (its updates in the factorisation).
+    pub(super) updaters: Vec<Vec<usize>>,
 }
 
 impl TreeSolve {
@@ -56,6 +58,20 @@ impl TreeSolve {
             (0..ns).map(|s| rows[row_ptr[s]..row_ptr[s + 1]].iter().min().map(|&r| owner[r])).collect();
         if parent.iter().enumerate().any(|(s, p)| p.is_some_and(|p| p <= s)) {
             return None;
+        }
+        let mut updaters = vec![Vec::new(); ns];
+        for d in 0..ns {
+            let pattern = &rows[row_ptr[d]..row_ptr[d + 1]];
+            if pattern.windows(2).any(|w| w[0] >= w[1]) {
+                return None;
+            }
+            let mut last = None;
+            for &r in pattern {
+                if last != Some(owner[r]) {
+                    updaters[owner[r]].push(d);
+                    last = Some(owner[r]);
+                }
+            }
         }
         // Entries a solve reads (the upper half of the stored square diagonal block is not used).
         let weight: Vec<usize> = (0..ns)
@@ -86,7 +102,12 @@ impl TreeSolve {
         let mut top = top;
         top.sort_unstable();
         let top_cols = top.iter().flat_map(|&s| begin[s]..begin[s + 1]).collect();
-        Some(Self { begin, row_ptr, rows, val_ptr, fwd, parts, top, top_cols, split_node: SPLIT_NODE })
+        Some(Self { begin, row_ptr, rows, val_ptr, fwd, parts, top, top_cols, split_node: SPLIT_NODE, updaters })
+    }
+
+    /// The fill-reducing order (factor position → original unknown).
+    pub fn permutation(&self) -> &[usize] {
+        &self.fwd
     }
 
     /// Share of the factor entries each thread's subtrees hold, and the ancestors' share (done by one thread).
@@ -432,5 +453,38 @@ mod tests {
             let worst = x.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
             assert!(worst < 1e-4, "split from {split_node} entries: worst |x − 1| = {worst}");
         }
+    }
+
+    #[test]
+    fn the_tree_split_factorisation_equals_faers() {
+        let (pattern, vals, b) = grid(18);
+        let sym =
+            factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default())
+                .unwrap();
+        let req = sym.factorize_numeric_ldlt_req::<f64>(false, Parallelism::None).unwrap();
+        let mut stack = GlobalPodBuffer::new(req);
+        let mut l = vec![0.0; sym.len_values()];
+        let mat = SparseColMatRef::<usize, f64>::new(pattern.as_ref(), &vals);
+        sym.factorize_numeric_ldlt::<f64>(
+            &mut l,
+            mat,
+            Side::Lower,
+            Default::default(),
+            Parallelism::None,
+            PodStack::new(&mut stack),
+        );
+        let tree = TreeSolve::new(&sym, 2).expect("a supernodal factor");
+        assert!(tree.parts.iter().all(|p| !p.is_empty()) && !tree.top.is_empty());
+        let a = crate::fe::tree_factor::PermutedLower::new(&pattern, &tree.fwd);
+        let mut mine = vec![f64::NAN; l.len()];
+        tree.factor(&a, &vals, &mut mine, Parallelism::Rayon(2));
+        let big = l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = l.iter().zip(&mine).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-12 * big, "largest difference {worst:e} of {big:e}");
+        // And the solve with it gives the grid's solution of ones.
+        let single: Vec<f32> = mine.iter().map(|&v| v as f32).collect();
+        let mut x = b.clone();
+        tree.solve(&single, &mut x);
+        assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-4));
     }
 }
