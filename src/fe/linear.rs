@@ -543,18 +543,20 @@ impl Pattern {
         let ld = self.ldlt.as_mut().ok_or("no symbolic factorisation")?;
         let mat = SparseColMatRef::<usize, f64>::new(self.sub.as_ref(), &self.kv);
         let t = std::time::Instant::now();
-        match (&ld.tree, &ld.permuted) {
-            (Some(tree), Some(a)) => tree.factor(a, &self.kv, &mut ld.l_values, self.parallelism),
-            _ => {
-                ld.symbolic.factorize_numeric_ldlt::<f64>(
-                    &mut ld.l_values,
-                    mat,
-                    Side::Lower,
-                    Default::default(),
-                    self.parallelism,
-                    PodStack::new(&mut ld.stack),
-                );
-            }
+        // The tree-split factorisation where there is a split (two threads, a supernodal factor), else faer's.
+        let split = match (&ld.tree, &ld.permuted) {
+            (Some(tree), Some(a)) => tree.factor(a, &self.kv, &mut ld.l_values, self.parallelism).is_ok(),
+            _ => false,
+        };
+        if !split {
+            ld.symbolic.factorize_numeric_ldlt::<f64>(
+                &mut ld.l_values,
+                mat,
+                Side::Lower,
+                Default::default(),
+                self.parallelism,
+                PodStack::new(&mut ld.stack),
+            );
         }
         ld.border = None;
         self.tight_rate = None;

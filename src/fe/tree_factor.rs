@@ -66,32 +66,28 @@ struct Work {
 impl TreeSolve {
     /// L D Lᵀ = P A Pᵀ into `l` (faer's supernodal layout; `values` are A's lower triangle as `a` maps them),
     /// the subtrees of each thread in parallel, then the ancestors with `par` in their dense kernels.
-    pub fn factor(&self, a: &PermutedLower, values: &[f64], l: &mut [f64], par: Parallelism) {
+    pub fn factor(&self, a: &PermutedLower, values: &[f64], l: &mut [f64], par: Parallelism) -> Result<(), String> {
         let n = self.fwd.len();
         let widest = (0..self.begin.len() - 1).map(|s| self.begin[s + 1] - self.begin[s]).max().unwrap_or(1);
-        let work = |par| Work {
-            local: vec![0; n],
-            update: Vec::new(),
-            scaled: Vec::new(),
-            stack: GlobalPodBuffer::new(
-                raw_cholesky_in_place_req::<f64>(widest, par, Default::default()).expect("a small dense work space"),
-            ),
-        };
+        let req = raw_cholesky_in_place_req::<f64>(widest, par, Default::default()).map_err(|e| format!("{e:?}"))?;
+        let work =
+            || Work { local: vec![0; n], update: Vec::new(), scaled: Vec::new(), stack: GlobalPodBuffer::new(req) };
         let shared = Shared(l.as_mut_ptr());
         let shared = &shared;
         rayon::scope(|sc| {
             for part in &self.parts[1..] {
                 let work = &work;
                 sc.spawn(move |_| {
-                    let mut w = work(Parallelism::None);
+                    let mut w = work();
                     part.iter().for_each(|&s| self.factor_node(s, a, values, shared, &mut w, Parallelism::None));
                 });
             }
-            let mut w = work(Parallelism::None);
+            let mut w = work();
             self.parts[0].iter().for_each(|&s| self.factor_node(s, a, values, shared, &mut w, Parallelism::None));
         });
-        let mut w = work(par);
+        let mut w = work();
         self.top.iter().for_each(|&s| self.factor_node(s, a, values, shared, &mut w, par));
+        Ok(())
     }
 
     /// Subtract from the columns `cols` of supernode `s` (held in `ls`, from column `cols.start`) the updates of

@@ -420,16 +420,15 @@ mod tests {
         (SymbolicSparseColMat::new_checked(n, n, col_ptr, None, rows), vals, b)
     }
 
-    #[test]
-    fn the_tree_split_solve_of_a_grid_laplacian_gives_its_solution_of_ones() {
-        let (pattern, vals, b) = grid(18);
+    /// faer's AMD-ordered supernodal LDLᵀ of the lower-triangle matrix (`pattern`, `vals`), on one thread.
+    fn faer_factor(pattern: &SymbolicSparseColMat<usize>, vals: &[f64]) -> (SymbolicCholesky<usize>, Vec<f64>) {
         let sym =
             factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default())
                 .unwrap();
         let req = sym.factorize_numeric_ldlt_req::<f64>(false, Parallelism::None).unwrap();
         let mut stack = GlobalPodBuffer::new(req);
         let mut l = vec![0.0; sym.len_values()];
-        let mat = SparseColMatRef::<usize, f64>::new(pattern.as_ref(), &vals);
+        let mat = SparseColMatRef::<usize, f64>::new(pattern.as_ref(), vals);
         sym.factorize_numeric_ldlt::<f64>(
             &mut l,
             mat,
@@ -438,6 +437,13 @@ mod tests {
             Parallelism::None,
             PodStack::new(&mut stack),
         );
+        (sym, l)
+    }
+
+    #[test]
+    fn the_tree_split_solve_of_a_grid_laplacian_gives_its_solution_of_ones() {
+        let (pattern, vals, b) = grid(18);
+        let (sym, l) = faer_factor(&pattern, &vals);
         let tree = TreeSolve::new(&sym, 2).expect("a supernodal factor");
         let (shares, ancestors) = tree.balance();
         // Every entry is in exactly one thread's subtrees or among the ancestors; the threads share the work.
@@ -458,26 +464,12 @@ mod tests {
     #[test]
     fn the_tree_split_factorisation_equals_faers() {
         let (pattern, vals, b) = grid(18);
-        let sym =
-            factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default())
-                .unwrap();
-        let req = sym.factorize_numeric_ldlt_req::<f64>(false, Parallelism::None).unwrap();
-        let mut stack = GlobalPodBuffer::new(req);
-        let mut l = vec![0.0; sym.len_values()];
-        let mat = SparseColMatRef::<usize, f64>::new(pattern.as_ref(), &vals);
-        sym.factorize_numeric_ldlt::<f64>(
-            &mut l,
-            mat,
-            Side::Lower,
-            Default::default(),
-            Parallelism::None,
-            PodStack::new(&mut stack),
-        );
+        let (sym, l) = faer_factor(&pattern, &vals);
         let tree = TreeSolve::new(&sym, 2).expect("a supernodal factor");
         assert!(tree.parts.iter().all(|p| !p.is_empty()) && !tree.top.is_empty());
         let a = crate::fe::tree_factor::PermutedLower::new(&pattern, &tree.fwd);
         let mut mine = vec![f64::NAN; l.len()];
-        tree.factor(&a, &vals, &mut mine, Parallelism::Rayon(2));
+        tree.factor(&a, &vals, &mut mine, Parallelism::Rayon(2)).expect("a work space");
         let big = l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let worst = l.iter().zip(&mine).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-12 * big, "largest difference {worst:e} of {big:e}");
