@@ -520,16 +520,18 @@ impl Pattern {
                 keep(analyse(cholesky::SymmetricOrdering::Amd)?, "amd");
             }
             let (symbolic, name) = best.ok_or("no ordering")?;
+            let tree = if self.solve_threads > 1 { TreeSolve::new(&symbolic, self.solve_threads) } else { None };
+            // One stack for faer's factorisation and solves and the tree-split factorisation's ancestors.
             let req = symbolic
                 .factorize_numeric_ldlt_req::<f64>(false, self.parallelism)
                 .and_then(|a| symbolic.solve_in_place_req::<f64>(1).map(|b| a.or(b)))
                 .and_then(|a| symbolic.solve_in_place_req::<f32>(1).map(|b| a.or(b)))
+                .and_then(|a| tree.as_ref().map_or(Ok(a), |t| t.factor_req(self.parallelism).map(|b| a.or(b))))
                 .map_err(|e| format!("{e:?}"))?;
             let l_values = vec![0.0; symbolic.len_values()];
             self.stats.ordering = name;
             self.stats.factor_nnz = symbolic.len_values();
             let stack = GlobalPodBuffer::new(req);
-            let tree = if self.solve_threads > 1 { TreeSolve::new(&symbolic, self.solve_threads) } else { None };
             if let (true, Some(t)) = (profile, &tree) {
                 let (shares, ancestors) = t.balance();
                 eprintln!("FE_PROFILE tree solve: thread shares {shares:.3?}, ancestors {ancestors:.3}");
@@ -545,7 +547,9 @@ impl Pattern {
         let t = std::time::Instant::now();
         // The tree-split factorisation where there is a split (two threads, a supernodal factor), else faer's.
         let split = match (&ld.tree, &ld.permuted) {
-            (Some(tree), Some(a)) => tree.factor(a, &self.kv, &mut ld.l_values, self.parallelism).is_ok(),
+            (Some(tree), Some(a)) => {
+                tree.factor(a, &self.kv, &mut ld.l_values, self.parallelism, PodStack::new(&mut ld.stack)).is_ok()
+            }
             _ => false,
         };
         if !split {

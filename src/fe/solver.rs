@@ -227,7 +227,7 @@ struct Assembled {
     recovery: Vec<f64>,
     rv: Vec<f64>,
     values: Vec<f64>,
-    /// `values` hold the elements' tangent (false: a residual-only assembly, see [`assemble_as`]).
+    /// `values` hold the elements' tangent (false: an [`Assembly::Residual`]).
     tangent: bool,
     f_ref: f64,
     c_mean: Vec<[f64; 6]>,
@@ -763,7 +763,19 @@ fn impose(prep: &Prepared, step: &Step, d: &Drivers, t: f64, t_total: f64, st: &
     }
 }
 
-/// Residual and tangent at `st`.
+/// What an assembly computes besides the residual.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Assembly {
+    /// The tangent values too.
+    Full,
+    /// The residual only: a line-search trial or a comparison state (most are never factorised, and the element
+    /// tangent is two thirds of an element's cost); condensed elements still form their tangent, which their
+    /// residual needs.
+    Residual,
+}
+
+/// Residual (all DOFs), cavity residuals and, for [`Assembly::Full`], the tangent values at `st`; Err(element
+/// index) if an element inverts.
 fn assemble(
     prep: &Prepared,
     step: &Step,
@@ -771,23 +783,9 @@ fn assemble(
     st: &State,
     v_target: &[f64],
     s: f64,
+    kind: Assembly,
 ) -> Result<Assembled, usize> {
-    assemble_as(prep, step, sys, st, v_target, s, true)
-}
-
-/// Residual (all DOFs), cavity residuals and, with `tangent`, the tangent values; Err(element index) if an
-/// element inverts. Without the tangent (a line-search trial or a comparison state: most are never factorised,
-/// and the element tangent is two thirds of an element's cost) condensed elements still form theirs, which their
-/// residual needs.
-fn assemble_as(
-    prep: &Prepared,
-    step: &Step,
-    sys: &System,
-    st: &State,
-    v_target: &[f64],
-    s: f64,
-    tangent: bool,
-) -> Result<Assembled, usize> {
+    let tangent = kind == Assembly::Full;
     let clock = std::time::Instant::now();
     let m = prep.model;
     let x = positions(m, &st.u);
@@ -1275,7 +1273,7 @@ fn newton(
     };
     let mut a = match start {
         Some(a) => a,
-        None => assemble(prep, step, sys, st, v_target, s).map_err(inverted)?,
+        None => assemble(prep, step, sys, st, v_target, s, Assembly::Full).map_err(inverted)?,
     };
     let mut frozen = opts.reuse_factorisation && sys.pattern.can_resolve();
     let (mut rn_prev, mut eta_prev): (Option<f64>, f64) = (None, 0.0);
@@ -1313,7 +1311,7 @@ fn newton(
             if sys.pattern.resolve(&mut b).is_ok() {
                 let base = st.clone();
                 apply(prep, sys, st, &base, &b, 1.0, &a);
-                if let Ok(trial) = assemble(prep, step, sys, st, v_target, s) {
+                if let Ok(trial) = assemble(prep, step, sys, st, v_target, s, Assembly::Full) {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                     if e2 < err {
                         frozen = e2 < 0.25 * err;
@@ -1328,7 +1326,7 @@ fn newton(
         frozen = opts.reuse_factorisation;
         // A line-search trial was assembled without the tangent: this iteration needs it.
         if !a.tangent {
-            let full = assemble(prep, step, sys, st, v_target, s).map_err(inverted)?;
+            let full = assemble(prep, step, sys, st, v_target, s, Assembly::Full).map_err(inverted)?;
             sys.recycle(std::mem::replace(&mut a, full));
         }
         let mut values = std::mem::take(&mut a.values);
@@ -1359,7 +1357,7 @@ fn newton(
             apply(prep, sys, st, &base, &rhs, step_len, &a);
             // Without the tangent: most trials end the increment or are rejected; the one Newton goes on from
             // gets its tangent at the top of the next iteration.
-            match assemble_as(prep, step, sys, st, v_target, s, false) {
+            match assemble(prep, step, sys, st, v_target, s, Assembly::Residual) {
                 Ok(trial) => {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                     // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:
@@ -1516,7 +1514,7 @@ fn predict(
     let rhs = match rhs {
         Some(b) => b,
         None => {
-            let a = assemble(prep, step, sys, &base, v_target, s).ok()?;
+            let a = assemble(prep, step, sys, &base, v_target, s, Assembly::Full).ok()?;
             let mut b = predictor_rhs(prep, sys, &a, &base, &du, v_target);
             let solved = match b.as_mut() {
                 Some(b) => sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), symmetric(prep, step)),
@@ -1549,7 +1547,7 @@ fn predict(
     if let Some(a) = fresh {
         sys.recycle(a);
     }
-    let at = assemble(prep, step, sys, &trial, v_target, s).ok()?;
+    let at = assemble(prep, step, sys, &trial, v_target, s, Assembly::Full).ok()?;
     *st = trial;
     Some(at)
 }
@@ -1581,8 +1579,8 @@ fn extrapolate(
     for g in (0..trial.u.len()).filter(|&g| free(g)).chain(prep.mode_dofs.iter().copied()) {
         trial.u[g] = u_now[g] + ratio * (u_now[g] - u_prev[g]);
     }
-    let ex = assemble(prep, step, sys, &trial, v_target, s).ok()?;
-    let plain = match assemble_as(prep, step, sys, st, v_target, s, false) {
+    let ex = assemble(prep, step, sys, &trial, v_target, s, Assembly::Full).ok()?;
+    let plain = match assemble(prep, step, sys, st, v_target, s, Assembly::Residual) {
         Ok(a) => a,
         Err(_) => {
             *st = trial;

@@ -7,7 +7,7 @@
 //! one-thread kernels and the ancestors follow with faer's two-thread dense kernels. Same algorithm, layout
 //! and values as faer's (to rounding): its solves and [`TreeSolve`]'s read the result.
 
-use faer::dyn_stack::{GlobalPodBuffer, PodStack};
+use faer::dyn_stack::{GlobalPodBuffer, PodStack, SizeOverflow, StackReq};
 use faer::linalg::cholesky::ldlt_diagonal::compute::{raw_cholesky_in_place, raw_cholesky_in_place_req};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
@@ -54,39 +54,63 @@ struct Shared(*mut f64);
 unsafe impl Sync for Shared {}
 unsafe impl Send for Shared {}
 
-/// A thread's work space: row positions within the current supernode, the dense update and its scaled factor,
-/// and the dense LDLᵀ's stack.
+/// A thread's work space: row positions within the current supernode, the dense update and its scaled factor.
 struct Work {
     local: Vec<usize>,
     update: Vec<f64>,
     scaled: Vec<f64>,
-    stack: GlobalPodBuffer,
 }
 
 impl TreeSolve {
+    /// Work space the ancestors' dense LDLᵀ needs from the caller's stack in [`TreeSolve::factor`].
+    pub fn factor_req(&self, par: Parallelism) -> Result<StackReq, SizeOverflow> {
+        raw_cholesky_in_place_req::<f64>(self.widest(&self.top), par, Default::default())
+    }
+
+    /// Columns of the widest of the supernodes `nodes`.
+    fn widest(&self, nodes: &[usize]) -> usize {
+        nodes.iter().map(|&s| self.begin[s + 1] - self.begin[s]).max().unwrap_or(1)
+    }
+
     /// L D Lᵀ = P A Pᵀ into `l` (faer's supernodal layout; `values` are A's lower triangle as `a` maps them),
-    /// the subtrees of each thread in parallel, then the ancestors with `par` in their dense kernels.
-    pub fn factor(&self, a: &PermutedLower, values: &[f64], l: &mut [f64], par: Parallelism) -> Result<(), String> {
+    /// the subtrees of each thread in parallel, then the ancestors with `par` in their dense kernels and `stack`
+    /// (at least [`TreeSolve::factor_req`]).
+    pub fn factor(
+        &self,
+        a: &PermutedLower,
+        values: &[f64],
+        l: &mut [f64],
+        par: Parallelism,
+        stack: PodStack<'_>,
+    ) -> Result<(), String> {
         let n = self.fwd.len();
-        let widest = (0..self.begin.len() - 1).map(|s| self.begin[s + 1] - self.begin[s]).max().unwrap_or(1);
-        let req = raw_cholesky_in_place_req::<f64>(widest, par, Default::default()).map_err(|e| format!("{e:?}"))?;
-        let work =
-            || Work { local: vec![0; n], update: Vec::new(), scaled: Vec::new(), stack: GlobalPodBuffer::new(req) };
+        let reqs = self
+            .parts
+            .iter()
+            .map(|p| raw_cholesky_in_place_req::<f64>(self.widest(p), Parallelism::None, Default::default()))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("{e:?}"))?;
         let shared = Shared(l.as_mut_ptr());
         let shared = &shared;
-        rayon::scope(|sc| {
-            for part in &self.parts[1..] {
-                let work = &work;
-                sc.spawn(move |_| {
-                    let mut w = work();
-                    part.iter().for_each(|&s| self.factor_node(s, a, values, shared, &mut w, Parallelism::None));
-                });
+        let run = |part: &[usize], req: StackReq| {
+            let mut w = Work { local: vec![0; n], update: Vec::new(), scaled: Vec::new() };
+            let mut buf = GlobalPodBuffer::new(req);
+            for &s in part {
+                self.factor_node(s, a, values, shared, &mut w, Parallelism::None, PodStack::new(&mut buf));
             }
-            let mut w = work();
-            self.parts[0].iter().for_each(|&s| self.factor_node(s, a, values, shared, &mut w, Parallelism::None));
+        };
+        rayon::scope(|sc| {
+            for (part, &req) in self.parts.iter().zip(&reqs).skip(1) {
+                let run = &run;
+                sc.spawn(move |_| run(part, req));
+            }
+            run(&self.parts[0], reqs[0]);
         });
-        let mut w = work();
-        self.top.iter().for_each(|&s| self.factor_node(s, a, values, shared, &mut w, par));
+        let mut w = Work { local: vec![0; n], update: Vec::new(), scaled: Vec::new() };
+        let mut stack = stack;
+        for &s in &self.top {
+            self.factor_node(s, a, values, shared, &mut w, par, stack.rb_mut());
+        }
         Ok(())
     }
 
@@ -165,7 +189,17 @@ impl TreeSolve {
 
     /// Supernode `s`: its columns of A, minus the updates of the descendants whose rows reach them, then the
     /// dense LDLᵀ of its diagonal block and the rows below solved against it.
-    fn factor_node(&self, s: usize, a: &PermutedLower, values: &[f64], l: &Shared, w: &mut Work, par: Parallelism) {
+    #[allow(clippy::too_many_arguments)]
+    fn factor_node(
+        &self,
+        s: usize,
+        a: &PermutedLower,
+        values: &[f64],
+        l: &Shared,
+        w: &mut Work,
+        par: Parallelism,
+        stack: PodStack<'_>,
+    ) {
         let (c0, c1) = (self.begin[s], self.begin[s + 1]);
         let m = c1 - c0;
         let pattern = &self.rows[self.row_ptr[s]..self.row_ptr[s + 1]];
@@ -204,7 +238,7 @@ impl TreeSolve {
         }
         let block = from_column_major_slice_with_stride_mut::<f64>(ls, nr, m, nr);
         let (mut top, mut bot) = block.split_at_row_mut(m);
-        raw_cholesky_in_place(top.rb_mut(), Default::default(), par, PodStack::new(&mut w.stack), Default::default());
+        raw_cholesky_in_place(top.rb_mut(), Default::default(), par, stack, Default::default());
         for j in 0..m {
             for i in 0..j {
                 top.write(i, j, 0.0);

@@ -469,7 +469,8 @@ mod tests {
         assert!(tree.parts.iter().all(|p| !p.is_empty()) && !tree.top.is_empty());
         let a = crate::fe::tree_factor::PermutedLower::new(&pattern, &tree.fwd);
         let mut mine = vec![f64::NAN; l.len()];
-        tree.factor(&a, &vals, &mut mine, Parallelism::Rayon(2)).expect("a work space");
+        let mut stack = GlobalPodBuffer::new(tree.factor_req(Parallelism::Rayon(2)).unwrap());
+        tree.factor(&a, &vals, &mut mine, Parallelism::Rayon(2), PodStack::new(&mut stack)).expect("a work space");
         let big = l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let worst = l.iter().zip(&mine).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-12 * big, "largest difference {worst:e} of {big:e}");
