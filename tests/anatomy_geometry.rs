@@ -98,10 +98,11 @@ fn report_measurements() {
     let lr = lordosis_t12_s1(&b.reference).unwrap().to_degrees();
     let ls = lordosis_t12_s1(g).unwrap().to_degrees();
     println!("lordosis T12-S1: reference {lr:.2}°, standing {ls:.2}°");
-    // The standing offset flexes the chain by Σ c·0.2530727 over the six disc units.
-    let off: f64 = Unit::DISCS.iter().map(|&u| kdfem::kinematics::djr::standing_joint_angle(u)).sum();
-    assert!((ls - lr - off.to_degrees()).abs() < 1e-6, "{ls} {lr} {}", off.to_degrees());
-    assert!(ls > 0.0 && ls < 60.0);
+    for l in b.alignment.summary() {
+        println!("{l}");
+    }
+    println!("sacrum tilt {:.2}°", b.alignment.sacrum_tilt_deg);
+    assert!((ls - b.alignment.t12_s1_deg).abs() < 1e-9);
 }
 
 #[test]

@@ -12,6 +12,7 @@ fn args(dir: &std::path::Path, subject: Option<PathBuf>, activity: &str) -> EsnA
         to: -10.0,
         step: 10.0,
         criterion: "cubic".into(),
+        zero_load: "parallel".into(),
         output: dir.join("out.txt"),
     }
 }

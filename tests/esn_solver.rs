@@ -3,7 +3,7 @@
 use kdfem::anatomy::subject::Subject;
 use kdfem::anatomy::Unit;
 use kdfem::kinematics::rotvec_to_matrix;
-use kdfem::msd::{solve, Activity, Criterion, Model, SolveOptions};
+use kdfem::msd::{solve, Activity, Criterion, Model, SolveOptions, ZeroLoad};
 use std::path::Path;
 
 fn run(model: Model, act: &Activity, gravity: bool) -> kdfem::msd::EsnResult {
@@ -26,7 +26,9 @@ const H0: [(Unit, f64); 6] = [
 
 #[test]
 fn zero_gravity_no_load_sits_at_zero_load_height_with_zero_rotation() {
-    let r = run(Model::Esn, &Activity::standing(), false);
+    // The standing-skeleton reading: with no load, every disc is at its zero-load state.
+    let opts = SolveOptions { gravity: false, zero_load: ZeroLoad::StandingSkeleton, ..SolveOptions::default() };
+    let r = run_opts(Model::Esn, &Activity::standing(), opts);
     for (u, h0) in H0 {
         let v = r.history.vks(u, 0).unwrap();
         assert!((v.t.y - h0).abs() < 1e-9 && v.t.x.abs() < 1e-9 && v.t.z.abs() < 1e-9, "{u}: {:?}", v.t);
@@ -34,6 +36,28 @@ fn zero_gravity_no_load_sits_at_zero_load_height_with_zero_rotation() {
         let p = r.history.units[&u].pressure.as_ref().unwrap()[0];
         assert!(p.abs() < 1e-3, "{u}: pressure {p} Pa");
     }
+}
+
+#[test]
+fn parallel_endplates_zero_gravity_keeps_the_wedges_and_table_2_2_moments() {
+    // Zero load at parallel endplates (the default): without gravity the driver still holds the thorax at
+    // standing, so the discs keep their summed standing wedge, the translations relax to near h0, and every
+    // disc's moment is table 2.2's branch polynomial (constant removed) at its own angle.
+    let r = run(Model::Esn, &Activity::standing(), false);
+    let h = &r.history;
+    let wedges: f64 = H0.iter().map(|(u, _)| h.initial_vks(*u).unwrap().r.z).sum();
+    let solved: f64 = H0.iter().map(|(u, _)| h.vks(*u, 0).unwrap().r.z).sum();
+    assert!(wedges.to_degrees() > 35.0, "standing wedges {}°", wedges.to_degrees());
+    assert!((solved - wedges).abs() < 1e-6, "{} vs {}", solved.to_degrees(), wedges.to_degrees());
+    for (u, h0) in H0 {
+        let v = h.vks(u, 0).unwrap();
+        assert!((v.t.y - h0).abs() < 1.5e-3, "{u}: T_y {} against h0 {h0}", v.t.y);
+        let th = v.r.z.to_degrees();
+        let m = if th >= 0.0 { -0.9036 * th - 0.229 * th * th } else { -0.1876 * th + 0.163 * th * th };
+        let mz = h.units[&u].moment.as_ref().unwrap()[0].z;
+        assert!((mz - m).abs() < 1e-6 * m.abs().max(1.0), "{u} at {th}°: M_z {mz} vs {m}");
+    }
+    assert_eq!(h.standing_frame(), Some(0));
 }
 
 #[test]
@@ -50,7 +74,9 @@ fn djr_rotations_are_rhythm_times_input() {
     let r = run(Model::Djr, &Activity::flexion(10.0, -30.0, 20.0), true);
     for (i, a) in [10.0f64, -10.0, -30.0].iter().enumerate() {
         for (u, k) in c {
-            let v = r.history.vks(u, i).unwrap();
+            // Measured from the standing skeleton's wedge (the initial poses are the geometric nodes).
+            let mut v = *r.history.vks(u, i).unwrap();
+            v.r.z -= r.history.initial_vks(u).unwrap().r.z;
             let expect = k / 3.93863456 * a.to_radians();
             assert!((v.r.z - expect).abs() < 1e-12, "{u} at {a}°: {} vs {expect}", v.r.z);
             assert!(v.r.x.abs() < 1e-12 && v.r.y.abs() < 1e-12);
@@ -191,8 +217,10 @@ fn esn_reverse_sweep_leaves_the_kink_and_rejoins_the_forward_solution() {
     // Flexion −30° → −15° started from the SN driver: on the way back L5Sacrum reaches the kink and the release
     // test must let it go again to the extension side, so that away from the kink (−19° … −15°, a smooth branch)
     // the equilibrium is the same as the forward sweep's, whatever the path.
-    let back = run(Model::Esn, &Activity::flexion(-30.0, -15.0, 1.0), true);
-    let fwd = run(Model::Esn, &Activity::flexion(25.0, -30.0, 1.0), true);
+    // The standing-skeleton reading, where L5Sacrum crosses the kink on this path.
+    let opts = SolveOptions { zero_load: ZeroLoad::StandingSkeleton, ..SolveOptions::default() };
+    let back = run_opts(Model::Esn, &Activity::flexion(-30.0, -15.0, 1.0), opts.clone());
+    let fwd = run_opts(Model::Esn, &Activity::flexion(25.0, -30.0, 1.0), opts);
     let held: Vec<bool> = back.report.frames.iter().map(|f| f.at_kink.iter().any(|u| u == "L5Sacrum")).collect();
     assert!(held.iter().any(|h| *h), "the reverse sweep never reaches the kink");
     for f in &back.report.frames {
@@ -209,4 +237,34 @@ fn esn_reverse_sweep_leaves_the_kink_and_rejoins_the_forward_solution() {
             }
         }
     }
+}
+
+#[test]
+fn extensor_moment_arms_at_l4l5_are_anatomical() {
+    // Sagittal moment arm about the L4L5 disc centre of every strand crossing the disc (one end on L5 or the
+    // sacrum, the other on L4 or above), strength-weighted per group. Published erector spinae arms at L4-L5
+    // are ≈ 5-6 cm (e.g. McGill & Norman 1987; Jorgensen et al. 2001); multifidus ≈ 4-5 cm.
+    use kdfem::anatomy::Segment;
+    let ms = kdfem::msd::MsModel::new(&Subject::default_subject()).unwrap();
+    let c = ms.joints[&Unit::L4L5].r;
+    let below = |s: Segment| matches!(s, Segment::Sacrum | Segment::Pelvis | Segment::L5);
+    let mut by: std::collections::BTreeMap<String, (f64, f64)> = Default::default();
+    for m in &ms.muscles {
+        for s in &m.strands {
+            if below(s.a) == below(s.b) {
+                continue;
+            }
+            let e = (s.pb - s.pa).normalize();
+            let arm = (s.pa - c).cross(&e).z.abs();
+            let g = by.entry(m.group.clone()).or_default();
+            g.0 += arm * m.strength;
+            g.1 += m.strength;
+        }
+    }
+    for (g, (a, w)) in &by {
+        println!("L4L5 moment arm {g}: {:.1} mm", a / w * 1e3);
+    }
+    let es = ["IL", "LTpL", "LTpT"].iter().filter_map(|g| by.get(*g)).fold((0.0, 0.0), |s, v| (s.0 + v.0, s.1 + v.1));
+    let arm = es.0 / es.1;
+    assert!(arm > 0.040 && arm < 0.075, "erector spinae arm at L4L5 {:.1} mm", arm * 1e3);
 }

@@ -53,8 +53,11 @@ fn fixtures_translate_to_their_golden_decks() {
             for (u, s) in &h.units {
                 if !u.name().contains("Pelvis") {
                     for &(a, b) in &frames {
+                        // The deck prescribes each frame's change from standing on the initial geometry.
+                        let want = h.deck_vks(*u, b).unwrap();
+                        let _ = s;
                         assert!(
-                            (vks[u][a].t - s.vks[b].t).norm() < 1e-9 && (vks[u][a].r - s.vks[b].r).norm() < 1e-9,
+                            (vks[u][a].t - want.t).norm() < 1e-9 && (vks[u][a].r - want.r).norm() < 1e-9,
                             "{fixture}: replay of {u}"
                         );
                     }

@@ -1,48 +1,46 @@
 //! The default subject's skeleton geometry at the standing posture (θ_TP = 0), computed at run time
-//! from the embedded MyoTorso body chain and vertebra meshes (`fixtures/subject/`, Apache-2.0).
+//! from the embedded MyoTorso body chain and vertebra meshes (`fixtures/subject/`, Apache-2.0), re-posed to
+//! published standing alignment (SPEC §5.1).
 //!
 //! Method (deterministic, no fitting randomness):
-//! 1. **Frames.** Global frame = the MyoTorso `sacrum` body frame (x anterior, y superior, z right,
-//!    SPEC §1), so MJCF's z-up world never enters. Body poses are composed from `lumbar_bodies.csv`
+//! 1. **Reference frames.** The reference configuration is MyoTorso's neutral, expressed in the MyoTorso
+//!    `sacrum` body frame (x anterior, y superior, z right). Body poses are composed from `lumbar_bodies.csv`
 //!    (pos + quat in the parent); T12's mesh is placed in `torso` at (−0.019, 0.121, 0), 0.4 rad about z,
 //!    as in `myotorso_chain.xml` (not in the CSV, so written here).
 //! 2. **Endplates** ([`fit_endplate`]). In the vertebra's own frame: keep the vertebral body (triangle
-//!    centroids within 30 mm of the most anterior vertex — excludes pedicles and posterior elements;
-//!    60 mm for the sacrum, whose top is its most cranial part anyway), take triangles whose unit normal is
-//!    within 40° of the search direction (±y) and whose centroid lies within 4 mm of the most extreme such
-//!    centroid along it; the endplate normal is the area-weighted mean normal, the centre the
-//!    area-weighted centroid. Repeat five times with the new normal as search direction (converges in 2-3).
-//!    T12's mesh has ≈14 triangles on its inferior endplate, enough: no fallback was needed.
+//!    centroids within 30 mm of the most anterior vertex), take triangles whose unit normal is within 40° of
+//!    the search direction (±y) and whose centroid lies within 4 mm of the most extreme such centroid along
+//!    it; the endplate normal is the area-weighted mean normal, the centre the area-weighted centroid; repeat
+//!    five times with the new normal as search direction. **S1** ([`fit_under`]) is the sacrum's upward plate
+//!    under L5's inferior endplate: triangles inside L5's outline, within 20 mm below it, facing it.
 //! 3. **Surface nodes.** S_upper at the upper vertebra's inferior endplate centre, S_lower at the lower
-//!    vertebra's superior endplate centre; y = endplate normal pointing superior (its lateral component,
-//!    < 2e-4 from mesh asymmetry, dropped), z = the body's z made
-//!    orthogonal to y, x = y × z (anterior, in the sagittal plane).
-//! 4. **DJR joints** at the disc centre (midpoint of the two nodes), axes = the normalised mean of the two
-//!    node frames (y = mean of the y axes, z orthogonalised, x = y × z). SacrumPelvis: the sacrum origin,
-//!    global axes (the pelvis is not modelled; the sacrum is fixed).
-//! 5. **Standing.** From the sacrum up, each disc joint turns by c_unit·(−0.2530727) rad about its z axis
-//!    through its centre (SPEC §2.2, eq. 2.9 at θ_TP = 0), composed up the chain; the sacrum stays fixed.
-//!    J_lower moves with the lower bone; J_upper's standing axes are J_lower's turned by the same angle
-//!    ([`joint_upper_standing`]).
+//!    vertebra's superior endplate centre; y = endplate normal pointing superior (lateral component dropped),
+//!    z = the body's z made orthogonal to y, x = y × z (anterior, in the sagittal plane).
+//! 4. **Standing skeleton.** Every bone is re-posed rigidly (with its muscle attachments, which move with it
+//!    in `msd::model`) so that each disc has its target shape: the upper node sits on the lower node's normal
+//!    at the target centre height, turned by the target wedge about z ([`standing_targets`], `target_discs`):
+//!    L4L5 is table 3.1's disc (12.2/6.9 mm rims over 33.75 mm: 8.93°, 9.55 mm), L5Sacrum closes the published
+//!    L4-S1 lordosis and the four upper discs decrease linearly per level to close the published T12-S1
+//!    lordosis, both with the meshes' own body wedges; centre heights follow the Shao regression's level ratios.
+//!    The sacrum is then tilted about z until the upper body's centre of mass (thorax, L1-L5, hanging arms)
+//!    is over the hip axis, whose position relative to S1 is set by the published pelvic incidence
+//!    (`hip_centre`). The global frame is upright: gravity is −y, and θ_TP = 0 is this posture.
+//! 5. **DJR joints** at each disc centre (midpoint of the two standing nodes), axes = the normalised mean
+//!    of the two node frames; J_upper and J_lower coincide at standing. SacrumPelvis: upright at the sacrum
+//!    origin (the pelvis is not modelled; the sacrum is fixed).
 //! 6. **Shapes.** Endplate width (extent along the node z) and depth (along the node x) of the body
 //!    vertices within 4 mm of each endplate plane, mean of superior and inferior endplates, then scaled by
 //!    the subject factors of SPEC §5 (width × 1.00636, depth × 1.06475). Node positions are **not** scaled.
 //!    Sacrum: the coarse mesh merges the S1 endplate with the alae, so S1 takes L5's inferior outline.
 //!
-//! Measured (see `tests/anatomy_geometry.rs`, printed with `--nocapture`): skeleton reference lordosis
-//! T12-S1 = 29.49°, standing lordosis 15.25° (the rhythm's standing offset flexes the six disc joints by
-//! Σ c·0.2530727 = 14.24°): well below the ≈50° of fe-anchors §5.2. This is MyoTorso's geometry and
-//! the SPEC's constants, reported, not corrected. Note also that in the sacrum frame the S1 endplate
-//! is tilted only 5° (its normal is (0.087, 0.996)), far from an upright sacral slope of ≈40°: the
-//! global frame is the sacrum's, not an upright anatomical frame. Standing disc wedges (VKS R_z):
-//! L5Sacrum −10.8° (kyphotic: MyoTorso's −0.3 rad L5 placement), L4L5 +2.1°, L3L4 +8.6°, L2L3 −2.1°,
-//! L1L2 +6.2°, T12L1 +4.8°; the rest of the 15.25° is the vertebral bodies' own wedging.
+//! [`SubjectBuild::alignment`] reports what was built (printed by `kdfem esn --activity standing` and the
+//! pipeline; asserted by `tests/anatomy_geometry.rs`).
 
+use crate::anatomy::subject::{Subject, ARM_COM_DISTANCE, SHOULDER};
 use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Location, Result};
-use crate::kinematics::djr;
 use crate::kinematics::rotation::rotvec_to_matrix;
-use crate::kinematics::{NodePair, Pose};
+use crate::kinematics::{NodePair, Pose, Vks};
 use crate::tissue::{read_stl, TriMesh};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use std::collections::BTreeMap;
@@ -76,10 +74,8 @@ pub const WIDTH_SCALE: f64 = 1.00636;
 
 /// Zero-load disc height h0 of SPEC table 2.2 (m); `None` for SacrumPelvis (no disc).
 ///
-/// Standing disc heights of the default geometry (T_y of the standing VKS / |T|, mm) vs h0:
-/// L5Sacrum 7.83 / 8.63 vs 8.96; L4L5 5.79 / 5.79 vs 7.36; L3L4 7.15 / 7.20 vs 9.06;
-/// L2L3 5.62 / 6.20 vs 8.68; L1L2 5.87 / 6.36 vs 7.41; T12L1 6.64 / 6.71 vs 6.71. MyoTorso's discs are
-/// thinner than h0, so an ESN started from this geometry sees T_y − h0 < 0 (pre-compression) at standing.
+/// The ESN measures T_y from it; the standing skeleton's anatomical heights ([`SubjectBuild::alignment`])
+/// differ, and the difference relaxes in the ESN solve (SPEC §3.1).
 pub fn zero_load_height(unit: Unit) -> Option<f64> {
     match unit {
         Unit::SacrumPelvis => None,
@@ -195,6 +191,14 @@ impl Rigid {
     fn pose(&self, p: &Pose) -> Pose {
         Pose { r: self.rot * p.r + self.t, axes: self.rot * p.axes }
     }
+    fn point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rot * p + self.t
+    }
+    /// The displacement taking pose `from` onto pose `to`.
+    fn between(from: &Pose, to: &Pose) -> Rigid {
+        let rot = to.axes * from.axes.transpose();
+        Rigid { rot, t: to.r - rot * from.r }
+    }
     /// Rotation by `angle` about `axis` through the point `c`.
     fn about(c: &Vector3<f64>, axis: &Vector3<f64>, angle: f64) -> Rigid {
         let rot = rotvec_to_matrix(&(axis.normalize() * angle));
@@ -213,6 +217,140 @@ pub struct SubjectBuild {
     pub endplates: BTreeMap<Segment, (Option<EndplateFit>, Option<EndplateFit>)>,
     /// Each vertebra's body (mesh) frame in global at the reference configuration.
     pub body_frames: BTreeMap<Segment, Pose>,
+    /// Each bone's rigid displacement from the reference configuration to standing (`axes` = rotation,
+    /// `r` = translation: x ↦ axes·x + r); the sacrum's is its standing tilt.
+    pub standing_motion: BTreeMap<Segment, Pose>,
+    /// The standing alignment the skeleton was built to, as measured on it.
+    pub alignment: StandingAlignment,
+}
+
+/// One disc of the standing skeleton (SPEC §5.1).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct DiscAlignment {
+    /// Wedge between the two endplates (degrees, lordotic = extension = positive).
+    pub wedge_deg: f64,
+    /// Distance between the endplate centres along the lower endplate's normal (m).
+    pub centre_height_m: f64,
+    /// Height at the anterior rim (m), over the mean depth of the two endplates.
+    pub anterior_height_m: f64,
+    /// Height at the posterior rim (m).
+    pub posterior_height_m: f64,
+}
+
+/// Sagittal alignment of the standing skeleton (degrees unless named otherwise).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StandingAlignment {
+    /// Lordosis between the S1 endplate and T12's inferior endplate.
+    pub t12_s1_deg: f64,
+    /// Lordosis between the S1 endplate and L1's superior endplate.
+    pub l1_s1_deg: f64,
+    /// Lordosis between the S1 endplate and L4's superior endplate.
+    pub l4_s1_deg: f64,
+    /// Sacral slope: the S1 endplate against the horizontal.
+    pub sacral_slope_deg: f64,
+    /// Pelvic tilt: the line from the hip axis to the S1 centre against the vertical (hips in front positive).
+    pub pelvic_tilt_deg: f64,
+    /// Pelvic incidence (= sacral slope + pelvic tilt).
+    pub pelvic_incidence_deg: f64,
+    /// Upper-body (thorax, arms, L1-L5) centre of mass in front of the hip axis (m).
+    pub com_ahead_of_hips_m: f64,
+    /// Rotation of the sacrum from the MyoTorso sacrum frame to standing (degrees about z).
+    pub sacrum_tilt_deg: f64,
+    /// Per disc unit.
+    pub discs: BTreeMap<Unit, DiscAlignment>,
+}
+
+impl StandingAlignment {
+    /// A few lines for a terminal summary.
+    pub fn summary(&self) -> Vec<String> {
+        let mut out = vec![
+            format!(
+                "standing alignment: lordosis T12-S1 {:.1}°, L1-S1 {:.1}°, L4-S1 {:.1}°; sacral slope {:.1}°, pelvic tilt {:.1}°, pelvic incidence {:.1}°",
+                self.t12_s1_deg, self.l1_s1_deg, self.l4_s1_deg, self.sacral_slope_deg, self.pelvic_tilt_deg, self.pelvic_incidence_deg
+            ),
+            format!("upper-body centre of mass {:+.1} mm in front of the hip axis", self.com_ahead_of_hips_m * 1e3),
+        ];
+        let discs: Vec<String> = self
+            .discs
+            .iter()
+            .map(|(u, d)| format!("{u} {:.1}° {:.1} mm", d.wedge_deg, d.centre_height_m * 1e3))
+            .collect();
+        out.push(format!("disc wedge and centre height: {}", discs.join(", ")));
+        out
+    }
+}
+
+/// Published standing alignment the default skeleton is built to (SPEC §5.1; sources in
+/// fixtures/subject/SOURCE.md).
+pub mod standing_targets {
+    /// Lordosis T12-S1 of 627 asymptomatic standing adults, mean (deg).
+    pub const T12_S1_DEG: f64 = 49.8;
+    /// Local lordosis L4-S1 of the same cohort, mean (deg).
+    pub const L4_S1_DEG: f64 = 34.2;
+    /// Pelvic incidence, mean of asymptomatic adults (deg).
+    pub const PELVIC_INCIDENCE_DEG: f64 = 53.0;
+    /// Table 3.1: L4L5 disc height at the anterior and posterior periphery (m).
+    pub const L4L5_HEIGHTS_M: (f64, f64) = (0.0122, 0.0069);
+    /// Table 3.1: L4 and L5 endplate depths (m).
+    pub const L4L5_DEPTHS_M: (f64, f64) = (0.0345, 0.0330);
+    /// Age of the default subject (SPEC §5), for the disc-height regressions.
+    pub const AGE_YEARS: f64 = 45.0;
+    /// Hip joint centre in the pelvis frame of the OpenSim lower-limb model (m): Delp et al. 1990.
+    pub const HIP_IN_PELVIS_M: [f64; 3] = [-0.0707, -0.0661, 0.0];
+    /// Pelvis origin above the sacrum origin in Lumbar_C_210 (ground y 0.979 against 0.930, m).
+    pub const PELVIS_ABOVE_SACRUM_M: f64 = 0.049;
+}
+
+/// Male disc height against age (Shao regression, cm = a + b·age), fe-anchors §5.1; `None` above L1L2.
+fn shao_height(unit: Unit, age: f64) -> Option<f64> {
+    let (a, b) = match unit {
+        Unit::L1L2 => (0.680, 0.006201),
+        Unit::L2L3 => (0.832, 0.006687),
+        Unit::L3L4 => (1.105, 0.005455),
+        Unit::L4L5 => (1.076, 0.006952),
+        Unit::L5Sacrum => (0.973, 0.008630),
+        _ => return None,
+    };
+    Some(a + b * age)
+}
+
+/// Target standing wedge (deg) and centre height (m) per disc unit, from the targets and the body wedges
+/// `bodies` (deg, superior against inferior endplate of each lumbar vertebra, measured on the meshes).
+///
+/// L4L5 is table 3.1's disc. L5Sacrum closes the L4-S1 lordosis; the four upper discs fall linearly by
+/// the same step per level from L4L5 up, the step closing the T12-S1 lordosis. Centre heights follow the
+/// Shao regression's ratios to L4L5 (T12L1, which it does not cover, takes table 2.2's h0 ratio to L1L2).
+fn target_discs(bodies: &BTreeMap<Segment, f64>) -> BTreeMap<Unit, (f64, f64)> {
+    use standing_targets as t;
+    let (ha, hp) = t::L4L5_HEIGHTS_M;
+    let depth = 0.5 * (t::L4L5_DEPTHS_M.0 + t::L4L5_DEPTHS_M.1);
+    let w45 = ((ha - hp) / depth).atan().to_degrees();
+    let h45 = 0.5 * (ha + hp);
+    let body = |s: Segment| bodies.get(&s).copied().unwrap_or(0.0);
+    let w51 = t::L4_S1_DEG - w45 - body(Segment::L5) - body(Segment::L4);
+    let all_bodies: f64 =
+        [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1].iter().map(|&s| body(s)).sum();
+    // T12-S1 = bodies + w51 + w45 + Σ_{k=1..4} (w45 − k·step).
+    let step = (all_bodies + w51 + 5.0 * w45 - t::T12_S1_DEG) / 10.0;
+    let height = |u: Unit| -> f64 {
+        let r = |v: Unit| {
+            shao_height(v, t::AGE_YEARS).unwrap_or(0.0) / shao_height(Unit::L4L5, t::AGE_YEARS).unwrap_or(1.0)
+        };
+        match u {
+            Unit::T12L1 => {
+                let h0 = |v: Unit| zero_load_height(v).unwrap_or(0.0);
+                h45 * r(Unit::L1L2) * h0(Unit::T12L1) / h0(Unit::L1L2)
+            }
+            _ => h45 * r(u),
+        }
+    };
+    let mut out = BTreeMap::new();
+    out.insert(Unit::L5Sacrum, (w51, height(Unit::L5Sacrum)));
+    out.insert(Unit::L4L5, (w45, h45));
+    for (k, u) in [Unit::L3L4, Unit::L2L3, Unit::L1L2, Unit::T12L1].into_iter().enumerate() {
+        out.insert(u, (w45 - (k + 1) as f64 * step, height(u)));
+    }
+    out
 }
 
 /// Segments carrying the disc units, caudal to cranial, and their mesh files.
@@ -232,8 +370,17 @@ const BODIES_CSV: &str = include_str!("../../fixtures/subject/lumbar_bodies.csv"
 const T12_IN_TORSO_POS: [f64; 3] = [-0.019, 0.121, 0.0];
 const T12_IN_TORSO_ANGLE_Z: f64 = 0.4;
 
-/// Parent-relative pose of each MyoTorso body from the embedded CSV.
-fn read_bodies() -> Result<BTreeMap<String, (String, Rigid)>> {
+/// One MyoTorso body of the embedded CSV: parent, pose in the parent, mass (kg) and local centre of mass (m).
+#[derive(Debug, Clone)]
+struct BodyRow {
+    parent: String,
+    rel: Rigid,
+    mass: f64,
+    com: Vector3<f64>,
+}
+
+/// Every MyoTorso body of the embedded CSV by name.
+fn read_bodies() -> Result<BTreeMap<String, BodyRow>> {
     let file = Path::new("fixtures/subject/lumbar_bodies.csv");
     let mut rdr = csv::Reader::from_reader(BODIES_CSV.as_bytes());
     let headers = rdr.headers().map_err(|e| Error::syntax(Location::new(file, 1, 0), e.to_string()))?.clone();
@@ -243,11 +390,21 @@ fn read_bodies() -> Result<BTreeMap<String, (String, Rigid)>> {
             .position(|h| h == name)
             .ok_or_else(|| Error::syntax(Location::new(file, 1, 0), format!("missing column `{name}`")))
     };
-    let cols = ["loc_in_parent_x", "loc_in_parent_y", "loc_in_parent_z", "quat_in_parent_w", "quat_in_parent_x"];
-    let mut idx = Vec::new();
-    for c in cols.iter().chain(["quat_in_parent_y", "quat_in_parent_z", "body", "parent"].iter()) {
-        idx.push(col(c)?);
-    }
+    let names = [
+        "loc_in_parent_x",
+        "loc_in_parent_y",
+        "loc_in_parent_z",
+        "quat_in_parent_w",
+        "quat_in_parent_x",
+        "quat_in_parent_y",
+        "quat_in_parent_z",
+        "mass_kg",
+        "com_x",
+        "com_y",
+        "com_z",
+    ];
+    let idx = names.iter().map(|c| col(c)).collect::<Result<Vec<_>>>()?;
+    let (ib, ip) = (col("body")?, col("parent")?);
     let mut out = BTreeMap::new();
     for (i, rec) in rdr.records().enumerate() {
         let line = i + 2;
@@ -258,26 +415,77 @@ fn read_bodies() -> Result<BTreeMap<String, (String, Rigid)>> {
         };
         let t = Vector3::new(num(0)?, num(1)?, num(2)?);
         let q = UnitQuaternion::from_quaternion(Quaternion::new(num(3)?, num(4)?, num(5)?, num(6)?));
-        let body = rec.get(idx[7]).unwrap_or("").to_string();
-        let parent = rec.get(idx[8]).unwrap_or("").to_string();
-        out.insert(body, (parent, Rigid { rot: q.to_rotation_matrix().into_inner(), t }));
+        let body = rec.get(ib).unwrap_or("").to_string();
+        let parent = rec.get(ip).unwrap_or("").to_string();
+        let row = BodyRow {
+            parent,
+            rel: Rigid { rot: q.to_rotation_matrix().into_inner(), t },
+            mass: num(7)?,
+            com: Vector3::new(num(8)?, num(9)?, num(10)?),
+        };
+        out.insert(body, row);
     }
     Ok(out)
 }
 
-/// Build the default subject: reference configuration, endplates, standing posture (module doc).
+/// MyoTorso body name of a movable segment (the thorax is the `torso` body).
+fn body_name(s: Segment) -> &'static str {
+    match s {
+        Segment::Sacrum | Segment::Pelvis => "sacrum",
+        Segment::L5 => "lumbar5",
+        Segment::L4 => "lumbar4",
+        Segment::L3 => "lumbar3",
+        Segment::L2 => "lumbar2",
+        Segment::L1 => "lumbar1",
+        Segment::Thorax => "torso",
+    }
+}
+
+/// Masses of the movable segments of `subject` and their centres of mass in the reference configuration
+/// (global, m): L1-L5 are the MyoTorso bodies × the mass scale; the thorax carries de Leva's head, neck,
+/// upper and middle trunk less the modelled L1-L3 (which lie in the middle trunk), at the `torso` centre of mass.
+pub fn reference_masses(subject: &Subject) -> Result<BTreeMap<Segment, (f64, Vector3<f64>)>> {
+    let bodies = read_bodies()?;
+    let frames = myotorso_reference_frames()?;
+    let file = Path::new("fixtures/subject/lumbar_bodies.csv");
+    let ms = subject.mass_scale();
+    let mut out = BTreeMap::new();
+    let mut l1_l3 = 0.0;
+    for s in [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax] {
+        let name = body_name(s);
+        let (Some(b), Some(f)) = (bodies.get(name), frames.get(name)) else {
+            return Err(Error::invalid(Location::new(file, 0, 0), format!("body `{name}` missing")));
+        };
+        let mass = if s == Segment::Thorax { 0.0 } else { b.mass * ms };
+        if matches!(s, Segment::L1 | Segment::L2 | Segment::L3) {
+            l1_l3 += mass;
+        }
+        out.insert(s, (mass, f.r + f.axes * b.com));
+    }
+    if let Some(t) = out.get_mut(&Segment::Thorax) {
+        t.0 = subject.head_trunk_mass() - l1_l3;
+    }
+    Ok(out)
+}
+
+/// Sagittal angle (deg) of a node's y axis: the z rotation that takes global y onto it.
+fn tilt_deg(p: &Pose) -> f64 {
+    sagittal_angle(&p.axes).to_degrees()
+}
+
+/// Build the default subject: reference configuration, endplates, standing skeleton (module doc).
 pub fn build_subject() -> Result<SubjectBuild> {
     let bodies = read_bodies()?;
     let file = Path::new("fixtures/subject/lumbar_bodies.csv");
     let rel = |name: &str, parent: &str| -> Result<Rigid> {
         match bodies.get(name) {
-            Some((p, r)) if p == parent => Ok(*r),
+            Some(b) if b.parent == parent => Ok(b.rel),
             _ => {
                 Err(Error::invalid(Location::new(file, 0, 0), format!("body `{name}` with parent `{parent}` missing")))
             }
         }
     };
-    // Body frames in the sacrum (global) frame, chain order.
+    // Body frames in the sacrum (reference global) frame, chain order.
     let l5 = Rigid::identity().then(&rel("lumbar5", "sacrum")?);
     let l4 = l5.then(&rel("lumbar4", "lumbar5")?);
     let l3 = l4.then(&rel("lumbar3", "lumbar4")?);
@@ -293,6 +501,7 @@ pub fn build_subject() -> Result<SubjectBuild> {
     // Endplates in each vertebra frame, then in global (reference configuration).
     let mut endplates = BTreeMap::new();
     let mut global_ep: BTreeMap<Segment, (Option<Pose>, Option<Pose>)> = BTreeMap::new();
+    let mut sacrum_mesh = None;
     for (k, (seg, fname, bytes)) in MESHES.iter().enumerate() {
         let mesh = read_stl(bytes, Path::new(fname))?;
         let depth = if *seg == Segment::Sacrum { 0.060 } else { 0.030 };
@@ -309,16 +518,22 @@ pub fn build_subject() -> Result<SubjectBuild> {
             Some(fit_endplate(&mesh, Vector3::y(), depth).ok_or_else(|| missing("superior"))?)
         };
         let f = frames[k];
-        // Node frames: y superior (the inferior endplate's outward normal flipped), z = body z.
-        // The model is sagittally symmetric: the normal's small lateral component (f32 mesh asymmetry,
-        // < 2e-4) is dropped so that x stays in the sagittal plane.
-        let to_pose = |e: &EndplateFit, sign: f64| {
-            let n = Vector3::new(e.normal.x, e.normal.y, 0.0) * sign;
-            let local = Pose { r: e.centre, axes: endplate_axes(n, &Vector3::z()) };
-            f.pose(&local)
-        };
-        global_ep.insert(*seg, (inf.as_ref().map(|e| to_pose(e, -1.0)), sup.as_ref().map(|e| to_pose(e, 1.0))));
+        global_ep
+            .insert(*seg, (inf.as_ref().map(|e| node_pose(&f, e, -1.0)), sup.as_ref().map(|e| node_pose(&f, e, 1.0))));
         endplates.insert(*seg, (inf, sup));
+        if *seg == Segment::Sacrum {
+            sacrum_mesh = Some(mesh);
+        }
+    }
+    // S1: the plate under L5's inferior endplate (SPEC §5.1), in the sacrum frame (= reference global).
+    let l5_inf = global_ep.get(&Segment::L5).and_then(|e| e.0);
+    let l5_fit = endplates.get(&Segment::L5).and_then(|e| e.0);
+    if let (Some(mesh), Some(above), Some(l5f)) = (sacrum_mesh.as_ref(), l5_inf, l5_fit) {
+        let s1 = fit_under(mesh, &above, 0.5 * l5f.depth, 0.5 * l5f.width).ok_or_else(|| {
+            Error::invalid(Location::new("sacrum.stl", 0, 0), "no S1 endplate under L5 on sacrum.stl")
+        })?;
+        global_ep.insert(Segment::Sacrum, (None, Some(node_pose(&Rigid::identity(), &s1, 1.0))));
+        endplates.insert(Segment::Sacrum, (None, Some(s1)));
     }
 
     // Reference configuration: nodes, joints at disc centres.
@@ -331,10 +546,7 @@ pub fn build_subject() -> Result<SubjectBuild> {
             return Err(Error::invalid(Location::new(file, 0, 0), format!("unit {u} lacks an endplate")));
         };
         reference.surface_nodes.insert(u, NodePair { upper, lower });
-        let y = upper.axes.column(1) + lower.axes.column(1);
-        let z = upper.axes.column(2) + lower.axes.column(2);
-        let axes = endplate_axes(y, &z);
-        reference.joints.insert(u, Pose { r: (upper.r + lower.r) * 0.5, axes });
+        reference.joints.insert(u, disc_joint(&upper, &lower));
     }
     reference.joints.insert(Unit::SacrumPelvis, Pose::identity());
 
@@ -353,39 +565,179 @@ pub fn build_subject() -> Result<SubjectBuild> {
         }
     }
 
-    // Standing: turn each disc joint by its standing angle about its z axis, composed from the sacrum up.
-    let mut bone: BTreeMap<Segment, Rigid> = BTreeMap::new();
-    bone.insert(Segment::Sacrum, Rigid::identity());
-    let mut acc = Rigid::identity();
-    for u in Unit::DISCS {
-        let j = reference.joints[&u];
-        acc = acc.then(&Rigid::about(&j.r, &j.axes.column(2).into(), djr::standing_joint_angle(u)));
-        bone.insert(u.upper(), acc);
+    // Standing: every bone re-posed rigidly onto the target discs, the sacrum tilted so that the upper body
+    // stands balanced over the hips (module doc).
+    let nodes = &reference.surface_nodes;
+    let mut bodies_wedge = BTreeMap::new();
+    for s in [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1] {
+        let (below, above) = (Unit::DISCS.iter().find(|u| u.upper() == s), Unit::DISCS.iter().find(|u| u.lower() == s));
+        if let (Some(b), Some(a)) = (below, above) {
+            bodies_wedge.insert(s, tilt_deg(&nodes[a].lower) - tilt_deg(&nodes[b].upper));
+        }
     }
+    let discs = target_discs(&bodies_wedge);
+    let masses = reference_masses(&Subject::default_subject())?;
+    let s1_ref = nodes[&Unit::L5Sacrum].lower;
+    let hip_ref = hip_centre(&s1_ref);
+    let stack = |beta_deg: f64| -> BTreeMap<Segment, Rigid> {
+        let mut disp = BTreeMap::new();
+        disp.insert(Segment::Sacrum, Rigid::about(&Vector3::zeros(), &Vector3::z(), beta_deg.to_radians()));
+        for u in Unit::DISCS {
+            let p = nodes[&u];
+            let lower = disp[&u.lower()].pose(&p.lower);
+            let (w, h) = discs[&u];
+            let target = lower.then(&Vks { t: Vector3::new(0.0, h, 0.0), r: Vector3::new(0.0, 0.0, w.to_radians()) });
+            disp.insert(u.upper(), Rigid::between(&p.upper, &target));
+        }
+        disp
+    };
+    // Upper-body centre of mass (arms hanging from the shoulders) ahead of the hip axis, at sacrum tilt β.
+    let com_ahead = |disp: &BTreeMap<Segment, Rigid>| -> f64 {
+        let (mut m, mut mx) = (0.0, 0.0);
+        for (s, (mass, c)) in &masses {
+            m += mass;
+            mx += mass * disp[s].point(c).x;
+        }
+        let t12 = disp[&Segment::Thorax].pose(&nodes[&Unit::T12L1].upper);
+        let arms = Subject::default_subject().arms_mass();
+        let arms_at = t12.r + Vector3::from(SHOULDER) - Vector3::y() * ARM_COM_DISTANCE;
+        m += arms;
+        mx += arms * arms_at.x;
+        mx / m - disp[&Segment::Sacrum].point(&hip_ref).x
+    };
+    // Bisection: tilting the sacrum forward (β < 0) moves the trunk forward of the hips, monotonically.
+    let (mut lo, mut hi) = (-70.0f64, 40.0f64);
+    let (f_lo, f_hi) = (com_ahead(&stack(lo)), com_ahead(&stack(hi)));
+    if !(f_lo > 0.0 && f_hi < 0.0) {
+        return Err(Error::invalid(Location::new(file, 0, 0), "no sacrum tilt balances the upper body over the hips"));
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if com_ahead(&stack(mid)) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let beta = 0.5 * (lo + hi);
+    let disp = stack(beta);
     let mut standing =
         SubjectGeometry { surface_nodes: BTreeMap::new(), joints: BTreeMap::new(), shapes: reference.shapes.clone() };
     for u in Unit::DISCS {
-        let p = reference.surface_nodes[&u];
-        let (bu, bl) = (bone[&u.upper()], bone[&u.lower()]);
-        standing.surface_nodes.insert(u, NodePair { upper: bu.pose(&p.upper), lower: bl.pose(&p.lower) });
-        standing.joints.insert(u, bl.pose(&reference.joints[&u]));
+        let p = nodes[&u];
+        let pair = NodePair { upper: disp[&u.upper()].pose(&p.upper), lower: disp[&u.lower()].pose(&p.lower) };
+        standing.joints.insert(u, disc_joint(&pair.upper, &pair.lower));
+        standing.surface_nodes.insert(u, pair);
     }
-    // SacrumPelvis: the sacrum is fixed, so its standing angle turns the (unmodelled) pelvis the other way.
-    let sp = Rigid::about(&Vector3::zeros(), &Vector3::z(), -djr::standing_joint_angle(Unit::SacrumPelvis));
-    standing.joints.insert(Unit::SacrumPelvis, sp.pose(&Pose::identity()));
+    // The pelvis joint frame is upright at the sacrum origin: θ_TP = 0 is this posture.
+    standing.joints.insert(Unit::SacrumPelvis, Pose::identity());
+
+    let s1 = standing.surface_nodes[&Unit::L5Sacrum].lower;
+    let hip = disp[&Segment::Sacrum].point(&hip_ref);
+    let to_hip = hip - s1.r;
+    let sacral_slope = -tilt_deg(&s1);
+    let pelvic_tilt = to_hip.x.atan2(-to_hip.y).to_degrees();
+    let lordosis = |p: &Pose| tilt_deg(p) - tilt_deg(&s1);
+    let mut disc_report = BTreeMap::new();
+    for u in Unit::DISCS {
+        let (w, h) = discs[&u];
+        let depth = if u == Unit::L4L5 {
+            0.5 * (standing_targets::L4L5_DEPTHS_M.0 + standing_targets::L4L5_DEPTHS_M.1)
+        } else {
+            let d = |s: Segment| standing.shapes.get(&s).map_or(0.0, |v| v.depth);
+            0.5 * (d(u.upper()) + d(u.lower()))
+        };
+        let rim = 0.5 * depth * w.to_radians().tan();
+        disc_report.insert(
+            u,
+            DiscAlignment { wedge_deg: w, centre_height_m: h, anterior_height_m: h + rim, posterior_height_m: h - rim },
+        );
+    }
+    let alignment = StandingAlignment {
+        t12_s1_deg: lordosis(&standing.surface_nodes[&Unit::T12L1].upper),
+        l1_s1_deg: lordosis(&standing.surface_nodes[&Unit::T12L1].lower),
+        l4_s1_deg: lordosis(&standing.surface_nodes[&Unit::L3L4].lower),
+        sacral_slope_deg: sacral_slope,
+        pelvic_tilt_deg: pelvic_tilt,
+        pelvic_incidence_deg: sacral_slope + pelvic_tilt,
+        com_ahead_of_hips_m: com_ahead(&disp),
+        sacrum_tilt_deg: beta,
+        discs: disc_report,
+    };
     let body_frames =
         MESHES.iter().zip(frames.iter()).map(|((seg, _, _), f)| (*seg, f.pose(&Pose::identity()))).collect();
-    Ok(SubjectBuild { standing, reference, endplates, body_frames })
+    let standing_motion = disp.iter().map(|(s, d)| (*s, Pose { r: d.t, axes: d.rot })).collect();
+    Ok(SubjectBuild { standing, reference, endplates, body_frames, standing_motion, alignment })
 }
 
-/// J_upper's standing pose: J_lower (from `g.joints`) turned by the unit's standing angle about its z.
-///
-/// Both nodes coincide in position at standing; their axes differ by c·(−0.2530727) rad about z
-/// because they coincided at the skeleton's reference configuration.
+/// A surface node's pose from an endplate fit in the bone frame `f`: y = the normal (× `sign`, so that it
+/// points superior), z = the body's z. The model is sagittally symmetric: the normal's small lateral
+/// component (f32 mesh asymmetry, < 2e-4) is dropped so that x stays in the sagittal plane.
+fn node_pose(f: &Rigid, e: &EndplateFit, sign: f64) -> Pose {
+    let n = Vector3::new(e.normal.x, e.normal.y, 0.0) * sign;
+    let local = Pose { r: Vector3::new(e.centre.x, e.centre.y, 0.0), axes: endplate_axes(n, &Vector3::z()) };
+    f.pose(&local)
+}
+
+/// The DJR joint of a disc: at the midpoint of its two nodes, axes the normalised mean of their frames.
+fn disc_joint(upper: &Pose, lower: &Pose) -> Pose {
+    let y = upper.axes.column(1) + lower.axes.column(1);
+    let z = upper.axes.column(2) + lower.axes.column(2);
+    Pose { r: (upper.r + lower.r) * 0.5, axes: endplate_axes(y, &z) }
+}
+
+/// The hip axis midpoint in the sacrum frame: at Delp's distance from the S1 endplate centre, in the direction
+/// that makes the pelvic incidence the published mean (the coarse MyoTorso sacrum is not registered to a pelvis,
+/// so only the distance is taken from the OpenSim pelvis).
+fn hip_centre(s1: &Pose) -> Vector3<f64> {
+    use standing_targets as t;
+    let delp = Vector3::new(t::HIP_IN_PELVIS_M[0], t::HIP_IN_PELVIS_M[1] + t::PELVIS_ABOVE_SACRUM_M, 0.0);
+    let r = (delp - s1.r).norm();
+    let down = -s1.axes.column(1).into_owned();
+    let dir = rotvec_to_matrix(&(Vector3::z() * t::PELVIC_INCIDENCE_DEG.to_radians())) * down;
+    s1.r + dir * r
+}
+
+/// Fit the upward-facing plate of `mesh` under the endplate `above` (a node pose, y pointing away from the
+/// plate): triangles whose centroid lies within its outline (± `half_depth` along x, ± `half_width` along z of
+/// `above`) and less than 20 mm below it, with normals within 50° of its y axis.
+pub fn fit_under(mesh: &TriMesh, above: &Pose, half_depth: f64, half_width: f64) -> Option<EndplateFit> {
+    let (x, y, z) = (above.axes.column(0), above.axes.column(1), above.axes.column(2));
+    let cos_max = 50f64.to_radians().cos();
+    let (mut area, mut n, mut c, mut count) = (0.0, Vector3::zeros(), Vector3::zeros(), 0usize);
+    for i in 0..mesh.triangles.len() {
+        let an = mesh.area_normal(i);
+        let a = an.norm();
+        if a <= 0.0 {
+            continue;
+        }
+        let q = mesh.centroid(i) - above.r;
+        let inside = q.dot(&x).abs() < half_depth && q.dot(&z).abs() < half_width && q.dot(&y) > -0.020;
+        if inside && (an / a).dot(&y) > cos_max {
+            area += a;
+            n += an;
+            c += mesh.centroid(i) * a;
+            count += 1;
+        }
+    }
+    if area <= 0.0 {
+        return None;
+    }
+    let normal = n.try_normalize(1e-12)?;
+    Some(EndplateFit {
+        centre: c / area,
+        normal,
+        triangles: count,
+        area,
+        width: 2.0 * half_width,
+        depth: 2.0 * half_depth,
+    })
+}
+
+/// J_upper's standing pose: it coincides with J_lower (`g.joints`) at standing, where the DJR joint
+/// angles are zero (θ_TP = 0 is the standing skeleton).
 pub fn joint_upper_standing(g: &SubjectGeometry, unit: Unit) -> Option<Pose> {
-    let j = g.joints.get(&unit)?;
-    let turn = rotvec_to_matrix(&(Vector3::z() * djr::standing_joint_angle(unit)));
-    Some(Pose { r: j.r, axes: j.axes * turn })
+    g.joints.get(&unit).copied()
 }
 
 /// Sagittal angle (rad) of a node's y axis: the z rotation that takes global y onto it.
@@ -416,11 +768,11 @@ pub fn myotorso_reference_frames() -> Result<BTreeMap<String, Pose>> {
         let mut cur = name.to_string();
         let mut steps = 0;
         while cur != "sacrum" {
-            let Some((parent, rel)) = bodies.get(&cur) else {
+            let Some(b) = bodies.get(&cur) else {
                 return Err(Error::invalid(Location::new(file, 0, 0), format!("body `{cur}` missing")));
             };
-            acc = rel.then(&acc);
-            cur = parent.clone();
+            acc = b.rel.then(&acc);
+            cur = b.parent.clone();
             steps += 1;
             if steps > 16 {
                 return Err(Error::invalid(Location::new(file, 0, 0), format!("body chain of `{name}` loops")));

@@ -12,6 +12,12 @@ use crate::error::{Error, Location, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Shoulder position in the thorax's standing frame from the T12L1 upper surface node (m): de Leva 1996
+/// male upper trunk 0.17 m + the suprasternale–T12 offset.
+pub const SHOULDER: [f64; 3] = [0.0, 0.25, 0.0];
+/// Distance shoulder → arms' centre of mass along a straight arm (m): de Leva segment lengths and CM ratios.
+pub const ARM_COM_DISTANCE: f64 = 0.30;
+
 /// The default subject's JSON, embedded.
 pub const DEFAULT_SUBJECT_JSON: &str = include_str!("../../fixtures/subject/default_subject.json");
 

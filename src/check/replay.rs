@@ -54,7 +54,7 @@ pub fn compare(times: usize, replayed: &BTreeMap<Unit, Vec<Vks>>, h: &VksHistory
         };
         let (mut dt, mut dr) = (0.0f64, 0.0f64);
         for &(a, b) in &pairs {
-            if let (Some(x), Some(y)) = (r.get(a), series.vks.get(b)) {
+            if let (Some(x), Some(y)) = (r.get(a), h.deck_vks(*u, b).filter(|_| b < series.vks.len())) {
                 dt = dt.max((x.t - y.t).norm());
                 dr = dr.max((x.r - y.r).norm());
             }

@@ -2,7 +2,7 @@
 
 use crate::anatomy::subject::Subject;
 use crate::error::{Error, Result};
-use crate::msd::{solve, Activity, Criterion, Model, SolveOptions};
+use crate::msd::{solve, Activity, Criterion, Model, SolveOptions, ZeroLoad};
 use crate::Location;
 use std::path::{Path, PathBuf};
 
@@ -30,6 +30,10 @@ pub struct EsnArgs {
     /// Recruitment criterion: cubic, quadratic or minmax.
     #[arg(long, default_value = "cubic")]
     pub criterion: String,
+    /// Zero-load state of the discs: parallel (endplates parallel at h0, the dissertation's model) or
+    /// standing (the standing skeleton carries no disc load; not the dissertation's model).
+    #[arg(long, default_value = "parallel")]
+    pub zero_load: String,
     /// Output MSD text.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -63,7 +67,9 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
     if !(args.step.is_finite() && args.step > 0.0) && args.activity == "flexion" {
         return Err(usage(format!("--step {} must be a positive number of degrees", args.step)));
     }
-    let res = solve(&subject, &activity, model, criterion, &SolveOptions::default())?;
+    let zero_load: ZeroLoad = args.zero_load.parse().map_err(usage)?;
+    let opts = SolveOptions { zero_load, ..SolveOptions::default() };
+    let res = solve(&subject, &activity, model, criterion, &opts)?;
     let json =
         serde_json::to_string_pretty(&res.report).map_err(|e| usage(format!("cannot serialise the report: {e}")))?;
     let stem = args.output.with_extension("");
@@ -86,6 +92,11 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
         res.report.frames.len(),
         args.output.display()
     );
+    if args.activity == "standing" {
+        for l in crate::anatomy::geometry::build_subject()?.alignment.summary() {
+            text.push_str(&format!("  {l}\n"));
+        }
+    }
     for f in &res.report.frames {
         if let Some(u) = f.units.get("L4L5") {
             text.push_str(&format!(

@@ -156,12 +156,20 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let mut h = msd_io::read_path(&msd, Format::Auto)?;
     fill_initial_poses(&mut h);
     let mut s = String::new();
+    let mut json = serde_json::Map::new();
     let _ = writeln!(s, "kdfem pipeline: {who}, activity `{act}`, tissue {}", args.tissue);
     let _ = writeln!(s, "  {KINEMATICS_NOTE}");
     let _ = writeln!(s, "  ESN: {} frames, every frame converged (equilibrium residual < 1e-6 N, N·m)", h.len());
     let _ = writeln!(s, "  MSD output text: {}", msd.display());
+    {
+        // Every subject stands on the default skeleton (its anthropometrics scale masses and muscles only).
+        let build = crate::anatomy::geometry::build_subject()?;
+        for l in build.alignment.summary() {
+            let _ = writeln!(s, "  {l}");
+        }
+        json.insert("standing_alignment".into(), serde_json::to_value(&build.alignment).unwrap_or_default());
+    }
     let tag = if matches!(tissue, Tissue::None) { "kinematics" } else { "l4l5" };
-    let mut json = serde_json::Map::new();
     json.insert("activity".into(), act.into());
     json.insert("msd_output".into(), msd.display().to_string().into());
     let mut ccx_deck = None;

@@ -72,6 +72,9 @@ pub struct UnitSeries {
     pub pressure: Option<Vec<f64>>,
 }
 
+/// Meta key naming the standing frame of a history (θ_TP = 0, no load), the FE models' reference.
+pub const STANDING_FRAME_KEY: &str = "standing_frame";
+
 /// The central kinematic type: frames, the activity input, per unit the VKS series, initial poses.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct VksHistory {
@@ -101,6 +104,36 @@ impl VksHistory {
     /// The VKS of `unit` at `frame`, if present.
     pub fn vks(&self, unit: Unit, frame: usize) -> Option<&Vks> {
         self.units.get(&unit).and_then(|s| s.vks.get(frame))
+    }
+    /// Index of the standing frame: the `standing_frame` meta entry when it names a frame, else the first frame
+    /// whose thorax-pelvis angle is 0 (θ_TP = 0 is standing, SPEC §2.2).
+    pub fn standing_frame(&self) -> Option<usize> {
+        let named = self.meta.get(STANDING_FRAME_KEY).and_then(|v| v.trim().parse::<usize>().ok());
+        let by_angle = || self.input_angle_deg.as_ref().and_then(|a| a.iter().position(|x| x.abs() < 1e-9));
+        named.or_else(by_angle).filter(|&k| k < self.len())
+    }
+    /// The VKS of `unit` between its initial (anatomical standing) surface-node poses.
+    pub fn initial_vks(&self, unit: Unit) -> Option<Vks> {
+        self.initial.get(&unit).map(|p| p.lower.relative(&p.upper))
+    }
+    /// The VKS of `unit` at the standing posture: the standing frame's when the history has one, else the
+    /// initial poses' (the frames are then taken as absolute VKS on the initial geometry).
+    pub fn standing_vks(&self, unit: Unit) -> Option<Vks> {
+        match self.standing_frame() {
+            Some(k) => self.vks(unit, k).copied(),
+            None => self.initial_vks(unit),
+        }
+    }
+    /// The VKS an FE deck prescribes for `unit` at `frame`: the frame's change from the standing VKS, applied
+    /// to the initial (anatomical) geometry, A ∘ S⁻¹ ∘ V (SPEC §5.1: the FE disc is the anatomical disc,
+    /// loaded by what the MSD model moved). It is the frame's own VKS when the standing VKS is the initial one.
+    pub fn deck_vks(&self, unit: Unit, frame: usize) -> Option<Vks> {
+        let v = *self.vks(unit, frame)?;
+        let Some(k) = self.standing_frame() else { return Some(v) };
+        let (Some(a), Some(s)) = (self.initial_vks(unit), self.vks(unit, k).copied()) else { return Some(v) };
+        let id = Pose::identity();
+        let change = id.then(&s).relative(&id.then(&v));
+        Some(id.relative(&id.then(&a).then(&change)))
     }
     /// Check the invariants every consumer relies on; returns a sentence naming the first violation.
     pub fn validate(&self) -> Result<(), String> {
@@ -150,6 +183,30 @@ impl VksHistory {
 mod tests {
     use super::*;
     use crate::kinematics::rotation::rot_z;
+
+    #[test]
+    fn deck_vks_applies_the_change_from_standing_to_the_initial_geometry() {
+        // Sagittal case by hand: rotations about z add, the translation change turns with A's and S⁻¹'s rotations.
+        use crate::anatomy::Unit;
+        let (wa, ws, wv) = (0.15f64, 0.10f64, 0.02f64);
+        let lower = Pose { r: Vector3::new(0.01, 0.5, 0.0), axes: rot_z(0.3) };
+        let upper = lower.then(&Vks { t: Vector3::new(0.0, 0.0095, 0.0), r: Vector3::new(0.0, 0.0, wa) });
+        let s = Vks { t: Vector3::new(0.0004, 0.0068, 0.0), r: Vector3::new(0.0, 0.0, ws) };
+        let v = Vks { t: Vector3::new(0.0010, 0.0062, 0.0), r: Vector3::new(0.0, 0.0, wv) };
+        let mut h = VksHistory { times: vec![0.0, 1.0], ..Default::default() };
+        h.units.insert(Unit::L4L5, UnitSeries { vks: vec![s, v], ..Default::default() });
+        h.initial.insert(Unit::L4L5, NodePair { upper, lower });
+        h.meta.insert(STANDING_FRAME_KEY.into(), "0".into());
+        let d0 = h.deck_vks(Unit::L4L5, 0).unwrap();
+        assert!((d0.t - Vector3::new(0.0, 0.0095, 0.0)).norm() < 1e-15 && (d0.r.z - wa).abs() < 1e-15);
+        let d1 = h.deck_vks(Unit::L4L5, 1).unwrap();
+        assert!((d1.r.z - (wa - ws + wv)).abs() < 1e-15);
+        let t = Vector3::new(0.0, 0.0095, 0.0) + rot_z(wa) * rot_z(-ws) * (v.t - s.t);
+        assert!((d1.t - t).norm() < 1e-15, "{:?} vs {t:?}", d1.t);
+        // Without a standing frame the frames are absolute VKS on the initial geometry.
+        h.meta.clear();
+        assert_eq!(h.deck_vks(Unit::L4L5, 1).unwrap(), v);
+    }
 
     #[test]
     fn relative_inverts_then() {

@@ -13,10 +13,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Shoulder position in the thorax frame (m).
-pub const SHOULDER: [f64; 3] = [0.0, 0.25, 0.0];
-/// Distance shoulder → arms' centre of mass along a straight arm (m).
-pub const ARM_COM_DISTANCE: f64 = 0.30;
+pub use crate::anatomy::subject::{ARM_COM_DISTANCE, SHOULDER};
 /// Distance shoulder → hands along a straight arm (m).
 pub const HAND_DISTANCE: f64 = 0.62;
 

@@ -66,6 +66,30 @@ impl FromStr for Criterion {
     }
 }
 
+/// Where the ESN discs carry no load (SPEC §3.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+pub enum ZeroLoad {
+    /// Parallel endplates at height h0 (the dissertation's model): both surface nodes at the endplate
+    /// centres with endplate frames, so every disc is pre-bent by its standing wedge.
+    #[default]
+    ParallelEndplates,
+    /// "Physiological neutral" (not the dissertation's model): the upper node is placed h0 above the lower
+    /// node with the lower node's axes at standing, so the standing skeleton carries no disc load.
+    StandingSkeleton,
+}
+
+impl FromStr for ZeroLoad {
+    type Err = String;
+    /// `parallel` or `standing` (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "parallel" | "parallel-endplates" => Ok(ZeroLoad::ParallelEndplates),
+            "standing" | "standing-skeleton" | "physiological-neutral" => Ok(ZeroLoad::StandingSkeleton),
+            _ => Err(format!("unknown zero-load state `{s}`; expected parallel or standing")),
+        }
+    }
+}
+
 /// Solver options.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SolveOptions {
@@ -77,11 +101,19 @@ pub struct SolveOptions {
     pub gravity: bool,
     /// Replace the left fascicles by mirror images of the right ones (the shipped set is slightly asymmetric).
     pub mirror_muscles: bool,
+    /// Zero-load state of the discs.
+    pub zero_load: ZeroLoad,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { tolerance: 1e-6, max_iterations: 100, gravity: true, mirror_muscles: false }
+        SolveOptions {
+            tolerance: 1e-6,
+            max_iterations: 100,
+            gravity: true,
+            mirror_muscles: false,
+            zero_load: ZeroLoad::ParallelEndplates,
+        }
     }
 }
 

@@ -1,21 +1,23 @@
-//! The reduced lumbar musculoskeletal model at the standing posture (global = sacrum frame, metres):
+//! The reduced lumbar musculoskeletal model at the standing posture (global upright frame, metres):
 //! segments with masses, surface nodes, joints, muscle paths; configurations and the equilibrium equations.
 //!
 //! [choice]s (docs/esn.md):
-//! - **ESN surface nodes.** S_lower is the geometric node (lower vertebra's superior endplate centre, endplate
-//!   frame). S_upper is placed on the upper vertebra at S_lower + h0·y with S_lower's axes, at standing, so that
-//!   the standing skeleton *is* the zero-load state (VKS (0, h0, 0; 0)). MyoTorso's standing discs are thinner
-//!   than h0 (L4L5 5.79 vs 7.36 mm) and wedged (L5Sacrum −10.8°): measured from the geometric nodes the discs
-//!   would start 1.6 mm pre-compressed (≈ 11 kN) and 10° pre-bent. The geometric endplate frames are kept for
-//!   the pressure (eqs. 2.20-2.23 need the endplate normals).
-//! - **Gravity** points along −y of the thorax's standing frame turned back to MyoTorso's upright neutral, i.e.
-//!   the trunk is upright at θ_TP = 0 and the sacrum (ground) carries the 14.2° standing offset of eq. 2.9.
-//! - **Masses.** L1-L5 from the MyoTorso bodies × mass scale; thorax = de Leva head + neck + upper trunk + middle
-//!   trunk − the modelled L1-L3 (they lie in the middle trunk), at the MyoTorso `torso` centre of mass; the arms
+//! - **ESN surface nodes** ([`ZeroLoad`]). By default both nodes are the geometric endplate nodes of the
+//!   standing skeleton, so R = 0 means parallel endplates (SPEC §3.1) and every disc starts pre-bent by its
+//!   wedge; T_y is measured from h0 and the standing skeleton's height difference relaxes in the solve. With
+//!   `ZeroLoad::StandingSkeleton` the upper node is placed h0 above the lower node with its axes (no load at
+//!   the standing skeleton; not the dissertation's model). The geometric endplate frames are kept for the
+//!   pressure (eqs. 2.20-2.23 need the endplate normals).
+//! - **Gravity** is −y of the upright standing frame; the thorax's standing frame is that frame (θ_TP = 0).
+//! - **Masses** ([`reference_masses`]): L1-L5 from the MyoTorso bodies × mass scale; thorax = de Leva head +
+//!   neck + upper trunk + middle trunk − the modelled L1-L3, at the MyoTorso `torso` centre of mass; the arms
 //!   (de Leva) are a separate point mass on the thorax whose position is an activity parameter.
 
 use super::activity::BodyPoint;
-use crate::anatomy::geometry::{build_subject, myotorso_reference_frames, zero_load_height, SubjectBuild};
+use super::ZeroLoad;
+use crate::anatomy::geometry::{
+    build_subject, myotorso_reference_frames, reference_masses, zero_load_height, SubjectBuild,
+};
 use crate::anatomy::muscles::{default_fascicles, Fascicle};
 use crate::anatomy::subject::Subject;
 use crate::anatomy::{Segment, Unit};
@@ -114,7 +116,7 @@ pub struct MsModel {
     pub gravity_dir: Vector3<f64>,
     /// Muscles.
     pub muscles: Vec<Muscle>,
-    /// Thorax-pelvis rotation of the standing posture relative to MyoTorso's neutral (rotation matrix).
+    /// The thorax's standing frame in global (identity: the thorax stands upright at θ_TP = 0).
     pub thorax_standing_rot: Matrix3<f64>,
 }
 
@@ -128,13 +130,18 @@ fn cached_build() -> Result<&'static SubjectBuild> {
 impl MsModel {
     /// Assemble the model of `subject` on the MyoTorso skeleton and muscles (module doc).
     pub fn new(subject: &Subject) -> Result<MsModel> {
-        MsModel::with_symmetry(subject, false)
+        MsModel::with_options(subject, false, ZeroLoad::default())
     }
 
     /// As [`MsModel::new`]; with `mirror` every left fascicle is replaced by the mirror image (z → −z) of its
     /// right twin. The shipped MyoTorso set is not left-right symmetric (via points differ by up to 56 mm and
     /// strengths by up to 42 N between twins), so only the mirrored set gives an exactly symmetric model.
     pub fn with_symmetry(subject: &Subject, mirror: bool) -> Result<MsModel> {
+        MsModel::with_options(subject, mirror, ZeroLoad::default())
+    }
+
+    /// As [`MsModel::with_symmetry`], with the discs' zero-load state `zero_load`.
+    pub fn with_options(subject: &Subject, mirror: bool, zero_load: ZeroLoad) -> Result<MsModel> {
         let build = cached_build()?;
         let mut fascicles = default_fascicles()?;
         if mirror {
@@ -153,17 +160,16 @@ impl MsModel {
         }
         let frames = myotorso_reference_frames()?;
         let std_nodes = &build.standing.surface_nodes;
-        let ref_nodes = &build.reference.surface_nodes;
         let err = |m: &str| Error::invalid(Location::new("fixtures/subject", 0, 0), m.to_string());
         // Standing displacement of each bone from the reference configuration.
         let mut disp: BTreeMap<Segment, Rigid> = BTreeMap::new();
-        disp.insert(Segment::Sacrum, Rigid::identity());
-        for u in Unit::DISCS {
-            let (s, r) = (
-                std_nodes.get(&u).ok_or_else(|| err("node missing"))?,
-                ref_nodes.get(&u).ok_or_else(|| err("node missing"))?,
-            );
-            disp.insert(u.upper(), Rigid::between(&r.upper, &s.upper));
+        for (s, m) in &build.standing_motion {
+            disp.insert(*s, Rigid { rot: m.axes, t: m.r });
+        }
+        for s in [Segment::Sacrum, Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax] {
+            if !disp.contains_key(&s) {
+                return Err(err("bone displacement missing"));
+            }
         }
         let mut nodes = BTreeMap::new();
         let mut h0 = BTreeMap::new();
@@ -171,46 +177,28 @@ impl MsModel {
         let shape_area = |s: Segment| build.standing.shapes.get(&s).map(|v| v.width * v.depth).unwrap_or(0.0);
         let a45 = 0.5 * (shape_area(Segment::L4) + shape_area(Segment::L5));
         for u in Unit::DISCS {
-            let geo = std_nodes[&u];
+            let geo = *std_nodes.get(&u).ok_or_else(|| err("node missing"))?;
             let h = zero_load_height(u).ok_or_else(|| err("no h0"))?;
-            let upper = Pose { r: geo.lower.r + geo.lower.axes.column(1) * h, axes: geo.lower.axes };
-            nodes.insert(u, NodePair { upper, lower: geo.lower });
+            let pair = match zero_load {
+                ZeroLoad::ParallelEndplates => geo,
+                ZeroLoad::StandingSkeleton => NodePair {
+                    upper: Pose { r: geo.lower.r + geo.lower.axes.column(1) * h, axes: geo.lower.axes },
+                    lower: geo.lower,
+                },
+            };
+            nodes.insert(u, pair);
             h0.insert(u, h);
             // Other discs scale the given L4L5 area by their endplates' width × depth (a [choice]).
             let au = 0.5 * (shape_area(u.upper()) + shape_area(u.lower()));
             let ratio = if a45 > 0.0 && au > 0.0 { au / a45 } else { 1.0 };
             area.insert(u, subject.l4l5_disc_area_m2 * ratio);
         }
-        let thorax_standing_rot = disp[&Segment::Thorax].rot;
-        let gravity_dir = thorax_standing_rot * -Vector3::y();
-        // Masses (bodies CSV via the MyoTorso frames).
-        let body_name = |s: Segment| match s {
-            Segment::L5 => "lumbar5",
-            Segment::L4 => "lumbar4",
-            Segment::L3 => "lumbar3",
-            Segment::L2 => "lumbar2",
-            Segment::L1 => "lumbar1",
-            _ => "torso",
-        };
-        let inertials = lumbar_inertials()?;
-        let ms = subject.mass_scale();
-        let mut masses = BTreeMap::new();
-        let mut l1_l3 = 0.0;
-        for s in BODIES {
-            let name = body_name(s);
-            let (m, com) = inertials.get(name).copied().ok_or_else(|| err("body inertial missing"))?;
-            let f = frames.get(name).ok_or_else(|| err("body frame missing"))?;
-            let com_std = disp[&s].point(&(f.r + f.axes * com));
-            let mass = if s == Segment::Thorax { 0.0 } else { m * ms };
-            if matches!(s, Segment::L1 | Segment::L2 | Segment::L3) {
-                l1_l3 += mass;
-            }
-            masses.insert(s, (mass, com_std));
-        }
-        let hat = subject.head_trunk_mass() - l1_l3;
-        if let Some(t) = masses.get_mut(&Segment::Thorax) {
-            t.0 = hat;
-        }
+        let thorax_standing_rot = Matrix3::identity();
+        let gravity_dir = -Vector3::y();
+        let masses = reference_masses(subject)?
+            .into_iter()
+            .map(|(s, (m, c))| (s, (m, disp[&s].point(&c))))
+            .collect::<BTreeMap<_, _>>();
         // Muscles: points in standing global, lumbar/thorax attachments scaled in depth (x) and width (z).
         let sf = subject.strength_factor();
         let muscles =
@@ -355,27 +343,6 @@ pub fn reference_point(g: &BTreeMap<Segment, Rigid>, nodes: &BTreeMap<Unit, Node
         _ => Unit::T12L1,
     };
     g.get(&s).map(|r| r.point(&nodes[&u].upper.r)).unwrap_or_else(Vector3::zeros)
-}
-
-/// Mass and local centre of mass of the MyoTorso bodies (kg, m) from the embedded bodies CSV.
-fn lumbar_inertials() -> Result<BTreeMap<String, (f64, Vector3<f64>)>> {
-    let text = include_str!("../../fixtures/subject/lumbar_bodies.csv");
-    let file = "fixtures/subject/lumbar_bodies.csv";
-    let mut rdr = csv::Reader::from_reader(text.as_bytes());
-    let h = rdr.headers().map_err(|e| Error::syntax(Location::new(file, 1, 0), e.to_string()))?.clone();
-    let col = |n: &str| {
-        h.iter()
-            .position(|x| x == n)
-            .ok_or_else(|| Error::syntax(Location::new(file, 1, 0), format!("missing column `{n}`")))
-    };
-    let (cb, cm, cx, cy, cz) = (col("body")?, col("mass_kg")?, col("com_x")?, col("com_y")?, col("com_z")?);
-    let mut out = BTreeMap::new();
-    for (i, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| Error::syntax(Location::new(file, i + 2, 0), e.to_string()))?;
-        let num = |c: usize| rec.get(c).and_then(|s| s.trim().parse::<f64>().ok()).unwrap_or(0.0);
-        out.insert(rec.get(cb).unwrap_or("").to_string(), (num(cm), Vector3::new(num(cx), num(cy), num(cz))));
-    }
-    Ok(out)
 }
 
 /// Build one model muscle: via points to standing global, subject scaling, strands between segments.

@@ -50,7 +50,7 @@ pub fn solve(
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0) || opts.max_iterations == 0 {
         return Err(fail("tolerance must be positive and max_iterations at least 1".into()));
     }
-    let ms = MsModel::with_symmetry(subject, opts.mirror_muscles)?;
+    let ms = MsModel::with_options(subject, opts.mirror_muscles, opts.zero_load)?;
     let geo = SubjectGeometry { surface_nodes: ms.nodes.clone(), joints: ms.joints.clone(), shapes: BTreeMap::new() };
     let offsets: BTreeMap<Unit, SnDjrOffsets> =
         Unit::DISCS.iter().filter_map(|&u| SnDjrOffsets::measure(&geo, u).map(|o| (u, o))).collect();
@@ -79,7 +79,13 @@ pub fn solve(
                         .map(|(u, v)| (*u, Vks { t: v.t + to[u].t - da[u].t, r: v.r + to[u].r - da[u].r }))
                         .collect()
                 };
-                let start = q_prev.as_ref().map_or_else(|| target.clone(), |p| shifted(p, &target));
+                // The first frame starts from the SN driver's rotations with every disc at its zero-load height:
+                // the standing skeleton's anatomical heights differ from h0 by up to 2 mm (tens of kN in table
+                // 2.2's compression row), a preload the FDK relaxes; starting relaxed saves that descent.
+                let relaxed = |t: &BTreeMap<Unit, Vks>| -> BTreeMap<Unit, Vks> {
+                    t.iter().map(|(u, v)| (*u, Vks { t: Vector3::new(v.t.x, ms.h0[u], v.t.z), r: v.r })).collect()
+                };
+                let start = q_prev.as_ref().map_or_else(|| relaxed(&target), |p| shifted(p, &target));
                 let saved = esn_warm.clone();
                 let s = match esn_frame(&ms, &target, start, &loads, criterion, opts, fi, fr.angle_deg, &mut esn_warm) {
                     Ok(s) => s,
@@ -134,13 +140,18 @@ pub fn solve(
         Criterion::Quadratic => "quadratic",
         Criterion::MinMax => "minmax",
     };
-    let notes = notes(model);
+    let notes = notes(model, opts.zero_load);
     let mut meta = BTreeMap::new();
     meta.insert("subject".to_string(), subject.name.clone());
     meta.insert("model".to_string(), model_name.to_string());
     meta.insert("criterion".to_string(), crit.to_string());
     meta.insert("activity".to_string(), activity.name.clone());
     meta.insert("source".to_string(), "kdfem esn (SPEC §2-§4)".to_string());
+    // The standing frame (θ_TP = 0, no hand load) is the FE models' reference: they are built on the anatomical
+    // standing geometry (the initial poses) and driven by the VKS changes from this frame.
+    if let Some(k) = activity.frames.iter().position(|f| f.angle_deg == 0.0 && f.hand_load_kg == 0.0) {
+        meta.insert(crate::kinematics::STANDING_FRAME_KEY.to_string(), k.to_string());
+    }
     let history = VksHistory {
         times: (0..activity.frames.len()).map(|i| i as f64).collect(),
         input_angle_deg: Some(activity.frames.iter().map(|f| f.angle_deg).collect()),
@@ -161,13 +172,23 @@ pub fn solve(
     Ok(EsnResult { history, report })
 }
 
-fn notes(model: Model) -> Vec<String> {
+fn notes(model: Model, zero_load: super::ZeroLoad) -> Vec<String> {
     let mut n = vec![
         "reduced lumbar model: MyoTorso skeleton and 210 fascicles, sacrum fixed (no hips, no legs), no ligaments, \
          no facet joints, no intra-abdominal pressure"
             .to_string(),
-        "ESN upper surface nodes placed h0 above the lower node at standing (standing = zero-load state), docs/esn.md"
-            .to_string(),
+        match zero_load {
+            super::ZeroLoad::ParallelEndplates => {
+                "ESN zero load at parallel endplates (SPEC §3.1): surface nodes at the \
+                 endplate centres of the standing skeleton, discs pre-bent by their standing wedges"
+                    .to_string()
+            }
+            super::ZeroLoad::StandingSkeleton => {
+                "ESN zero load at the standing skeleton (physiological neutral, not the \
+                 dissertation's model): upper nodes placed h0 above the lower nodes"
+                    .to_string()
+            }
+        },
         "flexion/extension moment: constant terms of table 2.2 removed so M(0) = 0 (SPEC §3.2 choice); the slope \
          kink at 0 is not blended but solved as a nonsmooth equilibrium (active set)"
             .to_string(),

@@ -105,9 +105,10 @@ impl Chain {
         out
     }
 
-    /// Node poses at frame `k` of `h`.
+    /// Node poses at frame `k` of `h`, as the deck prescribes them ([`VksHistory::deck_vks`]: the frame's
+    /// change from the standing frame applied to the initial geometry).
     pub fn place_frame(&self, h: &VksHistory, k: usize) -> Vec<VertebraPose> {
-        self.place(|u| h.vks(u, k).copied().unwrap_or_default())
+        self.place(|u| h.deck_vks(u, k).unwrap_or_default())
     }
 
     /// Node poses at the standing posture given by the initial poses of `h`.
