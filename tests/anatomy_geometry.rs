@@ -118,3 +118,33 @@ fn disc_heights_are_physical_and_shapes_present() {
         assert!(sh.width > 0.03 && sh.width < 0.06 && sh.depth > 0.02 && sh.depth < 0.045, "{s:?} {sh:?}");
     }
 }
+
+#[test]
+fn standing_alignment_is_within_published_adult_ranges() {
+    // Ranges typed from the sources of fixtures/subject/SOURCE.md: T12-S1 49.8 ± 11.2°, L4-S1 34.2 ± 8.3°
+    // (PMC6680033, standing); sacral slope 41 ± 8.4°, pelvic tilt 12 ± 6.5°, incidence 53 ± 10° (Vialle 2005);
+    // L1-S1 45-55° (SPEC §5.1); table 3.1's L4L5 disc 12.2 / 6.9 mm; the centre of mass within ±2 cm of the hips.
+    let a = build_subject().unwrap().alignment;
+    let within = |v: f64, mean: f64, sd: f64| (v - mean).abs() <= sd;
+    assert!(within(a.t12_s1_deg, 49.8, 11.2), "T12-S1 {}", a.t12_s1_deg);
+    assert!(within(a.l4_s1_deg, 34.2, 8.3), "L4-S1 {}", a.l4_s1_deg);
+    assert!((45.0..=55.0).contains(&a.l1_s1_deg), "L1-S1 {}", a.l1_s1_deg);
+    assert!(within(a.sacral_slope_deg, 41.0, 8.4), "sacral slope {}", a.sacral_slope_deg);
+    assert!(within(a.pelvic_incidence_deg, 53.0, 10.0), "pelvic incidence {}", a.pelvic_incidence_deg);
+    assert!(within(a.pelvic_tilt_deg, 12.0, 2.0 * 6.5), "pelvic tilt {}", a.pelvic_tilt_deg);
+    assert!(a.com_ahead_of_hips_m.abs() < 0.02, "centre of mass {} m ahead of the hips", a.com_ahead_of_hips_m);
+    let d = &a.discs[&Unit::L4L5];
+    assert!((d.anterior_height_m - 0.0122).abs() < 1e-4 && (d.posterior_height_m - 0.0069).abs() < 1e-4, "{d:?}");
+    // Disc wedges grow caudally at every level (PMC6680033: local lordosis increases distally).
+    let w: Vec<f64> = Unit::DISCS.iter().map(|u| a.discs[u].wedge_deg).collect();
+    assert!(w.windows(2).all(|p| p[0] > p[1]) && w[5] > 0.0, "wedges caudal to cranial {w:?}");
+    // The standing skeleton has exactly these discs: node VKS = (0, h, 0; wedge) at every unit.
+    let g = default_geometry();
+    for u in Unit::DISCS {
+        let p = g.surface_nodes[&u];
+        let v = p.lower.relative(&p.upper);
+        let t = &a.discs[&u];
+        assert!((v.t - Vector3::new(0.0, t.centre_height_m, 0.0)).norm() < 1e-12, "{u}: {:?}", v.t);
+        assert!((v.r.z.to_degrees() - t.wedge_deg).abs() < 1e-9 && v.r.x.abs() + v.r.y.abs() < 1e-12, "{u}");
+    }
+}
