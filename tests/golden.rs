@@ -50,12 +50,11 @@ fn fixtures_translate_to_their_golden_decks() {
             let vks = m.vks();
             let frames: Vec<(usize, usize)> =
                 if h.len() == 1 { vec![(1, 0)] } else { (0..h.len()).map(|k| (k, k)).collect() };
-            for (u, s) in &h.units {
+            for u in h.units.keys() {
                 if !u.name().contains("Pelvis") {
                     for &(a, b) in &frames {
                         // The deck prescribes each frame's change from standing on the initial geometry.
                         let want = h.deck_vks(*u, b).unwrap();
-                        let _ = s;
                         assert!(
                             (vks[u][a].t - want.t).norm() < 1e-9 && (vks[u][a].r - want.r).norm() < 1e-9,
                             "{fixture}: replay of {u}"

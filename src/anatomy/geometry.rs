@@ -40,7 +40,7 @@ use crate::anatomy::subject::{Subject, ARM_COM_DISTANCE, SHOULDER};
 use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Location, Result};
 use crate::kinematics::rotation::rotvec_to_matrix;
-use crate::kinematics::{NodePair, Pose, Vks};
+use crate::kinematics::{NodePair, Pose, Rigid, Vks};
 use crate::tissue::{read_stl, TriMesh};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use std::collections::BTreeMap;
@@ -96,13 +96,16 @@ pub fn default_geometry() -> SubjectGeometry {
 
 /// [`default_geometry`] with the errors of the embedded data surfaced instead of panicking.
 pub fn try_default_geometry() -> Result<SubjectGeometry> {
-    // Built once per process: the result depends only on compiled-in data.
-    static CACHE: OnceLock<std::result::Result<SubjectGeometry, String>> = OnceLock::new();
-    let file = Path::new("fixtures/subject");
+    default_build().map(|b| b.standing.clone())
+}
+
+/// The default subject's build ([`build_subject`]), made once per process: it depends only on compiled-in data.
+pub fn default_build() -> Result<&'static SubjectBuild> {
+    static CACHE: OnceLock<std::result::Result<SubjectBuild, String>> = OnceLock::new();
     CACHE
-        .get_or_init(|| build_subject().map(|b| b.standing).map_err(|e| e.to_string()))
-        .clone()
-        .map_err(|m| Error::invalid(Location::new(file, 0, 0), m))
+        .get_or_init(|| build_subject().map_err(|e| e.to_string()))
+        .as_ref()
+        .map_err(|m| Error::invalid(Location::new("fixtures/subject", 0, 0), m.clone()))
 }
 
 /// An endplate fitted on a vertebra mesh (vertebra frame).
@@ -174,38 +177,6 @@ fn endplate_axes(normal: Vector3<f64>, z_hint: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::from_columns(&[x, y, z])
 }
 
-/// A rigid transform `v ↦ rot·v + t`.
-#[derive(Debug, Clone, Copy)]
-struct Rigid {
-    rot: Matrix3<f64>,
-    t: Vector3<f64>,
-}
-
-impl Rigid {
-    fn identity() -> Self {
-        Rigid { rot: Matrix3::identity(), t: Vector3::zeros() }
-    }
-    fn then(&self, o: &Rigid) -> Rigid {
-        Rigid { rot: self.rot * o.rot, t: self.rot * o.t + self.t }
-    }
-    fn pose(&self, p: &Pose) -> Pose {
-        Pose { r: self.rot * p.r + self.t, axes: self.rot * p.axes }
-    }
-    fn point(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        self.rot * p + self.t
-    }
-    /// The displacement taking pose `from` onto pose `to`.
-    fn between(from: &Pose, to: &Pose) -> Rigid {
-        let rot = to.axes * from.axes.transpose();
-        Rigid { rot, t: to.r - rot * from.r }
-    }
-    /// Rotation by `angle` about `axis` through the point `c`.
-    fn about(c: &Vector3<f64>, axis: &Vector3<f64>, angle: f64) -> Rigid {
-        let rot = rotvec_to_matrix(&(axis.normalize() * angle));
-        Rigid { rot, t: c - rot * c }
-    }
-}
-
 /// Everything measured while building the default subject, for reports and tests.
 #[derive(Debug, Clone)]
 pub struct SubjectBuild {
@@ -217,9 +188,8 @@ pub struct SubjectBuild {
     pub endplates: BTreeMap<Segment, (Option<EndplateFit>, Option<EndplateFit>)>,
     /// Each vertebra's body (mesh) frame in global at the reference configuration.
     pub body_frames: BTreeMap<Segment, Pose>,
-    /// Each bone's rigid displacement from the reference configuration to standing (`axes` = rotation,
-    /// `r` = translation: x ↦ axes·x + r); the sacrum's is its standing tilt.
-    pub standing_motion: BTreeMap<Segment, Pose>,
+    /// Each bone's rigid displacement from the reference configuration to standing; the sacrum's is its tilt.
+    pub standing_motion: BTreeMap<Segment, Rigid>,
     /// The standing alignment the skeleton was built to, as measured on it.
     pub alignment: StandingAlignment,
 }
@@ -301,6 +271,11 @@ pub mod standing_targets {
     pub const PELVIS_ABOVE_SACRUM_M: f64 = 0.049;
 }
 
+/// Mean of table 3.1's L4 and L5 endplate depths (m): the depth the L4L5 wedge is measured over.
+fn l4l5_depth() -> f64 {
+    0.5 * (standing_targets::L4L5_DEPTHS_M.0 + standing_targets::L4L5_DEPTHS_M.1)
+}
+
 /// Male disc height against age (Shao regression, cm = a + b·age), fe-anchors §5.1; `None` above L1L2.
 fn shao_height(unit: Unit, age: f64) -> Option<f64> {
     let (a, b) = match unit {
@@ -323,7 +298,7 @@ fn shao_height(unit: Unit, age: f64) -> Option<f64> {
 fn target_discs(bodies: &BTreeMap<Segment, f64>) -> BTreeMap<Unit, (f64, f64)> {
     use standing_targets as t;
     let (ha, hp) = t::L4L5_HEIGHTS_M;
-    let depth = 0.5 * (t::L4L5_DEPTHS_M.0 + t::L4L5_DEPTHS_M.1);
+    let depth = l4l5_depth();
     let w45 = ((ha - hp) / depth).atan().to_degrees();
     let h45 = 0.5 * (ha + hp);
     let body = |s: Segment| bodies.get(&s).copied().unwrap_or(0.0);
@@ -446,7 +421,15 @@ fn body_name(s: Segment) -> &'static str {
 /// upper and middle trunk less the modelled L1-L3 (which lie in the middle trunk), at the `torso` centre of mass.
 pub fn reference_masses(subject: &Subject) -> Result<BTreeMap<Segment, (f64, Vector3<f64>)>> {
     let bodies = read_bodies()?;
-    let frames = myotorso_reference_frames()?;
+    masses_of(&bodies, &frames_of(&bodies)?, subject)
+}
+
+/// [`reference_masses`] from the bodies already read and their reference frames.
+fn masses_of(
+    bodies: &BTreeMap<String, BodyRow>,
+    frames: &BTreeMap<String, Pose>,
+    subject: &Subject,
+) -> Result<BTreeMap<Segment, (f64, Vector3<f64>)>> {
     let file = Path::new("fixtures/subject/lumbar_bodies.csv");
     let ms = subject.mass_scale();
     let mut out = BTreeMap::new();
@@ -512,7 +495,8 @@ pub fn build_subject() -> Result<SubjectBuild> {
         } else {
             Some(fit_endplate(&mesh, -Vector3::y(), depth).ok_or_else(|| missing("inferior"))?)
         };
-        let sup = if *seg == Segment::Thorax {
+        // The sacrum's superior endplate is fitted under L5 once L5's is known (below).
+        let sup = if matches!(seg, Segment::Thorax | Segment::Sacrum) {
             None
         } else {
             Some(fit_endplate(&mesh, Vector3::y(), depth).ok_or_else(|| missing("superior"))?)
@@ -576,7 +560,10 @@ pub fn build_subject() -> Result<SubjectBuild> {
         }
     }
     let discs = target_discs(&bodies_wedge);
-    let masses = reference_masses(&Subject::default_subject())?;
+    // The balance is that of the default subject's mass distribution (every subject stands on this skeleton).
+    let subject = Subject::default_subject();
+    let masses = masses_of(&bodies, &frames_of(&bodies)?, &subject)?;
+    let arms = subject.arms_mass();
     let s1_ref = nodes[&Unit::L5Sacrum].lower;
     let hip_ref = hip_centre(&s1_ref);
     let stack = |beta_deg: f64| -> BTreeMap<Segment, Rigid> {
@@ -599,7 +586,6 @@ pub fn build_subject() -> Result<SubjectBuild> {
             mx += mass * disp[s].point(c).x;
         }
         let t12 = disp[&Segment::Thorax].pose(&nodes[&Unit::T12L1].upper);
-        let arms = Subject::default_subject().arms_mass();
         let arms_at = t12.r + Vector3::from(SHOULDER) - Vector3::y() * ARM_COM_DISTANCE;
         m += arms;
         mx += arms * arms_at.x;
@@ -642,7 +628,7 @@ pub fn build_subject() -> Result<SubjectBuild> {
     for u in Unit::DISCS {
         let (w, h) = discs[&u];
         let depth = if u == Unit::L4L5 {
-            0.5 * (standing_targets::L4L5_DEPTHS_M.0 + standing_targets::L4L5_DEPTHS_M.1)
+            l4l5_depth()
         } else {
             let d = |s: Segment| standing.shapes.get(&s).map_or(0.0, |v| v.depth);
             0.5 * (d(u.upper()) + d(u.lower()))
@@ -666,13 +652,13 @@ pub fn build_subject() -> Result<SubjectBuild> {
     };
     let body_frames =
         MESHES.iter().zip(frames.iter()).map(|((seg, _, _), f)| (*seg, f.pose(&Pose::identity()))).collect();
-    let standing_motion = disp.iter().map(|(s, d)| (*s, Pose { r: d.t, axes: d.rot })).collect();
-    Ok(SubjectBuild { standing, reference, endplates, body_frames, standing_motion, alignment })
+    Ok(SubjectBuild { standing, reference, endplates, body_frames, standing_motion: disp, alignment })
 }
 
 /// A surface node's pose from an endplate fit in the bone frame `f`: y = the normal (× `sign`, so that it
-/// points superior), z = the body's z. The model is sagittally symmetric: the normal's small lateral
-/// component (f32 mesh asymmetry, < 2e-4) is dropped so that x stays in the sagittal plane.
+/// points superior), z = the body's z. The model is sagittally symmetric: the lateral components of the
+/// normal and of the centre (f32 mesh asymmetry, < 2e-4 and a few µm) are dropped, so the node and its x
+/// axis lie in the sagittal plane.
 fn node_pose(f: &Rigid, e: &EndplateFit, sign: f64) -> Pose {
     let n = Vector3::new(e.normal.x, e.normal.y, 0.0) * sign;
     let local = Pose { r: Vector3::new(e.centre.x, e.centre.y, 0.0), axes: endplate_axes(n, &Vector3::z()) };
@@ -759,7 +745,11 @@ pub fn lordosis_t12_s1(g: &SubjectGeometry) -> Option<f64> {
 ///
 /// The muscle via points of `lumbar_muscles.csv` are given in these frames.
 pub fn myotorso_reference_frames() -> Result<BTreeMap<String, Pose>> {
-    let bodies = read_bodies()?;
+    frames_of(&read_bodies()?)
+}
+
+/// [`myotorso_reference_frames`] from the bodies already read.
+fn frames_of(bodies: &BTreeMap<String, BodyRow>) -> Result<BTreeMap<String, Pose>> {
     let file = Path::new("fixtures/subject/lumbar_bodies.csv");
     let mut out = BTreeMap::new();
     for name in ["sacrum", "lumbar5", "lumbar4", "lumbar3", "lumbar2", "lumbar1", "torso", "Abdomen"] {

@@ -47,14 +47,15 @@ pub fn compare(times: usize, replayed: &BTreeMap<Unit, Vec<Vks>>, h: &VksHistory
         (0..h.len().min(times)).map(|k| (k, k)).collect()
     };
     let mut out = Vec::new();
-    for (u, series) in &h.units {
+    for u in h.units.keys() {
         let Some(r) = replayed.get(u) else {
             out.push(UnitDiff { unit: *u, max: None });
             continue;
         };
         let (mut dt, mut dr) = (0.0f64, 0.0f64);
         for &(a, b) in &pairs {
-            if let (Some(x), Some(y)) = (r.get(a), h.deck_vks(*u, b).filter(|_| b < series.vks.len())) {
+            // The deck prescribes each frame's change from standing on the initial geometry.
+            if let (Some(x), Some(y)) = (r.get(a), h.deck_vks(*u, b)) {
                 dt = dt.max((x.t - y.t).norm());
                 dr = dr.max((x.r - y.r).norm());
             }

@@ -93,7 +93,7 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
         args.output.display()
     );
     if args.activity == "standing" {
-        for l in crate::anatomy::geometry::build_subject()?.alignment.summary() {
+        for l in crate::anatomy::geometry::default_build()?.alignment.summary() {
             text.push_str(&format!("  {l}\n"));
         }
     }

@@ -161,14 +161,12 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let _ = writeln!(s, "  {KINEMATICS_NOTE}");
     let _ = writeln!(s, "  ESN: {} frames, every frame converged (equilibrium residual < 1e-6 N, N·m)", h.len());
     let _ = writeln!(s, "  MSD output text: {}", msd.display());
-    {
-        // Every subject stands on the default skeleton (its anthropometrics scale masses and muscles only).
-        let build = crate::anatomy::geometry::build_subject()?;
-        for l in build.alignment.summary() {
-            let _ = writeln!(s, "  {l}");
-        }
-        json.insert("standing_alignment".into(), serde_json::to_value(&build.alignment).unwrap_or_default());
+    // Every subject stands on the default skeleton (its anthropometrics scale masses and muscles only).
+    let alignment = &crate::anatomy::geometry::default_build()?.alignment;
+    for l in alignment.summary() {
+        let _ = writeln!(s, "  {l}");
     }
+    json.insert("standing_alignment".into(), serde_json::to_value(alignment).unwrap_or_default());
     let tag = if matches!(tissue, Tissue::None) { "kinematics" } else { "l4l5" };
     json.insert("activity".into(), act.into());
     json.insert("msd_output".into(), msd.display().to_string().into());

@@ -6,4 +6,4 @@ pub mod sn_djr;
 pub mod vks;
 
 pub use rotation::{compose, matrix_to_rotvec, rotvec_to_matrix};
-pub use vks::{NodePair, Pose, UnitSeries, Vks, VksHistory, STANDING_FRAME_KEY};
+pub use vks::{NodePair, Pose, Rigid, UnitSeries, Vks, VksHistory, STANDING_FRAME_KEY};

@@ -72,6 +72,44 @@ pub struct UnitSeries {
     pub pressure: Option<Vec<f64>>,
 }
 
+/// A rigid displacement `x ↦ rot·x + t` (global frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rigid {
+    /// Rotation.
+    pub rot: Matrix3<f64>,
+    /// Translation (m).
+    pub t: Vector3<f64>,
+}
+
+impl Rigid {
+    /// No displacement.
+    pub fn identity() -> Self {
+        Rigid { rot: Matrix3::identity(), t: Vector3::zeros() }
+    }
+    /// This displacement after `o` (apply `o` first).
+    pub fn then(&self, o: &Rigid) -> Rigid {
+        Rigid { rot: self.rot * o.rot, t: self.rot * o.t + self.t }
+    }
+    /// Image of a point.
+    pub fn point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rot * p + self.t
+    }
+    /// Image of a pose.
+    pub fn pose(&self, p: &Pose) -> Pose {
+        Pose { r: self.point(&p.r), axes: self.rot * p.axes }
+    }
+    /// The displacement taking pose `from` onto pose `to`.
+    pub fn between(from: &Pose, to: &Pose) -> Rigid {
+        let rot = to.axes * from.axes.transpose();
+        Rigid { rot, t: to.r - rot * from.r }
+    }
+    /// Rotation by `angle` (rad) about `axis` through the point `c`.
+    pub fn about(c: &Vector3<f64>, axis: &Vector3<f64>, angle: f64) -> Rigid {
+        let rot = rotvec_to_matrix(&(axis.normalize() * angle));
+        Rigid { rot, t: c - rot * c }
+    }
+}
+
 /// Meta key naming the standing frame of a history (θ_TP = 0, no load), the FE models' reference.
 pub const STANDING_FRAME_KEY: &str = "standing_frame";
 

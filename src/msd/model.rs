@@ -15,9 +15,7 @@
 
 use super::activity::BodyPoint;
 use super::ZeroLoad;
-use crate::anatomy::geometry::{
-    build_subject, myotorso_reference_frames, reference_masses, zero_load_height, SubjectBuild,
-};
+use crate::anatomy::geometry::{default_build, myotorso_reference_frames, reference_masses, zero_load_height};
 use crate::anatomy::muscles::{default_fascicles, Fascicle};
 use crate::anatomy::subject::Subject;
 use crate::anatomy::{Segment, Unit};
@@ -25,7 +23,6 @@ use crate::error::{Error, Location, Result};
 use crate::kinematics::{NodePair, Pose, Vks};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::collections::BTreeMap;
-use std::sync::OnceLock;
 
 /// Movable segments, in equation order (6 equations each: force, moment about the segment's lower node).
 pub const BODIES: [Segment; 6] = [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
@@ -38,34 +35,8 @@ pub fn body_index(s: Segment) -> Option<usize> {
     BODIES.iter().position(|&b| b == s)
 }
 
-/// A rigid displacement from the standing posture: `x ↦ rot·x + t`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rigid {
-    /// Rotation.
-    pub rot: Matrix3<f64>,
-    /// Translation (m).
-    pub t: Vector3<f64>,
-}
-
-impl Rigid {
-    /// No displacement.
-    pub fn identity() -> Self {
-        Rigid { rot: Matrix3::identity(), t: Vector3::zeros() }
-    }
-    /// Image of a point.
-    pub fn point(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        self.rot * p + self.t
-    }
-    /// Image of a pose.
-    pub fn pose(&self, p: &Pose) -> Pose {
-        Pose { r: self.point(&p.r), axes: self.rot * p.axes }
-    }
-    /// The displacement taking pose `from` onto pose `to`.
-    pub fn between(from: &Pose, to: &Pose) -> Rigid {
-        let rot = to.axes * from.axes.transpose();
-        Rigid { rot, t: to.r - rot * from.r }
-    }
-}
+/// A rigid displacement from the standing posture (the kinematics type).
+pub use crate::kinematics::Rigid;
 
 /// One straight muscle segment joining two segments (standing global coordinates of its end points).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,13 +91,6 @@ pub struct MsModel {
     pub thorax_standing_rot: Matrix3<f64>,
 }
 
-fn cached_build() -> Result<&'static SubjectBuild> {
-    static B: OnceLock<std::result::Result<SubjectBuild, String>> = OnceLock::new();
-    B.get_or_init(|| build_subject().map_err(|e| e.to_string()))
-        .as_ref()
-        .map_err(|m| Error::invalid(Location::new("fixtures/subject", 0, 0), m.clone()))
-}
-
 impl MsModel {
     /// Assemble the model of `subject` on the MyoTorso skeleton and muscles (module doc).
     pub fn new(subject: &Subject) -> Result<MsModel> {
@@ -142,7 +106,7 @@ impl MsModel {
 
     /// As [`MsModel::with_symmetry`], with the discs' zero-load state `zero_load`.
     pub fn with_options(subject: &Subject, mirror: bool, zero_load: ZeroLoad) -> Result<MsModel> {
-        let build = cached_build()?;
+        let build = default_build()?;
         let mut fascicles = default_fascicles()?;
         if mirror {
             let rights: BTreeMap<String, Fascicle> = fascicles
@@ -162,15 +126,7 @@ impl MsModel {
         let std_nodes = &build.standing.surface_nodes;
         let err = |m: &str| Error::invalid(Location::new("fixtures/subject", 0, 0), m.to_string());
         // Standing displacement of each bone from the reference configuration.
-        let mut disp: BTreeMap<Segment, Rigid> = BTreeMap::new();
-        for (s, m) in &build.standing_motion {
-            disp.insert(*s, Rigid { rot: m.axes, t: m.r });
-        }
-        for s in [Segment::Sacrum, Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax] {
-            if !disp.contains_key(&s) {
-                return Err(err("bone displacement missing"));
-            }
-        }
+        let disp = &build.standing_motion;
         let mut nodes = BTreeMap::new();
         let mut h0 = BTreeMap::new();
         let mut area = BTreeMap::new();
@@ -197,12 +153,12 @@ impl MsModel {
         let gravity_dir = -Vector3::y();
         let masses = reference_masses(subject)?
             .into_iter()
-            .map(|(s, (m, c))| (s, (m, disp[&s].point(&c))))
-            .collect::<BTreeMap<_, _>>();
+            .map(|(s, (m, c))| Ok((s, (m, disp.get(&s).ok_or_else(|| err("bone displacement missing"))?.point(&c)))))
+            .collect::<Result<BTreeMap<_, _>>>()?;
         // Muscles: points in standing global, lumbar/thorax attachments scaled in depth (x) and width (z).
         let sf = subject.strength_factor();
         let muscles =
-            fascicles.iter().map(|fa| muscle_of(fa, &frames, &disp, subject, sf)).collect::<Result<Vec<_>>>()?;
+            fascicles.iter().map(|fa| muscle_of(fa, &frames, disp, subject, sf)).collect::<Result<Vec<_>>>()?;
         Ok(MsModel {
             nodes,
             endplates: std_nodes.clone(),
