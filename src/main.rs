@@ -46,6 +46,10 @@ enum Command {
         /// Deck dialect: abaqus or calculix.
         #[arg(long, default_value = "abaqus")]
         dialect: String,
+        /// Calculix disc decks: measure the nucleus swelling for the initial pressure with ccx on this deck's step 1
+        /// (the shipped calibration holds for the default subject's disc at refine 1 only).
+        #[arg(long)]
+        ccx_calibrate: bool,
         /// Output deck.
         #[arg(short, long)]
         output: PathBuf,
@@ -90,7 +94,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Translate { input, format, mesh, stl_units, tissue, dialect, output } => {
+        Command::Translate { input, format, mesh, stl_units, tissue, dialect, ccx_calibrate, output } => {
             if tissue == Tissue::Canal {
                 eprintln!("kdfem: --tissue canal is not available yet; use --tissue none or l4l5-disc");
                 return ExitCode::from(2);
@@ -112,8 +116,8 @@ fn main() -> ExitCode {
             } else {
                 kdfem::translate::Tissue::None
             };
-            cli::translate_tissue(&cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, output }, &t)
-                .map(Report::from)
+            let args = cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, output };
+            cli::translate_tissue_with(&args, &t, ccx_calibrate).map(Report::from)
         }
         Command::Kinematics { from, to, step, output } => cli::kinematics(from, to, step, &output).map(Report::from),
         Command::Replay { deck, vks } => cli::replay(&deck, vks.as_deref()).map(Report::from),

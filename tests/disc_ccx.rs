@@ -57,10 +57,10 @@ fn calculix_flexion_deck_with_the_disc_runs_in_ccx() {
     // The swelling ramps in: the pressure grows through step 1.
     let ramp: Vec<f64> = rows.iter().filter(|r| r.0 <= 1.0 + 1e-9).map(|r| r.1).collect();
     assert!(ramp.windows(2).all(|w| w[1] > w[0]), "{ramp:?}");
-    // Flexion compresses the nucleus (Wilke et al. 1999: 0.5 MPa standing → 1.1 MPa flexed): the
-    // pressure never drops below 90 % of p0 and ends above p0.
-    assert!(rows.iter().filter(|r| r.0 > 1.0).all(|r| r.1 > 0.9 * p0), "{rows:?}");
-    assert!(rows.last().unwrap().1 > p0, "{rows:?}");
+    // DJR kinematics rotate L4 about a joint inside the disc and carry no compression, so the nucleus
+    // volume changes only to second order: the pressure stays within 10 % of p0 (Wilke's in vivo rise
+    // with flexion comes with the muscles' compression, which the pipeline's ESN kinematics carry).
+    assert!(rows.iter().filter(|r| r.0 > 1.0).all(|r| (r.1 - p0).abs() < 0.1 * p0), "{rows:?}");
     // The CSV holds the same rows.
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), rows.len() + 1);
@@ -98,4 +98,51 @@ fn calculix_nucleus_swells_to_a_higher_initial_pressure() {
     let last = rows.last().expect("nucleus stresses");
     assert!((last.0 - 1.0).abs() < 1e-9, "step 1 stopped at {}", last.0);
     assert!((last.1 - p0).abs() < 0.03 * p0, "step-1 nucleus pressure {} MPa, target {p0} MPa", last.1);
+}
+
+#[test]
+fn ccx_calibration_swells_another_disc_to_its_initial_pressure() {
+    let Some(ccx) = ccx_or_skip() else { return };
+    // The shipped sample's standing geometry is not the default subject's (its L4L5 disc is 5.8 mm high,
+    // wedged 2.1°), so the shipped swelling curve does not hold for it; the calibration measures its own.
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("sample.txt");
+    std::fs::write(&input, kdfem::commands::SAMPLE_MSD).unwrap();
+    let args = kdfem::commands::TranslateArgs {
+        input,
+        format: kdfem::msd_io::Format::Auto,
+        mesh: vec![],
+        stl_scale: 1000.0,
+        dialect: Dialect::Calculix,
+        output: dir.path().join("other.inp"),
+    };
+    let disc = DiscOptions { mesh: MeshOptions { refine: 1, ..Default::default() }, ..Default::default() };
+    let (uncalibrated, _, model) = kdfem::commands::build_deck_with_tissue(&args, &Tissue::L4L5Disc(disc)).unwrap();
+    let heading =
+        |d: &inp::Deck| inp::write(d, Dialect::Calculix).unwrap().lines().take(20).collect::<Vec<_>>().join("\n");
+    assert!(heading(&uncalibrated).contains("not measured on this disc"), "{}", heading(&uncalibrated));
+    let p0 = model.unwrap().pressure_mpa;
+    let mut deck = uncalibrated.clone();
+    let (strain, curve) =
+        kdfem::tissue::disc::swelling::calibrate_with_ccx(&ccx, &mut deck, &args.output, p0, dir.path()).unwrap();
+    assert!(curve.points.windows(2).all(|w| w[1].0 > w[0].0 && w[1].1 > w[0].1), "{curve:?}");
+    assert!(heading(&deck).contains("measured on this deck"), "{}", heading(&deck));
+    // The independent figure: ccx's own step-1 pressure on the calibrated deck is p0 within 3 % (the
+    // interpolation between ramp points 0.004 of strain apart, and ccx's convergence tolerance).
+    let end = deck.cards.iter().position(|c| c.keyword == "END STEP").unwrap();
+    deck.cards.truncate(end + 1);
+    let path = dir.path().join("calibrated_step1.inp");
+    std::fs::write(&path, inp::write(&deck, Dialect::Calculix).unwrap()).unwrap();
+    let run = kdfem::ccx::run(&ccx, &path).unwrap();
+    assert!(run.errors.is_empty() && run.status == 0, "{:?}", run.errors);
+    let last = *kdfem::tissue::disc::pressure::nucleus_pressure(&run.dat).last().expect("nucleus stresses");
+    assert!((last.0 - 1.0).abs() < 1e-9, "step 1 stopped at {}", last.0);
+    assert!(
+        (last.1 - p0).abs() < 0.03 * p0,
+        "step-1 nucleus pressure {} MPa, target {p0} MPa (strain {strain})",
+        last.1
+    );
+    // Without the calibration the shipped curve misses it by more than that.
+    let shipped = kdfem::tissue::disc::swelling::swelling_strain(p0);
+    assert!((shipped - strain).abs() > 0.03 * strain, "shipped {shipped}, measured {strain}");
 }

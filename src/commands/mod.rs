@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::inp::{self, Deck, Dialect};
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
-use crate::tissue::disc::{fortran, DiscModel};
+use crate::tissue::disc::{fortran, swelling, DiscModel};
 use crate::translate::mesh::{for_dialect, from_stl, read_prelim, segment_of_name, PrelimMesh};
 use crate::translate::{
     replay as replay_deck, translate as translate_history, translate_with_tissue, Tissue, TranslateOptions,
@@ -181,13 +181,54 @@ pub fn fortran_path(deck: &Path) -> PathBuf {
 
 /// `kdfem translate --tissue …`: as [`translate`], plus the disc's Fortran file (abaqus dialect).
 pub fn translate_tissue(a: &TranslateArgs, tissue: &Tissue) -> Result<String> {
-    let (deck, h, disc) = build_deck_with_tissue(a, tissue)?;
+    translate_tissue_with(a, tissue, false)
+}
+
+/// [`translate_tissue`]; with `ccx_calibrate` (calculix disc decks), the nucleus swelling is measured with ccx
+/// on this deck's step 1 before the deck is written ([`swelling::calibrate_with_ccx`]).
+pub fn translate_tissue_with(a: &TranslateArgs, tissue: &Tissue, ccx_calibrate: bool) -> Result<String> {
+    let (mut deck, h, disc) = build_deck_with_tissue(a, tissue)?;
+    let mut calibrated = None;
+    if ccx_calibrate {
+        let at = Location::new("<command line>", 0, 0);
+        let (Some(d), Dialect::Calculix) = (&disc, a.dialect) else {
+            return Err(Error::invalid(at, "--ccx-calibrate needs --tissue l4l5-disc --dialect calculix"));
+        };
+        let Some(ccx) = crate::ccx::find() else {
+            return Err(Error::invalid(at, "--ccx-calibrate runs ccx, which is not on the PATH"));
+        };
+        calibrated = Some(calibrate_in_scratch(&ccx, &mut deck, &a.output, d.pressure_mpa)?);
+    }
     write_deck(&deck, a.dialect, &a.output)?;
     let mut s = summary_of(&deck, &h, &a.output, a.dialect);
     if let Some(d) = &disc {
         s.push_str(&disc_summary(d, &a.output, a.dialect)?);
     }
+    if let Some((strain, curve)) = calibrated {
+        let _ = write!(
+            s,
+            "\n  nucleus swelling strain {strain:.6}: measured with ccx on this deck's step 1 ({} increments up to {:.3} MPa)",
+            curve.points.len() - 1,
+            curve.max_pressure()
+        );
+    }
     Ok(s)
+}
+
+/// [`swelling::calibrate_with_ccx`] in a scratch folder beside `output`, removed afterwards.
+pub(crate) fn calibrate_in_scratch(
+    ccx: &Path,
+    deck: &mut Deck,
+    output: &Path,
+    p0: f64,
+) -> Result<(f64, swelling::SwellingCurve)> {
+    let parent = output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let stem = output.file_stem().and_then(|s| s.to_str()).unwrap_or("deck");
+    let work = parent.join(format!(".{stem}.ccx-calibrate.{}", std::process::id()));
+    std::fs::create_dir_all(&work).map_err(|e| Error::io(&work, e))?;
+    let r = swelling::calibrate_with_ccx(ccx, deck, output, p0, &work);
+    let _ = std::fs::remove_dir_all(&work);
+    r
 }
 
 /// Write the disc's side files (the Fortran for abaqus) and describe the disc.

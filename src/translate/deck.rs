@@ -185,7 +185,7 @@ pub fn translate_with_tissue(
     let mut opts_here = std::borrow::Cow::Borrowed(opts);
     if let Tissue::L4L5Disc(d) = tissue {
         let (model, cards, o) = disc_for_deck(h, &chain, &reference, opts, &ids, d)?;
-        disc_header(&mut deck, h, &model, single);
+        disc_header(&mut deck, h, &model, single, opts.dialect);
         deck.cards.extend(cards.mesh.iter().cloned());
         opts_here = std::borrow::Cow::Owned(o);
         with_disc = Some((model, cards));
@@ -301,7 +301,7 @@ fn free_faces(m: &HexMesh) -> Vec<(usize, u8, Vector3<f64>)> {
     out
 }
 
-fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool) {
+fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool, dialect: Dialect) {
     let Some(heading) = deck.cards.first_mut() else { return };
     let (height, wedge) = model.height_wedge;
     let mut lines = vec![
@@ -311,6 +311,10 @@ fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool)
         ),
         model.pressure_source.clone(),
     ];
+    if dialect == Dialect::Calculix {
+        let strain = crate::tissue::disc::swelling::swelling_strain(model.pressure_mpa);
+        lines.push(crate::tissue::disc::swelling::heading_line(strain, false, height, wedge, model.refine));
+    }
     if !single {
         let same = |u: crate::anatomy::Unit| {
             let (Some(p), Some(v)) = (h.initial.get(&u), h.vks(u, 0)) else { return true };
@@ -601,8 +605,10 @@ fn steps(
     deck.push(step(if single { "Quasi-static-posture" } else { "Motion" }));
     if tissue.is_some() {
         // Soft tissue needs a gentler start than rigid bodies alone; ccx aborts (no cutback) when a
-        // trial iterate over-stretches a fibre.
-        deck.push(Card::new("STATIC").line([num(dt / 10.0), num(period), num(dt * 1e-5), num(dt / 4.0)]));
+        // trial iterate over-stretches a fibre, which on the pressurised default disc its first motion
+        // iterate did at dt/10 and not at dt/100 (measured); ccx then grows the increments itself.
+        let first = if ccx { dt / 100.0 } else { dt / 10.0 };
+        deck.push(Card::new("STATIC").line([num(first), num(period), num(dt * 1e-5), num(dt / 4.0)]));
     } else {
         deck.push(Card::new("STATIC").line([num(dt), num(period), num(dt * 1e-4), num(dt)]));
     }

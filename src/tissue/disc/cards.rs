@@ -10,6 +10,8 @@ use crate::translate::numfmt::num;
 use nalgebra::Vector3;
 use std::collections::BTreeSet;
 
+pub use super::swelling::{swelling_strain, CCX_SWELLING_CALIBRATION};
+
 /// Endplates (SPEC table 3.2): E (MPa), ν.
 pub const ENDPLATE_E_NU: (f64, f64) = (23.8, 0.4);
 /// ALL, Ogden N=3: μ1, α1, μ2, α2, μ3, α3, D1, D2, D3.
@@ -35,27 +37,6 @@ pub const CCX_NP_D1: f64 = 0.1;
 /// calculix dialect, nucleus surrogate expansion coefficient (per unit temperature): the step-1
 /// temperature change is then the nucleus's free linear swelling strain.
 pub const CCX_NP_ALPHA: f64 = 1.0;
-/// calculix dialect, ccx's step-1 mean nucleus pressure (MPa) against the nucleus's free linear swelling
-/// strain, measured with ccx 2.20 on the default subject's deck at refine 1 (C3D8R nucleus, contact pairs
-/// in; the increments of one step-1 run to a strain of 0.07). It is the confinement of the nucleus by the
-/// annulus and the endplates between the held vertebrae, which no closed form gives (the annulus is a
-/// short layer bonded to the endplates, far stiffer than a free ring).
-pub const CCX_SWELLING_CALIBRATION: [(f64, f64); 14] = [
-    (0.0, 0.0),
-    (0.1081, 0.007),
-    (0.2167, 0.014),
-    (0.3283, 0.021),
-    (0.3571, 0.02275),
-    (0.3864, 0.0245),
-    (0.4316, 0.027125),
-    (0.5032, 0.031059),
-    (0.6237, 0.036967),
-    (0.7946, 0.043967),
-    (0.9957, 0.050967),
-    (1.2217, 0.057967),
-    (1.4651, 0.064967),
-    (1.6460, 0.07),
-];
 /// Contact pressure-overclosure slope (MPa/mm) and tension at large clearance (MPa) of ccx's LINEAR
 /// law: 10 MPa/mm is ≈ 10× the soft tissues' moduli over a 1 mm element; σ∞ ≈ 0.2 % of the nucleus pressure.
 pub const CCX_CONTACT_LINEAR: (f64, f64) = (10.0, 1.0e-3);
@@ -293,8 +274,14 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
         Card::new("CONTACT PAIR").param("INTERACTION", "FRICTIONLESS").param("TYPE", kind).line([slave, master])
     };
     m.push(pair("ALL_DISC", "DISC_OUTER"));
-    m.push(pair("PLL_ON_L5", "L5_SIDE"));
-    m.push(pair("PLL_ON_L4", "L4_SIDE"));
+    for (slave, master) in [("PLL_ON_L5", "L5_SIDE"), ("PLL_ON_L4", "L4_SIDE")] {
+        // The PLL's ends slide little over their vertebrae. With pairing redone every iteration a PLL node
+        // at a facet edge of the coarse vertebral body flips in and out of contact until ccx's increment
+        // falls below the minimum (−25° of DJR flexion on the default disc, measured); SMALL SLIDING pairs
+        // once per increment.
+        let c = pair(slave, master);
+        m.push(if ccx { c.flag("SMALL SLIDING") } else { c });
+    }
 
     // Nucleus.
     let p0 = model.pressure_mpa;
@@ -328,15 +315,6 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
     out
 }
 
-/// The nucleus's free linear swelling strain that ccx turns into a step-1 mean pressure `p0` (MPa):
-/// linear interpolation in [`CCX_SWELLING_CALIBRATION`], extrapolated with its last slope.
-pub fn swelling_strain(p0: f64) -> f64 {
-    let t = &CCX_SWELLING_CALIBRATION;
-    let k = t.windows(2).position(|w| p0 <= w[1].0).unwrap_or(t.len() - 2);
-    let ((p_a, e_a), (p_b, e_b)) = (t[k], t[k + 1]);
-    e_a + (p0 - p_a) * (e_b - e_a) / (p_b - p_a)
-}
-
 /// The annulus material: `*ANISOTROPIC HYPERELASTIC, USER` (abaqus) or ccx's `ELASTIC_FIBER`.
 fn annulus_material(af: &AfParams, dialect: Dialect) -> Vec<Card> {
     if dialect == Dialect::Abaqus {
@@ -365,21 +343,4 @@ fn annulus_material(af: &AfParams, dialect: Dialect) -> Vec<Card> {
             .line(c[..8].iter().map(|v| num(*v)))
             .line(c[8..].iter().map(|v| num(*v))),
     ]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn swelling_exceeds_the_rigid_container_strain_and_grows_with_the_pressure() {
-        // In a rigid container p = K·3e, so any compliant confinement needs more than p/(3K).
-        let k = 2.0 / CCX_NP_D1;
-        let e: Vec<f64> = (1..=20).map(|i| swelling_strain(0.1 * i as f64)).collect();
-        for (i, v) in e.iter().enumerate() {
-            assert!(*v > 0.1 * (i + 1) as f64 / (3.0 * k), "{v}");
-        }
-        assert!(e.windows(2).all(|w| w[1] > w[0]));
-        assert_eq!(swelling_strain(0.0), 0.0);
-    }
 }

@@ -4,7 +4,8 @@
 //! - [`geometry`]: table 3.1 outline and thickness; [`mesh`]: the structured hexahedral mesh;
 //! - [`energy`]: the annulus strain energy in `UANISOHYPER_INV` form ([`energy::af_energy`]);
 //! - [`fortran`]: the filled `UANISOHYPER_INV` source; [`cards`]: the deck cards per dialect;
-//! - [`pressure`]: the ccx nucleus pressure per increment from the `.dat`.
+//! - [`pressure`]: the ccx nucleus pressure per increment from the `.dat`;
+//! - [`swelling`]: the calculix nucleus's swelling strain for a pressure, and its measurement with ccx.
 
 pub mod cards;
 pub mod energy;
@@ -12,6 +13,7 @@ pub mod fortran;
 pub mod geometry;
 pub mod mesh;
 pub mod pressure;
+pub mod swelling;
 
 use crate::anatomy::Unit;
 use crate::kinematics::{Pose, VksHistory};
@@ -65,6 +67,8 @@ pub struct DiscModel {
     pub pressure_source: String,
     /// Disc height at the centre (mm) and wedge angle (degrees) of the initial relative pose.
     pub height_wedge: (f64, f64),
+    /// Mesh refinement factor it was built with.
+    pub refine: usize,
 }
 
 /// The initial nucleus pressure (MPa) and its provenance: the L4L5 pressure of the history's standing
@@ -109,5 +113,12 @@ pub fn build_between(h: &VksHistory, lower: &Pose, upper: &Pose, opts: &DiscOpti
         None => standing_pressure(h),
     };
     let wedge = rel.r.norm().to_degrees();
-    Some(DiscModel { mesh, af: opts.af, pressure_mpa, pressure_source, height_wedge: (rel.t.y * MM, wedge) })
+    Some(DiscModel {
+        mesh,
+        af: opts.af,
+        pressure_mpa,
+        pressure_source,
+        height_wedge: (rel.t.y * MM, wedge),
+        refine: opts.mesh.refine,
+    })
 }
