@@ -76,9 +76,48 @@ fn main() -> ExitCode {
             }
         }
     }
+    ok &= single_dof_table();
     if ok {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
     }
+}
+
+/// The single-DOF harness of the FE disc (refine 2, the pipeline's abaqus mesh) at the ESN standing nucleus
+/// pressure; false when the axial stiffness is outside the in vitro 1-3 kN/mm (Gardner-Morse & Stokes 2004)
+/// or a case does not solve.
+fn single_dof_table() -> bool {
+    use kdfem::commands::harness::{default_cases, run_case, table};
+    let p0 = match kdfem::commands::pipeline::pipeline_history(&Subject::default_subject(), "standing") {
+        Ok(h) => kdfem::tissue::disc::standing_pressure(&h).0,
+        Err(e) => {
+            eprintln!("ESN standing failed: {e}");
+            return false;
+        }
+    };
+    let mut results = Vec::new();
+    let mut ok = true;
+    for c in default_cases() {
+        match run_case(&c, 2, p0) {
+            Ok(r) => results.push(r),
+            Err(e) => {
+                eprintln!("single-DOF case {} {:+}: {e}", c.name, c.value);
+                ok = false;
+            }
+        }
+    }
+    println!("\nSingle-DOF harness, L4L5 FE disc at refine 2 from standing, nucleus p0 = {p0:.3} MPa (ESN standing):");
+    print!("{}", table(&results));
+    for r in results.iter().filter(|r| r.dof == 1) {
+        let k = r.fe_stiffness() / 1000.0;
+        let inside = (1.0..=3.0).contains(&k);
+        ok &= inside;
+        println!(
+            "axial stiffness at {:+} mm: {k:.2} kN/mm (in vitro 1-3 kN/mm, Gardner-Morse & Stokes 2004){}",
+            r.value,
+            if inside { "" } else { "  OFF" }
+        );
+    }
+    ok
 }

@@ -103,11 +103,11 @@ fn calculix_nucleus_swells_to_a_higher_initial_pressure() {
 #[test]
 fn ccx_calibration_swells_another_disc_to_its_initial_pressure() {
     let Some(ccx) = ccx_or_skip() else { return };
-    // The shipped sample's standing geometry is not the default subject's (its L4L5 disc is 5.8 mm high,
-    // wedged 2.1°), so the shipped swelling curve does not hold for it; the calibration measures its own.
+    // DJR kinematics on the earlier default skeleton (MyoTorso's neutral pose flexed 14.5°): a standing geometry
+    // other than the default subject's (its L4L5 disc is 5.8 mm high, wedged 2.1°), so the shipped swelling curve
+    // does not hold for it; the calibration measures its own.
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("sample.txt");
-    std::fs::write(&input, kdfem::commands::SAMPLE_MSD).unwrap();
+    let input = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/earlier_skeleton_flexion_djr.txt");
     let args = kdfem::commands::TranslateArgs {
         input,
         format: kdfem::msd_io::Format::Auto,

@@ -27,17 +27,33 @@ fn at(samples: &[(f64, f64)], t: f64) -> f64 {
 fn nucleus_pressure_history_matches_ccx_within_10_percent() {
     let Some(ccx) = ccx_or_skip() else { return };
     let h = djr_flexion_history(0.0, -30.0, 5.0);
-    let opts = TranslateOptions { dialect: Dialect::Calculix, ..Default::default() };
     // KDFEM_XC_REFINE runs the same comparison on a finer disc mesh (mesh-convergence study, docs/fe.md).
     let refine = std::env::var("KDFEM_XC_REFINE").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
+    compare_with_ccx(&ccx, &h, refine, "crosscheck");
+}
+
+/// Run the calculix disc deck of `h` in ccx and in our solver; assert ccx ran to the end and the nucleus
+/// pressures agree within 10 % (the bound: the same model, two solvers) at every ccx increment.
+fn compare_with_ccx(ccx: &std::path::Path, h: &kdfem::kinematics::VksHistory, refine: usize, name: &str) {
+    // Frames 1 s apart.
+    assert!(h.times.windows(2).all(|w| (w[1] - w[0] - 1.0).abs() < 1e-9));
+    let opts = TranslateOptions { dialect: Dialect::Calculix, ..Default::default() };
     let disc = DiscOptions { mesh: MeshOptions { refine, ..Default::default() }, ..Default::default() };
-    let (deck, _) = translate_with_tissue(&h, &opts, &Tissue::L4L5Disc(disc)).unwrap();
+    let (mut deck, _) = translate_with_tissue(h, &opts, &Tissue::L4L5Disc(disc)).unwrap();
+    // The deck caps ccx's motion increments at a twentieth of a frame (docs/disc.md: the pipeline's ESN
+    // flexion needs it); on this DJR deck ccx also runs to the end with a quarter, where our solver takes a
+    // tenth of the increments, so the solver comparison keeps the quarter.
+    let step2 = deck.cards.iter().rposition(|c| c.keyword == "STATIC").unwrap();
+    let mut c = kdfem::inp::Card::new("STATIC");
+    c.params = deck.cards[step2].params.clone();
+    deck.cards[step2] = c.line(["0.01", &format!("{}", h.times.last().unwrap() - h.times[0]), "1.e-5", "0.25"]);
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("crosscheck.inp");
+    let path = dir.path().join(format!("{name}.inp"));
     std::fs::write(&path, inp::write(&deck, Dialect::Calculix).unwrap()).unwrap();
+    let period = h.times.last().unwrap() - h.times.first().unwrap();
 
     let t0 = std::time::Instant::now();
-    let run = kdfem::ccx::run(&ccx, &path).unwrap();
+    let run = kdfem::ccx::run(ccx, &path).unwrap();
     let t_ccx = t0.elapsed().as_secs_f64();
     // On the finer meshes ccx stops early (`umat_elastic_fiber`); the study then compares what it wrote.
     if refine == 1 {
@@ -47,6 +63,10 @@ fn nucleus_pressure_history_matches_ccx_within_10_percent() {
     }
     let theirs: Vec<(f64, f64)> = ccx_nucleus_pressure(&run.dat).iter().map(|r| (r.0, r.1)).collect();
     assert!(theirs.len() >= 6 || refine != 1, "too few ccx increments: {theirs:?}");
+    if refine == 1 {
+        let last = theirs.last().map_or(0.0, |r| r.0);
+        assert!((last - (1.0 + period)).abs() < 1e-6, "ccx stopped at t = {last} of {}", 1.0 + period);
+    }
 
     let parsed = inp::parse_file(&path).unwrap();
     // ccx 2.20 applies *INITIAL CONDITIONS, TYPE=STRESS to its linear materials but not to hyperelastic ones.
@@ -84,7 +104,7 @@ fn nucleus_pressure_history_matches_ccx_within_10_percent() {
     eprintln!("ccx {t_ccx:.1} s ({} incs), ours {t_ours:.1} s ({} incs)", theirs.len(), ours.len());
     let scale = theirs.iter().fold(0.0f64, |m, s| m.max(s.1.abs()));
     assert!(scale > 0.0, "ccx's nucleus pressure stays zero");
-    // Step 1 (1 s) swells the nucleus between the held vertebrae; then the motion's frames are 1 s apart at 5°.
+    // Step 1 (1 s) swells the nucleus between the held vertebrae; then the motion's frames.
     let (mut worst_swell, mut worst_all) = (0.0f64, 0.0f64);
     for &(t, pc) in &theirs {
         let (po, pw) = (at(&ours, t), at(&ours_w, t));

@@ -12,6 +12,7 @@ fn pipeline_solves_the_flexion_deck_to_the_end_and_reports_the_pressure_curve() 
         activity: "flexion".into(),
         tissue: "l4l5-disc".into(),
         output: dir.path().to_path_buf(),
+        ccx: false,
     };
     let r = run(&args).unwrap();
     assert_eq!(r.exit, 0, "{}", r.text);

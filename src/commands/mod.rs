@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod esn;
+pub mod harness;
 pub mod pipeline;
 
 use crate::anatomy::geometry::default_geometry;
@@ -123,6 +124,9 @@ pub(crate) fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<(
     fsio::write_atomic(path, text.as_bytes())
 }
 
+/// How the note begins that names the units whose initial poses are the default subject's.
+pub const DEFAULT_POSES_NOTE: &str = crate::translate::deck::DEFAULT_POSES_NOTE;
+
 /// Give units without initial surface-node poses (AnyBody and CSV files carry none) the default
 /// subject's standing poses, and say so in the history's notes.
 pub fn fill_initial_poses(h: &mut VksHistory) {
@@ -147,7 +151,7 @@ pub fn fill_initial_poses(h: &mut VksHistory) {
     }
     let names: Vec<&str> = missing.iter().map(|u| u.name()).collect();
     h.notes.push(format!(
-        "initial surface-node poses of {} are not in the input: the default subject's standing poses were used{}",
+        "{DEFAULT_POSES_NOTE} {} are not in the input: the default subject's standing poses were used{}",
         names.join(" "),
         if anchor.is_some() { ", placed in the input's frame through the poses it gives" } else { "" }
     ));
@@ -162,6 +166,7 @@ pub fn build_deck(a: &TranslateArgs) -> Result<(Deck, VksHistory)> {
 pub fn build_deck_with_tissue(a: &TranslateArgs, tissue: &Tissue) -> Result<(Deck, VksHistory, Option<DiscModel>)> {
     let mut h = msd_io::read_path(&a.input, a.format)?;
     fill_initial_poses(&mut h);
+    crate::kinematics::jumps::note_jumps(&mut h);
     let mesh = load_mesh(&a.mesh, a.stl_scale, a.dialect)?;
     let opts = TranslateOptions { dialect: a.dialect, source: a.input.clone(), endplates: default_endplates(), mesh };
     let (deck, disc) = translate_with_tissue(&h, &opts, tissue)?;
@@ -299,6 +304,7 @@ pub fn demo(dir: &Path) -> Result<Report> {
         activity: "flexion".into(),
         tissue: "l4l5-disc".into(),
         output: dir.to_path_buf(),
+        ccx: false,
     })
 }
 

@@ -35,6 +35,10 @@ pub struct PipelineArgs {
     /// Output folder.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Run ccx on the calculix deck and compare its nucleus pressure with ours per frame (also with
+    /// KDFEM_PIPELINE_CCX=1); minutes on a 2-core machine.
+    #[arg(long)]
+    pub ccx: bool,
 }
 
 /// Thorax-pelvis angles (deg) of the postures as the ESN activities define them (src/msd/activity.rs): chest and
@@ -222,17 +226,17 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     }
     // 4. Our reduced FE solve of the abaqus deck (the full model: Yeoh + fibre annulus, fluid-cavity nucleus).
     let mut solve_failed = false;
+    let mut ours = Vec::new();
     if let (Some(deck), false) = (&abaqus_deck, matches!(tissue, Tissue::None) || checked_errors > 0) {
-        solve_failed = solve_stage(deck, &h, &mut s, &mut json)?;
+        (solve_failed, ours) = solve_stage(deck, &h, &mut s, &mut json)?;
     }
     // A ccx run of the 31-frame deck takes minutes on a shared 2-core machine, so it is opt-in.
-    match (crate::ccx::find(), ccx_deck, std::env::var("KDFEM_PIPELINE_CCX").as_deref()) {
-        (_, Some(deck), r) if r != Ok("1") => {
-            let _ = writeln!(
-                s,
-                "  ccx: not run (set KDFEM_PIPELINE_CCX=1 to run it here, or `ccx -i {}`)",
-                deck.with_extension("").display()
-            );
+    let run_ccx = args.ccx || std::env::var("KDFEM_PIPELINE_CCX").as_deref() == Ok("1");
+    let mut ccx_frames = Vec::new();
+    match (crate::ccx::find(), ccx_deck, run_ccx) {
+        (_, Some(deck), false) => {
+            let _ =
+                writeln!(s, "  ccx: not run (`--ccx` runs it here, or `ccx -i {}`)", deck.with_extension("").display());
         }
         (Some(ccx), Some(deck), _) if !matches!(tissue, Tissue::None) => {
             let run = crate::ccx::run(&ccx, &deck)?;
@@ -251,11 +255,46 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
             );
             json.insert("ccx_ok".into(), ok.into());
             json.insert("ccx_pressure_csv".into(), csv.display().to_string().into());
+            let theirs = ccx_frame_pressures(&rows, &h);
+            ccx_frames.clone_from(&theirs);
+            if !theirs.is_empty() {
+                let _ = writeln!(s, "  ccx nucleus pressure per frame beside ours (abaqus deck), MPa:");
+                let mut per_frame = Vec::new();
+                for (a, pc) in &theirs {
+                    let po = ours.iter().find(|(b, _)| (a - b).abs() < 1e-9).map(|x| x.1);
+                    let d = po.map(|po| format!("{:+.1} %", 100.0 * (pc - po) / po)).unwrap_or_default();
+                    let po_s = po.map(|v| format!("{v:.4}")).unwrap_or_else(|| "n/a".into());
+                    let _ = writeln!(s, "    {a:>6.1}°  ccx {pc:.4}  ours {po_s}  {d}");
+                    per_frame.push(serde_json::json!({ "angle_deg": a, "ccx_mpa": pc, "ours_mpa": po }));
+                }
+                json.insert("ccx_nucleus_pressure".into(), per_frame.into());
+            }
         }
         (None, _, _) => {
             let _ = writeln!(s, "  ccx: not installed, the calculix deck was not run");
         }
         _ => {}
+    }
+    let rows = comparisons(&h, &ours, &ccx_frames);
+    if !rows.is_empty() {
+        let _ = writeln!(s, "  beside published figures (value, target, difference):");
+        for c in &rows {
+            let _ = writeln!(
+                s,
+                "    {:<34} {:>9.3} {:>9.3} {:>+7.1} %  {}",
+                c.figure,
+                c.value,
+                c.target,
+                100.0 * (c.value - c.target) / c.target,
+                c.source
+            );
+        }
+        json.insert("comparisons".into(), serde_json::to_value(&rows).unwrap_or_default());
+    }
+    if let (Some(deck), false) = (&abaqus_deck, ours.is_empty()) {
+        let svg = deck.with_extension("pressure.svg");
+        fsio::write_atomic(&svg, pressure_chart(&h, &ours, &ccx_frames).as_bytes())?;
+        let _ = writeln!(s, "  pressure plot (FE, ESN, ccx, in vivo): {}", svg.display());
     }
     for n in &h.notes {
         let _ = writeln!(s, "  note: {n}");
@@ -295,12 +334,90 @@ fn frame_pressures(o: &super::check::SolveOutcome, h: &VksHistory) -> Vec<(f64, 
 /// Solve `deck` with the reduced FE solver into the deck's folder (`<stem>.solve.json`, `.increments.csv`,
 /// `.cavity.csv`, `.pressure.svg`) and add the nucleus pressure curve to the summary; true if it did not
 /// reach the end of the last step.
+/// One figure of the run beside its published value.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Comparison {
+    /// What is compared.
+    pub figure: String,
+    /// This run's value.
+    pub value: f64,
+    /// The published value.
+    pub target: f64,
+    /// Where the published value comes from.
+    pub source: String,
+}
+
+/// The run's figures at standing (0°) and at −30° beside the dissertation's (ESN L4L5 compression, SPEC §3.2)
+/// and Wilke's in vivo nucleus pressures; empty for a history without those angles.
+pub fn comparisons(h: &VksHistory, ours: &[(f64, f64)], ccx: &[(f64, f64)]) -> Vec<Comparison> {
+    let mut out = Vec::new();
+    let Some(angles) = h.input_angle_deg.as_ref() else { return out };
+    let frame = |deg: f64| angles.iter().position(|a| (a - deg).abs() < 1e-9);
+    let at = |v: &[(f64, f64)], deg: f64| v.iter().find(|(a, _)| (a - deg).abs() < 1e-9).map(|x| x.1);
+    let unit = h.units.get(&crate::anatomy::Unit::L4L5);
+    let mut push = |figure: String, value: Option<f64>, target: f64, source: &str| {
+        if let Some(value) = value.filter(|v| v.is_finite()) {
+            out.push(Comparison { figure, value, target, source: source.into() });
+        }
+    };
+    for (deg, compression, (_, wilke)) in [(0.0, 856.0, WILKE_1999_MPA[0]), (-30.0, 1305.0, WILKE_1999_MPA[1])] {
+        let Some(k) = frame(deg) else { continue };
+        let f = unit.and_then(|u| u.force.as_ref()).and_then(|f| f.get(k)).map(|f| f.y);
+        push(format!("ESN L4L5 compression at {deg}° (N)"), f, compression, "dissertation (SPEC §3.2)");
+        let p = unit.and_then(|u| u.pressure.as_ref()).and_then(|p| p.get(k)).map(|p| p * 1e-6);
+        push(format!("ESN L4L5 pressure at {deg}° (MPa)"), p, wilke, "Wilke et al. 1999, in vivo");
+        push(format!("FE nucleus pressure at {deg}° (MPa)"), at(ours, deg), wilke, "Wilke et al. 1999, in vivo");
+        push(format!("ccx nucleus pressure at {deg}° (MPa)"), at(ccx, deg), wilke, "Wilke et al. 1999, in vivo");
+    }
+    out
+}
+
+/// Wilke et al. 1999 (in vivo L4L5 nucleus pressure, one subject): relaxed standing and standing bent forward
+/// (MPa). The flexed value is drawn at the pipeline's deepest flexion, −30°: the study reports the posture, not
+/// the angle.
+pub const WILKE_1999_MPA: [(f64, f64); 2] = [(0.0, 0.5), (-30.0, 1.1)];
+
+/// The pipeline's pressure plot: the FE nucleus pressure per frame (abaqus deck, ours), the ESN's L4L5 pressure
+/// (table 2.2's compression over its 18 cm² disc area), ccx's when it ran, and Wilke's in vivo points.
+fn pressure_chart(h: &VksHistory, ours: &[(f64, f64)], ccx: &[(f64, f64)]) -> String {
+    use crate::msd::plot::{line_chart_with, Series};
+    let mut lines = vec![Series { label: "FE (abaqus deck)".into(), points: ours.to_vec() }];
+    let esn = h.units.get(&crate::anatomy::Unit::L4L5).and_then(|u| u.pressure.as_ref());
+    if let (Some(p), Some(a)) = (esn, h.input_angle_deg.as_ref()) {
+        lines.push(Series {
+            label: "ESN (MSD output)".into(),
+            points: a.iter().zip(p).map(|(a, p)| (*a, p * 1e-6)).collect(),
+        });
+    }
+    if !ccx.is_empty() {
+        lines.push(Series { label: "ccx (calculix deck)".into(), points: ccx.to_vec() });
+    }
+    let in_vivo = [Series { label: "in vivo (Wilke 1999)".into(), points: WILKE_1999_MPA.to_vec() }];
+    line_chart_with("L4L5 nucleus pressure", "thorax-pelvis angle (deg)", "pressure (MPa)", &lines, &in_vivo)
+}
+
+/// ccx's mean nucleus pressure at each frame of `h` that its run reached (angle, MPa): the `.dat` rows (total
+/// time, pressure) interpolated at step 1's end plus the frame's time from the first.
+fn ccx_frame_pressures(rows: &[(f64, f64, usize)], h: &VksHistory) -> Vec<(f64, f64)> {
+    let (Some(angles), Some(&t0), Some(last)) = (h.input_angle_deg.as_ref(), h.times.first(), rows.last()) else {
+        return vec![];
+    };
+    let curve = crate::fe::Amplitude { points: rows.iter().map(|r| (r.0, r.1)).collect(), total_time: false };
+    h.times
+        .iter()
+        .zip(angles)
+        .map(|(t, a)| (1.0 + t - t0, *a))
+        .filter(|(t, _)| *t <= last.0 + 1e-9)
+        .map(|(t, a)| (a, curve.at(t)))
+        .collect()
+}
+
 fn solve_stage(
     deck: &std::path::Path,
     h: &VksHistory,
     s: &mut String,
     json: &mut serde_json::Map<String, serde_json::Value>,
-) -> Result<bool> {
+) -> Result<(bool, Vec<(f64, f64)>)> {
     let dir = deck.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let stem = deck.file_stem().and_then(|x| x.to_str()).unwrap_or("deck");
     let t = std::time::Instant::now();
@@ -349,5 +466,5 @@ fn solve_stage(
             "nucleus_pressure": per_frame,
         }),
     );
-    Ok(!reached)
+    Ok((!reached, frames))
 }

@@ -1,6 +1,7 @@
 //! Rotation vectors, poses and the central kinematic type [`VksHistory`].
 
 pub mod djr;
+pub mod jumps;
 pub mod rotation;
 pub mod sn_djr;
 pub mod vks;

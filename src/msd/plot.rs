@@ -12,10 +12,41 @@ pub struct Series {
 
 const COLOURS: [&str; 7] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
 
+/// A round tick step (1, 2 or 5 × 10^k) giving about `n` intervals over `span`.
+pub fn tick_step(span: f64, n: usize) -> f64 {
+    if !(span.is_finite() && span > 0.0) {
+        return 1.0;
+    }
+    let raw = span / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let f = raw / mag;
+    let nice = if f <= 1.0 {
+        1.0
+    } else if f <= 2.0 {
+        2.0
+    } else if f <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    nice * mag
+}
+
+/// Decimals that print every multiple of `step` exactly (0 for steps ≥ 1).
+fn decimals(step: f64) -> usize {
+    (-step.log10().floor()).max(0.0) as usize
+}
+
 /// An SVG line chart with axes, tick labels and a legend.
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
-    let (w, h, l, r, t, b) = (640.0, 400.0, 70.0, 150.0, 40.0, 50.0);
-    let pts = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    line_chart_with(title, x_label, y_label, series, &[])
+}
+
+/// [`line_chart`] with `markers`: series drawn as points only (measured values, e.g. in vivo data). The axes
+/// span round ticks (1, 2 or 5 × 10^k) around every point.
+pub fn line_chart_with(title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Series]) -> String {
+    let (w, h, l, r, t, b) = (640.0, 400.0, 70.0, 190.0, 40.0, 50.0);
+    let pts = series.iter().chain(markers).flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for p in pts {
         x0 = x0.min(p.0);
@@ -32,6 +63,9 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
     if y1 - y0 < 1e-12 {
         y1 = y0 + 1.0;
     }
+    let (dx, dy) = (tick_step(x1 - x0, 6), tick_step(y1 - y0, 5));
+    (x0, x1) = ((x0 / dx - 1e-9).floor() * dx, (x1 / dx + 1e-9).ceil() * dx);
+    (y0, y1) = ((y0 / dy - 1e-9).floor() * dy, (y1 / dy + 1e-9).ceil() * dy);
     let sx = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
     let sy = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
     let mut o = String::new();
@@ -46,11 +80,14 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
         w - l - r,
         h - t - b
     );
-    for i in 0..=4 {
-        let fx = x0 + (x1 - x0) * i as f64 / 4.0;
-        let fy = y0 + (y1 - y0) * i as f64 / 4.0;
-        let _ = writeln!(o, r#"<text x="{:.1}" y="{}" text-anchor="middle">{fx:.3}</text>"#, sx(fx), h - b + 16.0);
-        let _ = writeln!(o, r#"<text x="{}" y="{:.1}" text-anchor="end">{fy:.4}</text>"#, l - 4.0, sy(fy) + 4.0);
+    let (px, py) = (decimals(dx), decimals(dy));
+    for i in 0..=((x1 - x0) / dx).round() as usize {
+        let fx = x0 + dx * i as f64;
+        let _ = writeln!(o, r#"<text x="{:.1}" y="{}" text-anchor="middle">{fx:.px$}</text>"#, sx(fx), h - b + 16.0);
+    }
+    for i in 0..=((y1 - y0) / dy).round() as usize {
+        let fy = y0 + dy * i as f64;
+        let _ = writeln!(o, r#"<text x="{}" y="{:.1}" text-anchor="end">{fy:.py$}</text>"#, l - 4.0, sy(fy) + 4.0);
     }
     let _ =
         writeln!(o, r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#, (l + w - r) / 2.0, h - 10.0, esc(x_label));
@@ -77,6 +114,15 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
             w - r + 8.0,
             w - r + 28.0
         );
+        let _ = writeln!(o, r#"<text x="{}" y="{}">{}</text>"#, w - r + 32.0, ly + 4.0, esc(&s.label));
+    }
+    for (k, s) in markers.iter().enumerate() {
+        let c = COLOURS[(series.len() + k) % COLOURS.len()];
+        for p in s.points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+            let _ = writeln!(o, r#"<circle cx="{:.2}" cy="{:.2}" r="4" fill="{c}"/>"#, sx(p.0), sy(p.1));
+        }
+        let ly = t + 14.0 + 16.0 * (series.len() + k) as f64;
+        let _ = writeln!(o, r#"<circle cx="{}" cy="{ly}" r="4" fill="{c}"/>"#, w - r + 18.0);
         let _ = writeln!(o, r#"<text x="{}" y="{}">{}</text>"#, w - r + 32.0, ly + 4.0, esc(&s.label));
     }
     o.push_str("</svg>\n");
@@ -125,4 +171,28 @@ pub fn figures(r: &super::EsnReport) -> Vec<(String, String)> {
         .collect();
     out.push(("muscles".to_string(), line_chart("Muscle force by group", x, "N", &gs)));
     out
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_points() {
+        assert_eq!(tick_step(30.0, 6), 5.0);
+        assert_eq!(tick_step(0.44, 5), 0.1);
+        assert_eq!(tick_step(1.0, 5), 0.2);
+        let svg = line_chart_with(
+            "p",
+            "angle",
+            "MPa",
+            &[Series { label: "FE".into(), points: vec![(0.0, 1.047), (-30.0, 1.49)] }],
+            &[Series { label: "in vivo".into(), points: vec![(0.0, 0.5), (-30.0, 1.1)] }],
+        );
+        // y from 0.4 to 1.6 in 0.2 (the in vivo 0.5 is inside), x from −30 to 0 in 5.
+        for label in [">0.4<", ">1.6<", ">-30<", ">-5<", ">0<"] {
+            assert!(svg.contains(label), "{label} missing: {svg}");
+        }
+        assert_eq!(svg.matches("<circle").count(), 3, "two points and the legend's marker");
+    }
 }

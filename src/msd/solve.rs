@@ -152,7 +152,7 @@ pub fn solve(
     if let Some(k) = activity.frames.iter().position(|f| f.angle_deg == 0.0 && f.hand_load_kg == 0.0) {
         meta.insert(crate::kinematics::STANDING_FRAME_KEY.to_string(), k.to_string());
     }
-    let history = VksHistory {
+    let mut history = VksHistory {
         times: (0..activity.frames.len()).map(|i| i as f64).collect(),
         input_angle_deg: Some(activity.frames.iter().map(|f| f.angle_deg).collect()),
         units: series,
@@ -160,6 +160,8 @@ pub fn solve(
         meta,
         notes: notes.clone(),
     };
+    crate::kinematics::jumps::note_jumps(&mut history);
+    let notes = history.notes.clone();
     let report = EsnReport {
         model: model_name.into(),
         criterion: crit.into(),

@@ -6,7 +6,7 @@ use super::mesh::{move_nodes, PrelimMesh};
 use super::numfmt::num;
 use super::vertebra_mesh::{vertebral_body, HexMesh};
 use super::MM_PER_M;
-use crate::anatomy::Segment;
+use crate::anatomy::{Segment, Unit};
 use crate::error::Result;
 use crate::inp::{Card, Deck, Dialect};
 use crate::kinematics::{matrix_to_rotvec, Pose, VksHistory};
@@ -301,12 +301,21 @@ fn free_faces(m: &HexMesh) -> Vec<(usize, u8, Vector3<f64>)> {
     out
 }
 
+/// How the note begins that names the units whose initial poses are the default subject's (not the input's).
+pub const DEFAULT_POSES_NOTE: &str = "initial surface-node poses of";
+
 fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool, dialect: Dialect) {
     let Some(heading) = deck.cards.first_mut() else { return };
     let (height, wedge) = model.height_wedge;
+    let defaulted = h.notes.iter().any(|n| n.starts_with(DEFAULT_POSES_NOTE) && n.contains(Unit::L4L5.name()));
+    let geometry = if defaulted {
+        "the default subject's standing L4L5 poses (the input has none)"
+    } else {
+        "the input's initial L4L5 poses (its standing geometry)"
+    };
     let mut lines = vec![
         format!(
-            "tissue: L4L5 disc (SPEC 6.2) from the initial L4L5 pose: centre height {height:.3} mm; wedge {wedge:.3} deg; {} elements",
+            "tissue: L4L5 disc (SPEC 6.2) built on {geometry}: centre height {height:.3} mm; wedge {wedge:.3} deg; {} elements",
             model.mesh.hexes.len()
         ),
         model.pressure_source.clone(),
@@ -605,10 +614,11 @@ fn steps(
     deck.push(step(if single { "Quasi-static-posture" } else { "Motion" }));
     if tissue.is_some() {
         // Soft tissue needs a gentler start than rigid bodies alone; ccx aborts (no cutback) when a
-        // trial iterate over-stretches a fibre, which on the pressurised default disc its first motion
-        // iterate did at dt/10 and not at dt/100 (measured); ccx then grows the increments itself.
-        let first = if ccx { dt / 100.0 } else { dt / 10.0 };
-        deck.push(Card::new("STATIC").line([num(first), num(period), num(dt * 1e-5), num(dt / 4.0)]));
+        // trial iterate over-stretches a fibre. On the pressurised default disc its first motion iterate
+        // did so at dt/10 and not at dt/100, and the default pipeline's ESN flexion stopped at -27° with
+        // increments up to dt/4 and dt/10 and ran to the end with dt/20 (measured).
+        let (first, max) = if ccx { (dt / 100.0, dt / 20.0) } else { (dt / 10.0, dt / 4.0) };
+        deck.push(Card::new("STATIC").line([num(first), num(period), num(dt * 1e-5), num(max)]));
     } else {
         deck.push(Card::new("STATIC").line([num(dt), num(period), num(dt * 1e-4), num(dt)]));
     }
