@@ -64,8 +64,9 @@ pub fn line_chart_with(title: &str, x_label: &str, y_label: &str, series: &[Seri
         y1 = y0 + 1.0;
     }
     let (dx, dy) = (tick_step(x1 - x0, 6), tick_step(y1 - y0, 5));
-    (x0, x1) = ((x0 / dx - 1e-9).floor() * dx, (x1 / dx + 1e-9).ceil() * dx);
-    (y0, y1) = ((y0 / dy - 1e-9).floor() * dy, (y1 / dy + 1e-9).ceil() * dy);
+    // A point on a tick (up to rounding) keeps that tick as the axis end.
+    (x0, x1) = ((x0 / dx + 1e-9).floor() * dx, (x1 / dx - 1e-9).ceil() * dx);
+    (y0, y1) = ((y0 / dy + 1e-9).floor() * dy, (y1 / dy - 1e-9).ceil() * dy);
     let sx = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
     let sy = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
     let mut o = String::new();
@@ -192,6 +193,10 @@ mod tick_tests {
         // y from 0.4 to 1.6 in 0.2 (the in vivo 0.5 is inside), x from −30 to 0 in 5.
         for label in [">0.4<", ">1.6<", ">-30<", ">-5<", ">0<"] {
             assert!(svg.contains(label), "{label} missing: {svg}");
+        }
+        // Points on a tick end the axis there.
+        for label in [">-35<", ">5<", ">0.2<", ">1.8<"] {
+            assert!(!svg.contains(label), "{label} present: {svg}");
         }
         assert_eq!(svg.matches("<circle").count(), 3, "two points and the legend's marker");
     }
