@@ -76,6 +76,7 @@ fn main() -> ExitCode {
             }
         }
     }
+    ok &= pipeline_table();
     ok &= single_dof_table();
     if ok {
         ExitCode::SUCCESS
@@ -118,6 +119,38 @@ fn single_dof_table() -> bool {
             r.value,
             if inside { "" } else { "  OFF" }
         );
+    }
+    ok
+}
+
+/// The default pipeline's figures (`kdfem pipeline`: ESN flexion, FE solve of the abaqus deck) beside the
+/// dissertation's and Wilke's in vivo values, ±15 % as above; false when one is off or the pipeline fails.
+fn pipeline_table() -> bool {
+    let dir = std::env::temp_dir().join(format!("kdfem-validate-{}", std::process::id()));
+    let args = kdfem::commands::pipeline::PipelineArgs {
+        subject: None,
+        activity: "flexion".into(),
+        tissue: "l4l5-disc".into(),
+        output: dir.clone(),
+        ccx: false,
+    };
+    let report = kdfem::commands::pipeline::run(&args).ok().and_then(|r| {
+        (r.exit == 0).then(|| std::fs::read_to_string(dir.join("pipeline_report.json")).ok()).flatten()
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    let Some(json) = report.and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) else {
+        eprintln!("the default pipeline did not run");
+        return false;
+    };
+    println!("\nDefault pipeline (ESN flexion 0° → −30°, FE solve of the abaqus deck):");
+    let mut ok = true;
+    for c in json["comparisons"].as_array().into_iter().flatten() {
+        let (Some(v), Some(t)) = (c["value"].as_f64(), c["target"].as_f64()) else { continue };
+        let d = (v - t).abs() / v.abs().max(t.abs()) * 100.0;
+        ok &= d <= 15.0;
+        let name = c["figure"].as_str().unwrap_or("");
+        let src = c["source"].as_str().unwrap_or("");
+        println!("{name:<36} {v:>10.3} {t:>10.3} {d:>8.1}{}  {src}", if d > 15.0 { "  OFF" } else { "    " });
     }
     ok
 }
