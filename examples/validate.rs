@@ -134,9 +134,9 @@ fn pipeline_table() -> bool {
         output: dir.clone(),
         ccx: false,
     };
-    let report = kdfem::commands::pipeline::run(&args).ok().and_then(|r| {
-        (r.exit == 0).then(|| std::fs::read_to_string(dir.join("pipeline_report.json")).ok()).flatten()
-    });
+    let report = kdfem::commands::pipeline::run(&args)
+        .ok()
+        .and_then(|r| (r.exit == 0).then(|| std::fs::read_to_string(dir.join("pipeline_report.json")).ok()).flatten());
     let _ = std::fs::remove_dir_all(&dir);
     let Some(json) = report.and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) else {
         eprintln!("the default pipeline did not run");

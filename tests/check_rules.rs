@@ -559,3 +559,42 @@ fn c116_nearly_incompressible_on_c3d8() {
     only(&t, C, "KD-C116");
     assert!(faults(&t.replace("TYPE=C3D8,", "TYPE=C3D8I,"), C).is_empty());
 }
+
+#[test]
+fn c117_predicts_ccx_fibre_stops_on_the_default_pipeline_deck() {
+    // The default pipeline's calculix deck: ESN flexion in 1° frames with its jump at −27° → −28°.
+    let s = kdfem::anatomy::subject::Subject::default_subject();
+    let h = kdfem::commands::pipeline::pipeline_history(&s, "flexion").unwrap();
+    let opts = kdfem::translate::TranslateOptions { dialect: Dialect::Calculix, ..Default::default() };
+    let disc = kdfem::tissue::disc::DiscOptions {
+        mesh: kdfem::tissue::disc::mesh::MeshOptions { refine: 1, ..Default::default() },
+        ..Default::default()
+    };
+    let (deck, _) =
+        kdfem::translate::translate_with_tissue(&h, &opts, &kdfem::translate::Tissue::L4L5Disc(disc)).unwrap();
+    let text = kdfem::inp::write(&deck, Dialect::Calculix).unwrap();
+    let c117 = |t: &str| -> Vec<String> {
+        run(t, Dialect::Calculix)
+            .diagnostics
+            .iter()
+            .filter(|d| d.code == "KD-C117")
+            .map(|d| d.message.clone())
+            .collect()
+    };
+    // As written (a twentieth of a frame, a tenth of the swelling step) ccx runs it to the end: no warning.
+    assert!(c117(&text).is_empty(), "{:?}", c117(&text));
+    // With a quarter of a frame, where ccx stopped at −27° (measured), the jump is named.
+    let coarse = text.replace("0.01, 30., 1.e-5, 0.05", "0.01, 30., 1.e-5, 0.25");
+    assert_ne!(coarse, text);
+    let w = c117(&coarse);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("t = 27 and 28") && w[0].contains("λ̄ > 1.54"), "{}", w[0]);
+    // A swelling step in quarters, where ccx aborted on the default disc (measured).
+    let swelling = text.replace("0.1, 1., 1.e-5, 0.1", "0.25, 1., 1.e-5, 0.25");
+    assert_ne!(swelling, text);
+    let w = c117(&swelling);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("swells"), "{}", w[0]);
+    // The abaqus dialect has no ELASTIC_FIBER material: nothing to predict.
+    assert!(run(&coarse, Dialect::Abaqus).diagnostics.iter().all(|d| d.code != "KD-C117"));
+}

@@ -120,6 +120,7 @@ pub fn flat_rules(ctx: &mut Ctx<'_>) {
             _ => {}
         }
     }
+    fibre_stops(ctx);
     let Some(m) = ctx.model else { return };
     // Rotations on the REF NODE: ccx ignores them; the ROT NODE carries rotations as DOF 1-3.
     let refs: Vec<(u64, bool)> = m
@@ -177,5 +178,79 @@ fn zero_d(ctx: &mut Ctx<'_>, c: &crate::inp::Card) {
     let Some(h) = super::hyper::parse_hyper(c) else { return };
     if h.d.contains(&0.0) {
         ctx.push("KD-C112", Severity::Warning, ctx.at_card(c), "*HYPERELASTIC with a zero D: ccx replaces it by (0.1/μ0)^i (about ν = 0.475), so the material is compressible, not incompressible; give the D you mean explicitly");
+    }
+}
+
+/// ccx's `umat_elastic_fiber` aborts the run (no cutback) when k2·(J̄4 − 1)² exceeds this at any iterate.
+pub const CCX_FIBRE_EXPONENT_LIMIT: f64 = 227.0;
+/// Largest increment (fraction of the step) at which ccx swelled the default disc's nucleus (measured: 0.25 aborts).
+const SWELLING_MAX_INCREMENT: f64 = 0.1;
+/// Largest increment (fraction of a frame) with which ccx ran the default pipeline past its kinematic jump
+/// (measured: a quarter and a tenth stopped, a twentieth ran).
+const JUMP_MAX_INCREMENT: f64 = 0.05;
+
+/// KD-C117: where ccx's ELASTIC_FIBER material can be predicted to stop the run: a swelling (`*TEMPERATURE`)
+/// step or a motion step across a jump of the prescribed kinematics with increments above what ccx survived.
+fn fibre_stops(ctx: &mut Ctx<'_>) {
+    let deck = ctx.deck;
+    let Some(mat) = deck.cards.iter().position(|c| {
+        c.is("MATERIAL") && c.get("NAME").is_some_and(|n| n.to_ascii_uppercase().starts_with("ELASTIC_FIBER"))
+    }) else {
+        return;
+    };
+    // Its first fibre's k2 (constants C10, D1, then n1, n2, k1, k2 per fibre), for the message.
+    let k2 = deck.cards[mat + 1..]
+        .iter()
+        .take_while(|c| !c.is("MATERIAL"))
+        .find(|c| c.is("USER MATERIAL"))
+        .and_then(|c| c.data.flow().nth(5).and_then(real));
+    let limit = match k2.filter(|k| *k > 0.0) {
+        Some(k) => format!(
+            "k2·(J̄4 − 1)² > {CCX_FIBRE_EXPONENT_LIMIT}, a fibre stretch λ̄ > {:.2} with k2 = {k}",
+            (1.0 + (CCX_FIBRE_EXPONENT_LIMIT / k).sqrt()).sqrt()
+        ),
+        None => format!("k2·(J̄4 − 1)² > {CCX_FIBRE_EXPONENT_LIMIT}"),
+    };
+    // Steps: their *STATIC card and whether they swell something thermally.
+    let mut steps: Vec<(usize, bool)> = Vec::new();
+    let mut current: Option<(Option<usize>, bool)> = None;
+    for (i, c) in deck.cards.iter().enumerate() {
+        if c.is("STEP") {
+            current = Some((None, false));
+        } else if c.is("END STEP") {
+            if let Some((Some(k), t)) = current.take() {
+                steps.push((k, t));
+            }
+        } else if let Some(cur) = current.as_mut() {
+            if c.is("STATIC") {
+                cur.0 = Some(i);
+            } else if c.is("TEMPERATURE") {
+                cur.1 = true;
+            }
+        }
+    }
+    let increments = |k: usize| {
+        let l = deck.cards[k].data.get(0)?;
+        let f = |i: usize| l.get(i).and_then(real);
+        Some((f(1).unwrap_or(1.0), f(3).or(f(1)).unwrap_or(1.0)))
+    };
+    for &(k, _) in steps.iter().filter(|s| s.1) {
+        if let Some((period, max)) = increments(k).filter(|(p, m)| *p > 0.0 && m / p > SWELLING_MAX_INCREMENT + 1e-12) {
+            ctx.push("KD-C117", Severity::Warning, ctx.at_field(&deck.cards[k], 0, 3), format!("*STATIC: this step swells a material thermally (*TEMPERATURE) with increments up to {max} of its {period}; ccx's ELASTIC_FIBER material aborts the run without a cutback when an iterate reaches {limit}, as it did swelling the default disc's nucleus with increments of a quarter of the step — cap the increments at {SWELLING_MAX_INCREMENT} of the step"));
+        }
+    }
+    // Jumps of the prescribed kinematics (a kdfem deck's RP motions composed back into VKS).
+    let Some(r) = super::replay::replay_deck(deck, ctx.model) else { return };
+    let mut h = crate::kinematics::VksHistory { times: r.times.clone(), ..Default::default() };
+    for (u, v) in &r.vks {
+        h.units.insert(*u, crate::kinematics::UnitSeries { vks: v.clone(), ..Default::default() });
+    }
+    let jumps = crate::kinematics::jumps::jumps(&h);
+    let Some(&(k, _)) = steps.last() else { return };
+    let Some((_, max)) = increments(k) else { return };
+    if let Some(j) = jumps.iter().find(|j| max > JUMP_MAX_INCREMENT * (r.times[j.frame] - r.times[j.frame - 1]) + 1e-12)
+    {
+        let spacing = r.times[j.frame] - r.times[j.frame - 1];
+        ctx.push("KD-C117", Severity::Warning, ctx.at_field(&deck.cards[k], 0, 3), format!("*STATIC: the prescribed kinematics jump between t = {} and {} ({} moves {:.3} mm and {:.2}° in that frame, {:.0}× its median step) and the increments go up to {max}; ccx's ELASTIC_FIBER material aborts the run without a cutback when an iterate reaches {limit}, as it did across such a jump with increments of a quarter and a tenth of a frame — cap them at {} ({JUMP_MAX_INCREMENT} of the {spacing} frame), or smooth the input", r.times[j.frame - 1], r.times[j.frame], j.unit.name(), j.translation * 1e3, j.rotation.to_degrees(), j.ratio, JUMP_MAX_INCREMENT * spacing));
     }
 }
