@@ -127,13 +127,7 @@ fn single_dof_table() -> bool {
 /// dissertation's and Wilke's in vivo values, ±15 % as above; false when one is off or the pipeline fails.
 fn pipeline_table() -> bool {
     let dir = std::env::temp_dir().join(format!("kdfem-validate-{}", std::process::id()));
-    let args = kdfem::commands::pipeline::PipelineArgs {
-        subject: None,
-        activity: "flexion".into(),
-        tissue: "l4l5-disc".into(),
-        output: dir.clone(),
-        ccx: false,
-    };
+    let args = kdfem::commands::pipeline::PipelineArgs::new("flexion", &dir);
     let report = kdfem::commands::pipeline::run(&args)
         .ok()
         .and_then(|r| (r.exit == 0).then(|| std::fs::read_to_string(dir.join("pipeline_report.json")).ok()).flatten());

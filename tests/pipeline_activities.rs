@@ -9,13 +9,7 @@ use kdfem::msd::{solve, Activity, Criterion, Model, SolveOptions};
 use std::process::Command;
 
 fn args(activity: &str, dir: &std::path::Path) -> PipelineArgs {
-    PipelineArgs {
-        subject: None,
-        activity: activity.into(),
-        tissue: "l4l5-disc".into(),
-        output: dir.to_path_buf(),
-        ccx: false,
-    }
+    PipelineArgs::new(activity, dir)
 }
 
 /// The ESN L4L5 pressure (MPa) of the default subject standing, from a solve of its own.

@@ -11,13 +11,7 @@ use kdfem::commands::pipeline::{run, PipelineArgs};
 fn default_pipeline_calculix_deck_runs_in_ccx_to_the_end() {
     let Some(_) = ccx_or_skip() else { return };
     let dir = tempfile::tempdir().unwrap();
-    let args = PipelineArgs {
-        subject: None,
-        activity: "flexion".into(),
-        tissue: "l4l5-disc".into(),
-        output: dir.path().to_path_buf(),
-        ccx: true,
-    };
+    let args = PipelineArgs { ccx: true, ..PipelineArgs::new("flexion", dir.path()) };
     let r = run(&args).unwrap();
     eprintln!("{}", r.text);
     assert_eq!(r.exit, 0, "{}", r.text);

@@ -7,13 +7,7 @@ use kdfem::commands::pipeline::{run, PipelineArgs};
 #[test]
 fn pipeline_solves_the_flexion_deck_to_the_end_and_reports_the_pressure_curve() {
     let dir = tempfile::tempdir().unwrap();
-    let args = PipelineArgs {
-        subject: None,
-        activity: "flexion".into(),
-        tissue: "l4l5-disc".into(),
-        output: dir.path().to_path_buf(),
-        ccx: false,
-    };
+    let args = PipelineArgs::new("flexion", dir.path());
     let r = run(&args).unwrap();
     assert_eq!(r.exit, 0, "{}", r.text);
     assert!(r.text.contains("nucleus pressure per frame (angle: MPa): 0°:"), "{}", r.text);

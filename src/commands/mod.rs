@@ -299,13 +299,7 @@ pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
 
 /// `kdfem demo`: the pipeline on the embedded default subject, flexion 0° → −30°, into `dir`.
 pub fn demo(dir: &Path) -> Result<Report> {
-    pipeline::run(&pipeline::PipelineArgs {
-        subject: None,
-        activity: "flexion".into(),
-        tissue: "l4l5-disc".into(),
-        output: dir.to_path_buf(),
-        ccx: false,
-    })
+    pipeline::run(&pipeline::PipelineArgs::new("flexion", dir))
 }
 
 /// The shipped sample translated into both dialects under `dir`, without tissue (kinematics only).

@@ -41,6 +41,19 @@ pub struct PipelineArgs {
     pub ccx: bool,
 }
 
+impl PipelineArgs {
+    /// The default subject, `activity`, the L4L5 disc, into `output`, without the ccx run.
+    pub fn new(activity: &str, output: &std::path::Path) -> Self {
+        PipelineArgs {
+            subject: None,
+            activity: activity.into(),
+            tissue: "l4l5-disc".into(),
+            output: output.to_path_buf(),
+            ccx: false,
+        }
+    }
+}
+
 /// Thorax-pelvis angles (deg) of the postures as the ESN activities define them (src/msd/activity.rs): chest and
 /// extended hold 20 kg upright, the squat holds 20 kg at SPEC §4's −30°; standing carries no load.
 pub const POSTURE_ANGLES_DEG: [(&str, f64); 4] =
