@@ -62,6 +62,12 @@ pub enum Error {
         /// What is wrong and what was expected.
         message: String,
     },
+    /// The command line asks for something kdfem refuses to do (exit 2), e.g. to write over its input.
+    #[error("{message}")]
+    Usage {
+        /// What was refused and what to do instead.
+        message: String,
+    },
 }
 
 impl Error {
@@ -77,10 +83,14 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }
+    /// A refused command line (exit 2).
+    pub fn usage(message: impl Into<String>) -> Self {
+        Error::Usage { message: message.into() }
+    }
     /// The location of the error, if it has one.
     pub fn location(&self) -> Option<&Location> {
         match self {
-            Error::Io { .. } => None,
+            Error::Io { .. } | Error::Usage { .. } => None,
             Error::Syntax { at, .. } | Error::Invalid { at, .. } => Some(at),
         }
     }

@@ -133,7 +133,7 @@ fn main() -> ExitCode {
         }
         Err(e) => {
             eprintln!("kdfem: {e}");
-            ExitCode::from(1)
+            ExitCode::from(if matches!(e, kdfem::Error::Usage { .. }) { 2 } else { 1 })
         }
     }
 }

@@ -75,6 +75,21 @@ pub enum C3d8i {
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
     let dialect: Dialect =
         args.dialect.parse().map_err(|e: String| Error::invalid(Location::new("<command line>", 0, 0), e))?;
+    let inputs: Vec<&Path> = std::iter::once(args.deck.as_path()).chain(args.vks.as_deref()).collect();
+    if let Some(p) = &args.report {
+        fsio::check_output(p, &inputs)?;
+    }
+    if args.solve {
+        let (dir, stem) = outputs(args);
+        super::check_folder(&dir)?;
+        let files: Vec<PathBuf> = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg"]
+            .iter()
+            .map(|x| dir.join(format!("{stem}{x}")))
+            .collect();
+        let mut all: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+        all.extend(args.report.as_deref());
+        fsio::check_outputs(&all, &inputs)?;
+    }
     let mut r = check::check_file(&args.deck, &Options { dialect });
     let history = match &args.vks {
         Some(p) => {

@@ -69,15 +69,25 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
     }
     let zero_load: ZeroLoad = args.zero_load.parse().map_err(usage)?;
     let opts = SolveOptions { zero_load, ..SolveOptions::default() };
-    let res = solve(&subject, &activity, model, criterion, &opts)?;
-    let json =
-        serde_json::to_string_pretty(&res.report).map_err(|e| usage(format!("cannot serialise the report: {e}")))?;
-    let stem = args.output.with_extension("");
     let side = |suffix: &str| -> PathBuf {
-        let mut s = stem.clone().into_os_string();
+        let mut s = args.output.with_extension("").into_os_string();
         s.push(suffix);
         PathBuf::from(s)
     };
+    let sides: Vec<PathBuf> = std::iter::once(".report.json".to_string())
+        .chain(crate::msd::plot::FIGURE_NAMES.iter().map(|n| format!(".{n}.svg")))
+        .map(|s| side(&s))
+        .collect();
+    let mut inputs: Vec<&Path> = args.subject.iter().map(PathBuf::as_path).collect();
+    if args.activity.ends_with(".json") {
+        inputs.push(Path::new(&args.activity));
+    }
+    let outputs: Vec<&Path> =
+        std::iter::once(args.output.as_path()).chain(sides.iter().map(PathBuf::as_path)).collect();
+    crate::fsio::check_outputs(&outputs, &inputs)?;
+    let res = solve(&subject, &activity, model, criterion, &opts)?;
+    let json =
+        serde_json::to_string_pretty(&res.report).map_err(|e| usage(format!("cannot serialise the report: {e}")))?;
     let plots = crate::msd::plot::figures(&res.report);
     crate::msd_io::write_anybody_file(&res.history, &args.output)?;
     crate::fsio::write_atomic(&side(".report.json"), json.as_bytes())?;

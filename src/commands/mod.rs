@@ -118,6 +118,17 @@ fn summary_of(deck: &Deck, h: &VksHistory, out: &Path, dialect: Dialect) -> Stri
     s.trim_end().to_string()
 }
 
+/// Refuse (exit 2) an output folder that exists as a file or device.
+pub(crate) fn check_folder(dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => Err(Error::usage(format!(
+            "{}: the output folder exists and is not a folder; name a new or existing folder",
+            dir.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Write a deck atomically in the given dialect.
 pub(crate) fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<()> {
     let text = inp::write(deck, dialect)?;
@@ -192,6 +203,11 @@ pub fn translate_tissue(a: &TranslateArgs, tissue: &Tissue) -> Result<String> {
 /// [`translate_tissue`]; with `ccx_calibrate` (calculix disc decks), the nucleus swelling is measured with ccx
 /// on this deck's step 1 before the deck is written ([`swelling::calibrate_with_ccx`]).
 pub fn translate_tissue_with(a: &TranslateArgs, tissue: &Tissue, ccx_calibrate: bool) -> Result<String> {
+    let inputs: Vec<&Path> = std::iter::once(a.input.as_path()).chain(a.mesh.iter().map(PathBuf::as_path)).collect();
+    let fortran =
+        (a.dialect == Dialect::Abaqus && matches!(tissue, Tissue::L4L5Disc(_))).then(|| fortran_path(&a.output));
+    let outputs: Vec<&Path> = std::iter::once(a.output.as_path()).chain(fortran.as_deref()).collect();
+    fsio::check_outputs(&outputs, &inputs)?;
     let (mut deck, h, disc) = build_deck_with_tissue(a, tissue)?;
     let mut calibrated = None;
     if ccx_calibrate {
@@ -263,6 +279,7 @@ pub fn kinematics(from: f64, to: f64, step: f64, output: &Path) -> Result<String
     if ((to - from).abs() / step) > 100_000.0 {
         return Err(Error::invalid(at, "more than 100000 frames: choose a larger --step"));
     }
+    fsio::check_output(output, &[])?;
     let h = crate::kinematics::sn_djr::djr_flexion_history(from, to, step);
     msd_io::write_anybody_file(&h, output)?;
     Ok(format!(
@@ -299,6 +316,7 @@ pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
 
 /// `kdfem demo`: the pipeline on the embedded default subject, flexion 0° → −30°, into `dir`.
 pub fn demo(dir: &Path) -> Result<Report> {
+    check_folder(dir)?;
     pipeline::run(&pipeline::PipelineArgs::new("flexion", dir))
 }
 

@@ -130,6 +130,7 @@ pub fn pipeline_activity(activity: &str) -> Result<Activity> {
 
 /// Run `kdfem pipeline`.
 pub fn run(args: &PipelineArgs) -> Result<Report> {
+    super::check_folder(&args.output)?;
     let subject = match &args.subject {
         Some(p) => Subject::from_file(p)?,
         None => Subject::default_subject(),

@@ -134,7 +134,10 @@ fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// The standard figures of a report: (file suffix, SVG).
+/// The names of [`figures`], in order (the `<stem>.<name>.svg` files `kdfem esn` writes).
+pub const FIGURE_NAMES: [&str; 6] = ["pressure", "compression", "shear", "rotation", "share", "muscles"];
+
+/// The standard figures of a report: (file suffix, SVG), named as [`FIGURE_NAMES`].
 pub fn figures(r: &super::EsnReport) -> Vec<(String, String)> {
     let units = ["L5Sacrum", "L4L5", "L3L4", "L2L3", "L1L2", "T12L1"];
     let pick = |f: &dyn Fn(&super::UnitFrame) -> f64| -> Vec<Series> {
@@ -148,12 +151,12 @@ pub fn figures(r: &super::EsnReport) -> Vec<(String, String)> {
     };
     let x = "thorax-pelvis angle (deg)";
     let mut out = vec![
-        ("pressure".to_string(), line_chart("IVD pressure", x, "MPa", &pick(&|u| u.pressure_mpa))),
-        ("compression".to_string(), line_chart("Compression F_y", x, "N", &pick(&|u| u.compression_n))),
-        ("shear".to_string(), line_chart("Shear F_x", x, "N", &pick(&|u| u.shear_n))),
-        ("rotation".to_string(), line_chart("Sagittal rotation R_z", x, "deg", &pick(&|u| u.r[2].to_degrees()))),
+        (FIGURE_NAMES[0].to_string(), line_chart("IVD pressure", x, "MPa", &pick(&|u| u.pressure_mpa))),
+        (FIGURE_NAMES[1].to_string(), line_chart("Compression F_y", x, "N", &pick(&|u| u.compression_n))),
+        (FIGURE_NAMES[2].to_string(), line_chart("Shear F_x", x, "N", &pick(&|u| u.shear_n))),
+        (FIGURE_NAMES[3].to_string(), line_chart("Sagittal rotation R_z", x, "deg", &pick(&|u| u.r[2].to_degrees()))),
         (
-            "share".to_string(),
+            FIGURE_NAMES[4].to_string(),
             line_chart("Share of the L1-sacrum sagittal rotation", x, "fraction", &pick(&|u| u.sagittal_share)),
         ),
     ];
@@ -170,7 +173,7 @@ pub fn figures(r: &super::EsnReport) -> Vec<(String, String)> {
                 .collect(),
         })
         .collect();
-    out.push(("muscles".to_string(), line_chart("Muscle force by group", x, "N", &gs)));
+    out.push((FIGURE_NAMES[5].to_string(), line_chart("Muscle force by group", x, "N", &gs)));
     out
 }
 
