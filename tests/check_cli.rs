@@ -145,3 +145,14 @@ fn solve_takes_a_force_tolerance_and_rejects_one_outside_0_to_1() {
         assert!(text.contains("--force-tol") && text.contains(bad), "{text}");
     }
 }
+
+#[test]
+fn a_missing_deck_is_an_input_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nowhere.inp");
+    let report = dir.path().join("r.json");
+    let (code, text) = kdfem(&["check", missing.to_str().unwrap(), "--report", report.to_str().unwrap()]);
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("nowhere.inp"), "{text}");
+    assert!(!report.exists(), "a report was written for a deck that does not exist");
+}

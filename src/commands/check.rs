@@ -75,6 +75,8 @@ pub enum C3d8i {
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
     let dialect: Dialect =
         args.dialect.parse().map_err(|e: String| Error::invalid(Location::new("<command line>", 0, 0), e))?;
+    // A deck that cannot be opened is an input error (exit 1), not a failed check.
+    std::fs::File::open(&args.deck).map_err(|e| Error::io(&args.deck, e))?;
     let inputs: Vec<&Path> = std::iter::once(args.deck.as_path()).chain(args.vks.as_deref()).collect();
     if let Some(p) = &args.report {
         fsio::check_output(p, &inputs)?;
