@@ -156,3 +156,18 @@ fn a_missing_deck_is_an_input_error() {
     assert!(text.contains("nowhere.inp"), "{text}");
     assert!(!report.exists(), "a report was written for a deck that does not exist");
 }
+
+#[test]
+fn an_empty_or_cut_file_fails_the_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty = dir.path().join("empty.inp");
+    std::fs::write(&empty, "").unwrap();
+    let (code, text) = kdfem(&["check", empty.to_str().unwrap()]);
+    assert_eq!(code, 3, "{text}");
+    assert!(text.contains("empty.inp:1:1") && text.contains("KD-E003"), "{text}");
+    let cut = dir.path().join("cut.inp");
+    std::fs::write(&cut, &CLEAN[..CLEAN.find("*ELEMENT").unwrap()]).unwrap();
+    let (code, text) = kdfem(&["check", cut.to_str().unwrap()]);
+    assert_eq!(code, 3, "{text}");
+    assert!(text.contains("KD-E004"), "{text}");
+}

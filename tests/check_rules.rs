@@ -598,3 +598,49 @@ fn c117_predicts_ccx_fibre_stops_on_the_default_pipeline_deck() {
     // The abaqus dialect has no ELASTIC_FIBER material: nothing to predict.
     assert!(run(&coarse, Dialect::Abaqus).diagnostics.iter().all(|d| d.code != "KD-C117"));
 }
+
+#[test]
+fn e003_a_file_that_is_not_a_deck() {
+    only("", A, "KD-E003");
+    only("just some text\nno keyword line\n", A, "KD-E003");
+}
+
+#[test]
+fn e004_a_deck_cut_before_its_mesh() {
+    // Cut after the nodes: no element, so nothing to check the nodes against.
+    let cut = &BASE[..BASE.find("*ELEMENT").unwrap()];
+    let f = faults(cut, A);
+    assert!(f.contains(&"KD-E004"), "{f:?}");
+    let r = run(cut, A);
+    assert!(r.diagnostics.iter().any(|d| d.code == "KD-E004" && d.message.contains("no elements")), "{f:?}");
+}
+
+#[test]
+fn e005_a_card_cut_in_its_data() {
+    // The file ends inside a *HYPERELASTIC card: YEOH needs C10, C20, C30 and gives one.
+    let cut = model("*MATERIAL, NAME=SOFT\n*HYPERELASTIC, YEOH\n0.1,\n");
+    let r = run(&cut, A);
+    let e: Vec<_> = r.diagnostics.iter().filter(|d| d.code == "KD-E005").collect();
+    assert_eq!(e.len(), 1, "{:?}", r.diagnostics);
+    assert!(e[0].message.contains("3 constant(s)") && e[0].message.contains("gives 1"), "{}", e[0].message);
+    // *ELASTIC without its data line.
+    let r = run(&edit("210000., 0.3\n", ""), A);
+    assert!(r.diagnostics.iter().any(|d| d.code == "KD-E005" && d.message.contains("E and ν")), "{:?}", r.diagnostics);
+}
+
+#[test]
+fn utf16_decks_are_read_with_their_mark_and_refused_without() {
+    let dir = tempfile::tempdir().unwrap();
+    let with_bom = dir.path().join("utf16.inp");
+    let mut bytes = vec![0xFF, 0xFE];
+    bytes.extend(BASE.encode_utf16().flat_map(u16::to_le_bytes));
+    std::fs::write(&with_bom, &bytes).unwrap();
+    let r = kdfem::check::check_file(&with_bom, &Options { dialect: A });
+    let f: Vec<_> = r.diagnostics.iter().filter(|d| d.severity != Severity::Info).map(|d| d.code).collect();
+    assert!(f.is_empty(), "the UTF-16 deck reads as the UTF-8 one: {f:?}");
+    let without = dir.path().join("nobom.inp");
+    std::fs::write(&without, &bytes[2..]).unwrap();
+    let r = kdfem::check::check_file(&without, &Options { dialect: A });
+    let e = r.diagnostics.iter().find(|d| d.code == "KD-E000").expect("an error");
+    assert!(e.message.contains("NUL bytes") && e.location.line == 1, "{e:?}");
+}

@@ -6,6 +6,7 @@
 //! a function pushing [`Diagnostic`]s into a [`Ctx`]; none of them fails on bad input.
 
 pub mod cards;
+pub mod complete;
 pub mod dialect;
 pub mod hyper;
 
@@ -197,6 +198,7 @@ fn check_deck_text(deck: &Deck, opts: &Options, main_text: Option<&str>) -> Chec
     let mut ctx = Ctx::new(d, model.as_ref(), opts.dialect);
     ctx.main_text = main_text;
     cards::run(&mut ctx);
+    complete::run(&mut ctx);
     dialect::flat_rules(&mut ctx);
     let mut stability = Vec::new();
     let mut cavities = Vec::new();

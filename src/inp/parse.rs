@@ -60,12 +60,39 @@ pub fn parse_file_with(path: &Path, opts: &ParseOptions) -> Result<Deck> {
     parse_str_with(&text, path, opts)
 }
 
-/// Read a file as text; bytes that are not UTF-8 (Latin-1 comments from old tools) are replaced.
+/// Read a file as text: UTF-8 (a byte-order mark is dropped), UTF-16 with its byte-order mark, else Latin-1
+/// (old tools' comments). A file with NUL bytes and no UTF-16 mark is not text: an error says so.
 fn read_text(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    match String::from_utf8(bytes) {
-        Ok(s) => Ok(s),
-        Err(e) => Ok(String::from_utf8_lossy(e.as_bytes()).into_owned()),
+    decode_text(&bytes).map_err(|m| Error::syntax(Location::new(path, 1, 1), m))
+}
+
+/// [`read_text`]'s decoding of the bytes of a file.
+pub fn decode_text(bytes: &[u8]) -> std::result::Result<String, String> {
+    let utf16 = |b: &[u8], le: bool| {
+        if b.len() % 2 != 0 {
+            return Err("UTF-16 text with an odd number of bytes: the file is cut or not UTF-16".to_string());
+        }
+        let units =
+            b.chunks_exact(2)
+                .map(|p| if le { u16::from_le_bytes([p[0], p[1]]) } else { u16::from_be_bytes([p[0], p[1]]) });
+        char::decode_utf16(units)
+            .collect::<std::result::Result<String, _>>()
+            .map_err(|e| format!("invalid UTF-16 ({e}): save the deck as UTF-8"))
+    };
+    match bytes {
+        [0xEF, 0xBB, 0xBF, rest @ ..] => Ok(String::from_utf8_lossy(rest).into_owned()),
+        [0xFF, 0xFE, rest @ ..] => utf16(rest, true),
+        [0xFE, 0xFF, rest @ ..] => utf16(rest, false),
+        _ if bytes.contains(&0) => Err(
+            "not a text deck: the file holds NUL bytes (UTF-16 without a byte-order mark, or a binary file such as \
+             an .odb or .frd); save the deck as UTF-8 text"
+                .to_string(),
+        ),
+        _ => Ok(match std::str::from_utf8(bytes) {
+            Ok(s) => s.to_string(),
+            Err(_) => bytes.iter().map(|&b| b as char).collect(),
+        }),
     }
 }
 
