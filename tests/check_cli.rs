@@ -171,3 +171,38 @@ fn an_empty_or_cut_file_fails_the_check() {
     assert_eq!(code, 3, "{text}");
     assert!(text.contains("KD-E004"), "{text}");
 }
+
+#[test]
+fn solve_never_succeeds_on_what_it_did_not_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let written = |stem: &str| {
+        ["solve.json", "increments.csv", "cavity.csv", "pressure.svg"]
+            .iter()
+            .filter(|x| dir.path().join(format!("{stem}.{x}")).exists())
+            .count()
+    };
+    // Only 2-D elements: nothing the solver models.
+    let plane = "*NODE, NSET=N\n1, 0., 0.\n2, 1., 0.\n3, 1., 1.\n4, 0., 1.\n*ELEMENT, TYPE=CPS4, ELSET=E\n1, 1, 2, 3, 4\n*MATERIAL, NAME=M\n*ELASTIC\n100., 0.3\n*SOLID SECTION, ELSET=E, MATERIAL=M\n1.\n*STEP\n*STATIC\n*BOUNDARY\nN, 1, 2\n*END STEP\n";
+    let p = dir.path().join("plane.inp");
+    std::fs::write(&p, plane).unwrap();
+    let (code, text) = kdfem(&["check", p.to_str().unwrap(), "--solve", "-o", d]);
+    assert_eq!(code, 3, "{text}");
+    assert!(text.contains("nothing to solve") && text.contains("CPS4"), "{text}");
+    assert_eq!(written("plane"), 0, "files written for a solve that did not run");
+    // The clean tetrahedron plus a 2-D element: refused unless --partial, which solves the tetrahedron.
+    let mixed = CLEAN.replace(
+        "*MATERIAL, NAME=M",
+        "*NODE\n9, 0., 0., 5.\n10, 1., 0., 5.\n11, 1., 1., 5.\n12, 0., 1., 5.\n*ELEMENT, TYPE=CPS4, ELSET=P\n2, 9, 10, 11, 12\n*SOLID SECTION, ELSET=P, MATERIAL=M\n1.\n*MATERIAL, NAME=M",
+    );
+    let p = dir.path().join("mixed.inp");
+    std::fs::write(&p, mixed).unwrap();
+    let (code, text) = kdfem(&["check", p.to_str().unwrap(), "--solve", "-o", d]);
+    assert_eq!(code, 3, "{text}");
+    assert!(text.contains("not solved") && text.contains("--partial"), "{text}");
+    assert_eq!(written("mixed"), 0);
+    let (code, text) = kdfem(&["check", p.to_str().unwrap(), "--solve", "--partial", "-o", d]);
+    assert_eq!(code, 0, "{text}");
+    let json = std::fs::read_to_string(dir.path().join("mixed.solve.json")).unwrap();
+    assert!(json.contains("\"left_out\"") && json.contains("CPS4"), "{json}");
+}

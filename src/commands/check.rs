@@ -51,6 +51,10 @@ pub struct CheckArgs {
     /// reference force norm (default 1e-5; tighter costs about one iteration per increment per decade).
     #[arg(long, value_parser = relative_tolerance, requires = "solve")]
     pub force_tol: Option<f64>,
+    /// With --solve, solve what the solver models even when the deck has elements, materials or sections it
+    /// leaves out (without it such a deck exits 3 with the list); the report says what was left out.
+    #[arg(long, requires = "solve")]
+    pub partial: bool,
 }
 
 /// A relative tolerance in (0, 1).
@@ -167,6 +171,7 @@ fn solve_deck(args: &CheckArgs, h: Option<&VksHistory>) -> Result<(String, u8)> 
         args.vtu,
         &DeckOptions { incompatible_modes: args.c3d8i == C3d8i::Modes, ..Default::default() },
         args.force_tol.unwrap_or(SolverOptions::default().force_tol),
+        args.partial,
     )?;
     Ok((o.text, o.exit))
 }
@@ -217,6 +222,7 @@ pub(crate) fn solve_to_files(
     vtu: bool,
     deck_opts: &DeckOptions,
     force_tol: f64,
+    partial: bool,
 ) -> Result<SolveOutcome> {
     let parsed = crate::inp::parse_file(deck)?;
     let fail = |text: String, exit: u8| SolveOutcome {
@@ -243,6 +249,21 @@ pub(crate) fn solve_to_files(
     );
     for n in &model.unmodelled {
         let _ = writeln!(text, "  not modelled: {n}");
+    }
+    if model.elements.is_empty() {
+        let _ = writeln!(
+            text,
+            "--solve: nothing to solve: the deck has no element the solver models; no result files written"
+        );
+        return Ok(fail(text, 3));
+    }
+    if !model.left_out.is_empty() && !partial {
+        let _ = writeln!(
+            text,
+            "--solve: not solved: the solver leaves out {} (listed above); `--partial` solves the rest, and its report says what was left out",
+            model.left_out.join("; ")
+        );
+        return Ok(fail(text, 3));
     }
     let source = nucleus_source(&model, NP_SET);
     let opts = SolverOptions {

@@ -444,6 +444,7 @@ fn solve_stage(
         false,
         &crate::fe::DeckOptions::default(),
         crate::fe::SolverOptions::default().force_tol,
+        false,
     )?;
     let secs = t.elapsed().as_secs_f64();
     let reached = o.exit == 0 && (o.time - o.duration).abs() <= 1e-9 * o.duration.max(1.0);

@@ -255,14 +255,19 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
                 fe.expansion.push(mo.alpha);
                 mat_info.push((mo.local_dirs, mo.dirs_from_orientation));
             }
-            Err(note) => fe.unmodelled.push(note),
+            Err(note) => {
+                fe.left_out.push(note.clone());
+                fe.unmodelled.push(note);
+            }
         }
         fe.unmodelled.extend(notes);
     }
     let mut section_of: HashMap<u64, (usize, Option<String>)> = HashMap::new();
     for s in &deck.sections {
         if s.kind != "SOLID SECTION" {
-            fe.unmodelled.push(format!("*{} on {} not modelled", s.kind, s.elset));
+            let note = format!("*{} on {} not modelled", s.kind, s.elset);
+            fe.left_out.push(note.clone());
+            fe.unmodelled.push(note);
             continue;
         }
         let Some(mi) = s.material.as_ref().and_then(|m| mat_ix.get(&m.to_ascii_uppercase())) else {
@@ -319,7 +324,9 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
         fe.elements.push(Element { kind, nodes, material: *material, label: e.id, directions });
     }
     for (k, n) in skipped {
-        fe.unmodelled.push(format!("{n} element(s) of type {k} (or without a modelled section) left out"));
+        let note = format!("{n} element(s) of type {k} (or without a modelled section) left out");
+        fe.left_out.push(note.clone());
+        fe.unmodelled.push(note);
     }
     for (k, n) in stand_in {
         let how = if k.starts_with("C3D8") { "mean-dilatation C3D8" } else { "C3D4" };

@@ -34,6 +34,9 @@ pub struct FeModel {
     pub steps: Vec<Step>,
     /// What the source deck contains that this model leaves out (one sentence each).
     pub unmodelled: Vec<String>,
+    /// The part of [`FeModel::unmodelled`] that drops structure, not a detail: elements, materials or
+    /// sections the solver does not model (a solve of the rest answers another question).
+    pub left_out: Vec<String>,
     /// Hydrostatic initial stresses (each carried by one of `cavities`).
     pub prestress: Vec<Prestress>,
     /// How many of the last `nodes` are C3D8I internal nodes (incompatible modes), not mesh points.

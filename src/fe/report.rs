@@ -175,6 +175,7 @@ pub fn solve_json(
         "rigid_bodies": model.rigid_bodies.len(),
         "ties": model.ties.len(),
         "not_modelled": model.unmodelled,
+        "left_out": model.left_out,
         "nucleus": source.map(|s| match s {
             NucleusSource::Cavity(c) => format!("cavity {}", model.cavities.get(*c).map(|c| c.name.as_str()).unwrap_or("")),
             NucleusSource::Solid(e) => format!("solid set {}", model.element_sets.get(*e).map(|s| s.name.as_str()).unwrap_or("")),
