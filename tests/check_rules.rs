@@ -644,3 +644,50 @@ fn utf16_decks_are_read_with_their_mark_and_refused_without() {
     let e = r.diagnostics.iter().find(|d| d.code == "KD-E000").expect("an error");
     assert!(e.message.contains("NUL bytes") && e.location.line == 1, "{e:?}");
 }
+
+#[test]
+fn c110_pore_pressure_elements_ccx_lacks() {
+    // ccx 2.20: `*ERROR reading *ELEMENT: C3D20P is an unknown element type` (measured).
+    let t = edit(
+        "*ELEMENT, TYPE=C3D8, ELSET=EALL\n1, 1, 2, 3, 4, 5, 6, 7, 8\n",
+        "*ELEMENT, TYPE=C3D8, ELSET=EALL\n1, 1, 2, 3, 4, 5, 6, 7, 8\n*ELEMENT, TYPE=C3D20P, ELSET=EP\n",
+    );
+    let r = run(&t, C);
+    assert!(r.diagnostics.iter().any(|d| d.code == "KD-C110" && d.message.contains("C3D20P")), "{:?}", r.diagnostics);
+}
+
+#[test]
+fn c118_number_wider_than_ccx_reads() {
+    // 1.0 written in 25 characters: ccx reads its first 20, 1e19 (measured: a nonpositive Jacobian).
+    let t = edit("7, 1., 1., 1.", "7, 1., 1., 100000000000000000000e-20");
+    only(&t, C, "KD-C118");
+    let r = run(&t, C);
+    let d = r.diagnostics.iter().find(|d| d.code == "KD-C118").unwrap();
+    assert!(d.message.contains("100000000000000000000") && d.location.line == 10, "{d:?}");
+    assert!(faults(&t, A).is_empty(), "ABAQUS reads it");
+}
+
+#[test]
+fn c119_include_path_with_backslashes() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("mat.inp"), "*MATERIAL, NAME=SOFT\n*ELASTIC\n1., 0.3\n").unwrap();
+    let main = dir.path().join("main.inp");
+    std::fs::write(&main, model("*INCLUDE, INPUT=.\\mat.inp\n")).unwrap();
+    let c = kdfem::check::check_file(&main, &Options { dialect: C });
+    let codes: Vec<_> = c.diagnostics.iter().filter(|d| d.severity != Severity::Info).map(|d| d.code).collect();
+    assert_eq!(codes, ["KD-C119"], "{:?}", c.diagnostics);
+    let a = kdfem::check::check_file(&main, &Options { dialect: A });
+    assert!(a.diagnostics.iter().all(|d| d.severity == Severity::Info), "ABAQUS takes both: {:?}", a.diagnostics);
+}
+
+#[test]
+fn c120_plane_elements_off_z0() {
+    let plane = "*NODE, NSET=N\n1, 0., 0., 1.\n2, 1., 0., 1.\n3, 1., 1., 1.\n4, 0., 1., 1.\n*ELEMENT, TYPE=CPS4, ELSET=E\n1, 1, 2, 3, 4\n*MATERIAL, NAME=M\n*ELASTIC\n100., 0.3\n*SOLID SECTION, ELSET=E, MATERIAL=M\n1.\n*STEP\n*STATIC\n*BOUNDARY\nN, 1, 2\n*END STEP\n";
+    only(plane, C, "KD-C120");
+    assert!(
+        faults(&plane.replace(", 1.\n", ", 0.\n"), C).is_empty(),
+        "{:?}",
+        faults(&plane.replace(", 1.\n", ", 0.\n"), C)
+    );
+    assert!(faults(plane, A).is_empty());
+}

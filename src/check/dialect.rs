@@ -8,7 +8,12 @@ use std::collections::HashSet;
 
 /// Element types ccx 2.20 rejects ("is an unknown element type").
 const CCX_MISSING_TYPES: &[&str] =
-    &["C3D8H", "R3D3", "R3D4", "SFM3D3", "C3D20H", "C3D4H", "C3D10H", "C3D8RH", "C3D20RH", "C3D6H"];
+    &["C3D8H", "R3D3", "R3D4", "SFM3D3", "C3D20H", "C3D4H", "C3D10H", "C3D8RH", "C3D20RH", "C3D6H", "C3D20P"];
+/// Characters of a number field ccx reads; the rest of a longer field is dropped (measured: a coordinate
+/// `100000000000000000000e-20` is read as 1e19).
+const CCX_FIELD_WIDTH: usize = 20;
+/// Plane and axisymmetric element families ccx 2.20 expands into 3-D elements from the z = 0 plane.
+const PLANE_PREFIXES: &[&str] = &["CPS", "CPE", "CAX"];
 
 /// Rules on the deck as written (before parts are flattened): parts and instances, continued
 /// keyword lines, amplitude lines; duplicate part and instance names for every dialect.
@@ -121,7 +126,9 @@ pub fn flat_rules(ctx: &mut Ctx<'_>) {
         }
     }
     fibre_stops(ctx);
+    includes_and_fields(ctx);
     let Some(m) = ctx.model else { return };
+    plane_elements_off_z0(ctx, m);
     // Rotations on the REF NODE: ccx ignores them; the ROT NODE carries rotations as DOF 1-3.
     let refs: Vec<(u64, bool)> = m
         .rigid_bodies
@@ -252,5 +259,44 @@ fn fibre_stops(ctx: &mut Ctx<'_>) {
     {
         let spacing = r.times[j.frame] - r.times[j.frame - 1];
         ctx.push("KD-C117", Severity::Warning, ctx.at_field(&deck.cards[k], 0, 3), format!("*STATIC: the prescribed kinematics jump between t = {} and {} ({} moves {:.3} mm and {:.2}° in that frame, {:.0}× its median step) and the increments go up to {max}; ccx's ELASTIC_FIBER material aborts the run without a cutback when an iterate reaches {limit}, as it did across such a jump with increments of a quarter and a tenth of a frame — cap them at {} ({JUMP_MAX_INCREMENT} of the {spacing} frame), or smooth the input", r.times[j.frame - 1], r.times[j.frame], j.unit.name(), j.translation * 1e3, j.rotation.to_degrees(), j.ratio, JUMP_MAX_INCREMENT * spacing));
+    }
+}
+
+/// KD-C119 include paths with backslashes; KD-C118 number fields wider than ccx reads.
+fn includes_and_fields(ctx: &mut Ctx<'_>) {
+    let deck = ctx.deck;
+    for (span, input) in &deck.includes {
+        if input.contains('\\') {
+            ctx.push("KD-C119", Severity::Error, deck.location(*span), format!("INPUT={input}: ccx on Linux and macOS takes the backslash as part of the file name and stops (`could not open file`); write the path with `/` (ABAQUS accepts both)"));
+        }
+    }
+    for c in &deck.cards {
+        if matches!(c.keyword.as_str(), "HEADING") {
+            continue;
+        }
+        for (li, l) in c.data.iter().enumerate() {
+            if let Some((fi, f)) = l.fields().enumerate().find(|(_, f)| f.len() > CCX_FIELD_WIDTH && real(f).is_some())
+            {
+                let read =
+                    real(&f[..CCX_FIELD_WIDTH]).map(|v| format!("{v}")).unwrap_or_else(|| "something else".into());
+                ctx.push("KD-C118", Severity::Error, ctx.at_field(c, li, fi), format!("*{}: the number `{f}` has {} characters; ccx reads only the first {CCX_FIELD_WIDTH} of a field, so it takes it as {read} — write it in at most {CCX_FIELD_WIDTH} characters (e.g. in exponent form)", c.keyword, f.len()));
+                break;
+            }
+        }
+    }
+}
+
+/// KD-C120: plane or axisymmetric elements with nodes off z = 0, which ccx requires for its expansion.
+fn plane_elements_off_z0(ctx: &mut Ctx<'_>, m: &crate::inp::Model) {
+    let nodes = m.nodes();
+    let z: std::collections::HashMap<u64, f64> = nodes.iter().map(|n| (n.id, n.xyz[2])).collect();
+    let scale = nodes.iter().flat_map(|n| n.xyz.iter()).fold(0.0f64, |a, v| a.max(v.abs())).max(1.0);
+    let off = m.elements().iter().find(|e| {
+        let k = e.kind.to_ascii_uppercase();
+        PLANE_PREFIXES.iter().any(|p| k.starts_with(p))
+            && e.nodes.iter().any(|n| z.get(n).is_some_and(|v| v.abs() > 1e-9 * scale))
+    });
+    if let Some(e) = off {
+        ctx.push("KD-C120", Severity::Error, ctx.deck.location(e.span), format!("{} element {} has nodes off the z = 0 plane: ccx expands plane and axisymmetric elements from z = 0 and stops or builds wrong volumes otherwise; translate the mesh to z = 0", e.kind, e.id));
     }
 }

@@ -179,8 +179,12 @@ pub(crate) fn flatten(deck: &Deck, sep: &str) -> Result<Deck> {
     let by_name: HashMap<String, usize> = instances.iter().enumerate().map(|(k, x)| (upper(&x.name), k)).collect();
     let scope = Scope { sep, by_name: &by_name, instances: &instances };
 
-    let mut out =
-        Deck { cards: Vec::with_capacity(cards.len()), files: deck.files.clone(), respaced: deck.respaced.clone() };
+    let mut out = Deck {
+        cards: Vec::with_capacity(cards.len()),
+        files: deck.files.clone(),
+        respaced: deck.respaced.clone(),
+        includes: deck.includes.clone(),
+    };
     let mut emitted_global: HashSet<(String, String)> = HashSet::new();
     let mut next_inst = 0usize;
     let mut i = 0;

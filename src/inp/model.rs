@@ -354,6 +354,8 @@ pub struct Deck {
     /// Keywords written without their blanks (`*SOLIDSECTION`), which the parser read as the
     /// spaced keyword: where, and how they were written.
     pub respaced: Vec<(Span, String)>,
+    /// Every `INPUT=` file name as written (`*INCLUDE` and data cards reading a file), with the card's place.
+    pub includes: Vec<(Span, String)>,
 }
 
 /// Decks compare by their cards.

@@ -365,6 +365,7 @@ impl Parser {
         let Some(input) = card.get("INPUT").map(str::to_string) else {
             return Err(Error::invalid(at, "*INCLUDE without INPUT= (expected *INCLUDE, INPUT=file)"));
         };
+        self.deck.includes.push((card.span, input.clone()));
         let path = find_path(&include_path(dir, &input));
         let canon = match std::fs::canonicalize(&path) {
             Ok(c) => c,
