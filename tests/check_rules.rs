@@ -691,3 +691,27 @@ fn c120_plane_elements_off_z0() {
     );
     assert!(faults(plane, A).is_empty());
 }
+
+#[test]
+fn two_independent_errors_are_reported_in_one_pass() {
+    // An undefined member in one *NSET (a resolve error) and an isotropic *ELASTIC with ν = 0.6 elsewhere.
+    let t = edit("*NSET, NSET=TOP\n5, 6, 7, 8", "*NSET, NSET=TOP\n5, 6, 7, 8, NOSUCHSET")
+        .replace("210000., 0.3", "210000., 0.6");
+    // Before, the set's resolve error stopped the model rules and the material went unreported.
+    assert_eq!(faults(&t, A), ["KD-E010", "KD-E092"]);
+}
+
+#[test]
+fn i082_zero_in_set_data_is_skipped_as_abaqus_does() {
+    let t = edit("*NSET, NSET=BOT\n1, 2, 3, 4", "*NSET, NSET=BOT\n1, 2, 0, 3, 4");
+    assert!(faults(&t, A).is_empty(), "{:?}", faults(&t, A));
+    assert!(run(&t, A).diagnostics.iter().any(|d| d.code == "KD-I082"));
+}
+
+#[test]
+fn w071_knows_the_abaqus_output_variables_users_request() {
+    // Pore fluid, void ratio and energy identifiers ABAQUS accepts (issue 18).
+    let t = step("*ELEMENT OUTPUT\nFLUVR, FLVEL, VOIDR\n*ENERGY OUTPUT\nALLFD, ALLCD\n");
+    assert!(faults(&t, A).is_empty(), "{:?}", faults(&t, A));
+    only(&step("*ELEMENT OUTPUT\nSTRES\n"), A, "KD-W071");
+}

@@ -84,6 +84,21 @@ pub fn run(ctx: &mut Ctx<'_>) {
     }
     for (ci, c) in deck.cards.iter().enumerate() {
         let up = |s: &str| s.to_ascii_uppercase();
+        if (c.is("NSET") || c.is("ELSET")) && !c.has("GENERATE") {
+            let zero =
+                c.data.iter().enumerate().find_map(|(li, l)| l.fields().position(|f| f.trim() == "0").map(|k| (li, k)));
+            if let Some((li, k)) = zero {
+                ctx.push(
+                    "KD-I082",
+                    Severity::Info,
+                    ctx.at_field(c, li, k),
+                    format!(
+                        "*{}: `0` in the set's data is no node or element; ABAQUS skips it, and so does the checker",
+                        c.keyword
+                    ),
+                );
+            }
+        }
         match c.keyword.as_str() {
             "INCLUDE" => {
                 let f = c.get("INPUT").unwrap_or("");

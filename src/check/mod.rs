@@ -190,11 +190,9 @@ fn check_deck_text(deck: &Deck, opts: &Options, main_text: Option<&str>) -> Chec
     } else {
         deck
     };
-    let resolved = inp::resolve(d);
-    let (model, resolve_err) = match resolved {
-        Ok(m) => (Some(m), None),
-        Err(e) => (None, Some(e)),
-    };
+    // Every card that resolves is checked, whatever the others do: all findings in one pass.
+    let (resolved, resolve_errors) = inp::resolve_all(d);
+    let model = Some(resolved);
     let mut ctx = Ctx::new(d, model.as_ref(), opts.dialect);
     ctx.main_text = main_text;
     cards::run(&mut ctx);
@@ -202,21 +200,26 @@ fn check_deck_text(deck: &Deck, opts: &Options, main_text: Option<&str>) -> Chec
     dialect::flat_rules(&mut ctx);
     let mut stability = Vec::new();
     let mut cavities = Vec::new();
+    // The card-level rules usually name a resolve error's cause already (same place): report the others.
+    for e in resolve_errors {
+        let at = e.location().cloned().unwrap_or_default();
+        if ctx
+            .out
+            .iter()
+            .any(|x| x.severity == Severity::Error && x.location.file == at.file && x.location.line == at.line)
+        {
+            continue;
+        }
+        let msg = match &e {
+            crate::Error::Syntax { message, .. } | crate::Error::Invalid { message, .. } => message.clone(),
+            other => other.to_string(),
+        };
+        ctx.push("KD-E001", Severity::Error, at, format!("the deck does not resolve: {msg}"));
+    }
     if ctx.model.is_some() {
         model_rules::run(&mut ctx);
         cavities = mesh::run(&mut ctx);
         stability = hyper::run(&mut ctx);
-    } else if let Some(e) = resolve_err {
-        // The card-level rules usually name the cause already; report resolve's own finding only
-        // when they found no error, so the deck never looks clean when it does not resolve.
-        if !ctx.out.iter().any(|x| x.severity == Severity::Error) {
-            let at = e.location().cloned().unwrap_or_default();
-            let msg = match &e {
-                crate::Error::Syntax { message, .. } | crate::Error::Invalid { message, .. } => message.clone(),
-                other => other.to_string(),
-            };
-            ctx.push("KD-E001", Severity::Error, at, format!("the deck does not resolve: {msg}"));
-        }
     }
     diags.append(&mut ctx.out);
     let summary = Summary::of(d, model.as_ref());

@@ -23,7 +23,7 @@ pub mod writer;
 pub use model::{canonical, trim_blanks, Card, Data, DataLine, Deck, Dialect, Param, Span};
 pub use parse::{parse_file, parse_file_with, parse_str, parse_str_with, real, ParseOptions};
 pub use resolve::{
-    resolve, Amplitude, Element, Material, Model, Node, Orientation, RigidBody, Section, Set, Step, Surface,
-    SurfaceEntry, Table, Transform,
+    resolve, resolve_all, Amplitude, Element, Material, Model, Node, Orientation, RigidBody, Section, Set, Step,
+    Surface, SurfaceEntry, Table, Transform,
 };
 pub use writer::{is_hierarchical, write, write_to};

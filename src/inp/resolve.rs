@@ -296,16 +296,32 @@ impl Model {
 
 /// Build the resolved view of a deck (parts and instances flattened, `INSTANCE.SET` names).
 pub fn resolve(deck: &Deck) -> Result<Model> {
+    let (m, mut errors) = resolve_all(deck);
+    if errors.is_empty() {
+        Ok(m)
+    } else {
+        Err(errors.remove(0))
+    }
+}
+
+/// [`resolve`] that goes on past a card it cannot resolve: the model of every other card, and every error in
+/// deck order (for the checker, which reports them all in one pass).
+pub fn resolve_all(deck: &Deck) -> (Model, Vec<Error>) {
     let flat;
     let d = if super::writer::is_hierarchical(deck) {
-        flat = flatten(deck, ".")?;
-        &flat
+        match flatten(deck, ".") {
+            Ok(f) => {
+                flat = f;
+                &flat
+            }
+            Err(e) => return (Model::default(), vec![e]),
+        }
     } else {
         deck
     };
-    let mut r = Resolver { deck: d, m: Model::default() };
-    r.run()?;
-    Ok(r.m)
+    let mut r = Resolver { deck: d, m: Model::default(), errors: Vec::new() };
+    r.run();
+    (r.m, r.errors)
 }
 
 /// Most members a set may have (far above any spine model; guards against runaway definitions).
@@ -314,6 +330,8 @@ pub const MAX_SET: usize = 20_000_000;
 struct Resolver<'a> {
     deck: &'a Deck,
     m: Model,
+    /// Errors of the cards skipped so far.
+    errors: Vec<Error>,
 }
 
 impl Resolver<'_> {
@@ -339,20 +357,46 @@ impl Resolver<'_> {
         at
     }
 
-    fn run(&mut self) -> Result<()> {
+    fn run(&mut self) {
         let deck = self.deck;
         let cards = &deck.cards;
         let mut i = 0;
+        // A card that does not resolve is recorded and skipped; the others still resolve.
+        macro_rules! keep {
+            ($e:expr) => {
+                match $e {
+                    Ok(v) => v,
+                    Err(err) => {
+                        self.errors.push(err);
+                        i += 1;
+                        continue;
+                    }
+                }
+            };
+        }
         while i < cards.len() {
             let c = &cards[i];
             match c.keyword.as_str() {
-                "NODE" => self.node_card(c)?,
-                "ELEMENT" => self.element_card(c)?,
-                "NSET" => self.set_card(c, true)?,
-                "ELSET" => self.set_card(c, false)?,
-                "SURFACE" => self.surface_card(c)?,
+                "NODE" => keep!(self.node_card(c)),
+                "ELEMENT" | "NSET" | "ELSET" => {
+                    let r = match c.keyword.as_str() {
+                        "ELEMENT" => self.element_card(c),
+                        kw => self.set_card(c, kw == "NSET"),
+                    };
+                    if r.is_err() {
+                        // The set the card names still exists (empty), so what refers to it is not a second error.
+                        let nodes = c.keyword == "NSET";
+                        let param = if nodes { "NSET" } else { "ELSET" };
+                        if let Some(name) = c.get(param) {
+                            let table = if nodes { &mut self.m.nsets } else { &mut self.m.elsets };
+                            add_to(table, name, Vec::new(), c.span);
+                        }
+                    }
+                    keep!(r)
+                }
+                "SURFACE" => keep!(self.surface_card(c)),
                 "MATERIAL" => {
-                    let name = self.required(c, "NAME")?;
+                    let name = keep!(self.required(c, "NAME"));
                     let mut options = Vec::new();
                     while let Some(o) = cards.get(i + 1).filter(|o| is_material_option(&o.keyword)) {
                         options.push(o.clone());
@@ -361,14 +405,14 @@ impl Resolver<'_> {
                     self.m.materials.insert(&name, Material { name: name.clone(), options, span: c.span });
                 }
                 kw if kw.ends_with(" SECTION") && kw != "PRE-TENSION SECTION" => {
-                    let elset = self.required(c, "ELSET")?;
+                    let elset = keep!(self.required(c, "ELSET"));
                     if !self.m.elsets.contains(&elset) {
-                        return Err(Error::invalid(
+                        keep!(Err(Error::invalid(
                             self.at_param(c, "ELSET"),
                             format!(
                                 "*{kw}: element set `{elset}` is not defined (expected an *ELSET defined before it)"
                             ),
-                        ));
+                        )));
                     }
                     self.m.sections.push(Section {
                         kind: kw.to_string(),
@@ -379,19 +423,19 @@ impl Resolver<'_> {
                         span: c.span,
                     });
                 }
-                "RIGID BODY" => self.rigid_body(c)?,
-                "AMPLITUDE" => self.amplitude(c)?,
+                "RIGID BODY" => keep!(self.rigid_body(c)),
+                "AMPLITUDE" => keep!(self.amplitude(c)),
                 "ORIENTATION" => {
-                    let name = self.required(c, "NAME")?;
+                    let name = keep!(self.required(c, "NAME"));
                     let system = c.get("SYSTEM").map(canonical).unwrap_or_else(|| "RECTANGULAR".into());
                     self.m
                         .orientations
                         .insert(&name, Orientation { name: name.clone(), system, card: c.clone(), span: c.span });
                 }
                 "TRANSFORM" => {
-                    let nset = self.required(c, "NSET")?;
+                    let nset = keep!(self.required(c, "NSET"));
                     let kind = c.get("TYPE").map(canonical).unwrap_or_else(|| "R".into());
-                    let data = self.numbers(c, Some(0))?;
+                    let data = keep!(self.numbers(c, Some(0)));
                     self.m.transforms.push(Transform { nset, kind, data, span: c.span });
                 }
                 "STEP" => {
@@ -424,7 +468,9 @@ impl Resolver<'_> {
             }
             i += 1;
         }
-        self.check_connectivity()
+        if let Err(e) = self.check_connectivity() {
+            self.errors.push(e);
+        }
     }
 
     fn required(&self, c: &Card, name: &str) -> Result<String> {
@@ -577,6 +623,10 @@ impl Resolver<'_> {
                         ids.push(id);
                         continue;
                     }
+                    // ABAQUS skips a 0 in set data (CAE writes them as padding); so do we.
+                    if f.trim() == "0" {
+                        continue;
+                    }
                     let table = if nodes { &self.m.nsets } else { &self.m.elsets };
                     match table.get(f) {
                         Some(s) if ids.len() + s.ids.len() > MAX_SET => {
@@ -587,8 +637,9 @@ impl Resolver<'_> {
                         }
                         Some(s) => ids.extend_from_slice(&s.ids),
                         None => {
+                            // The other members still make the set (so what uses it is checked on them).
                             let kind = if nodes { "node" } else { "element" };
-                            return Err(Error::invalid(
+                            self.errors.push(Error::invalid(
                                 self.at_field(c, li, k),
                                 format!("*{what} {name}: `{f}` is neither a {kind} number nor a defined {kind} set"),
                             ));
