@@ -206,3 +206,28 @@ fn solve_never_succeeds_on_what_it_did_not_model() {
     let json = std::fs::read_to_string(dir.path().join("mixed.solve.json")).unwrap();
     assert!(json.contains("\"left_out\"") && json.contains("CPS4"), "{json}");
 }
+
+#[test]
+fn rules_are_listed_and_a_code_can_be_allowed() {
+    let (code, text) = kdfem(&["check", "--list-rules"]);
+    assert_eq!(code, 0, "{text}");
+    for c in ["KD-E000", "KD-E005", "KD-W071", "KD-I082", "KD-C117", "KD-C120"] {
+        assert!(text.lines().any(|l| l.starts_with(c)), "{c} not listed:\n{text}");
+    }
+    // The deck without its elements fails on KD-E004 only; allowing that code passes it.
+    let dir = tempfile::tempdir().unwrap();
+    let cut = dir.path().join("cut.inp");
+    std::fs::write(&cut, &CLEAN[..CLEAN.find("*ELEMENT").unwrap()]).unwrap();
+    let (code, text) = kdfem(&["check", cut.to_str().unwrap(), "--allow", "KD-E004"]);
+    assert_eq!(code, 0, "{text}");
+    assert!(!text.contains("KD-E004"), "{text}");
+    // `--output` and the older `--out` both name the solve folder.
+    let ok = dir.path().join("ok.inp");
+    std::fs::write(&ok, CLEAN).unwrap();
+    for flag in ["--output", "--out"] {
+        let out = dir.path().join(flag.trim_start_matches('-'));
+        let (code, text) = kdfem(&["check", ok.to_str().unwrap(), "--solve", flag, out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{flag}: {text}");
+        assert!(out.join("ok.solve.json").is_file(), "{flag}: {text}");
+    }
+}

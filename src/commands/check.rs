@@ -21,7 +21,14 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, clap::Args)]
 pub struct CheckArgs {
     /// The deck to check.
-    pub deck: PathBuf,
+    #[arg(required_unless_present = "list_rules")]
+    pub deck: Option<PathBuf>,
+    /// Print every rule (code, severity, what it finds) and exit.
+    #[arg(long)]
+    pub list_rules: bool,
+    /// Leave out the findings of this rule code (repeatable, e.g. `--allow KD-W203`); the exit code counts the rest.
+    #[arg(long = "allow", value_name = "CODE")]
+    pub allow: Vec<String>,
     /// Also solve the reduced nonlinear FE model (writes `<stem>.solve.json`, `<stem>.increments.csv`,
     /// `<stem>.cavity.csv`, `<stem>.pressure.svg`).
     #[arg(long)]
@@ -37,7 +44,7 @@ pub struct CheckArgs {
     #[arg(long)]
     pub vks: Option<PathBuf>,
     /// Folder for the solve's outputs (default: the report's folder, else the deck's).
-    #[arg(short = 'o', long = "out")]
+    #[arg(short = 'o', long = "output", alias = "out")]
     pub out: Option<PathBuf>,
     /// With --solve, also write the deformed mesh of every converged increment for ParaView
     /// (`<stem>_0001.vtu`, … and the time series `<stem>.pvd`).
@@ -77,11 +84,15 @@ pub enum C3d8i {
 
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
+    if args.list_rules {
+        return Ok(super::Report { text: rule_list(), exit: 0 });
+    }
     let dialect: Dialect =
         args.dialect.parse().map_err(|e: String| Error::invalid(Location::new("<command line>", 0, 0), e))?;
+    let deck = deck_of(args)?;
     // A deck that cannot be opened is an input error (exit 1), not a failed check.
-    std::fs::File::open(&args.deck).map_err(|e| Error::io(&args.deck, e))?;
-    let inputs: Vec<&Path> = std::iter::once(args.deck.as_path()).chain(args.vks.as_deref()).collect();
+    std::fs::File::open(deck).map_err(|e| Error::io(deck, e))?;
+    let inputs: Vec<&Path> = std::iter::once(deck).chain(args.vks.as_deref()).collect();
     if let Some(p) = &args.report {
         fsio::check_output(p, &inputs)?;
     }
@@ -96,7 +107,9 @@ pub fn run(args: &CheckArgs) -> Result<super::Report> {
         all.extend(args.report.as_deref());
         fsio::check_outputs(&all, &inputs)?;
     }
-    let mut r = check::check_file(&args.deck, &Options { dialect });
+    let mut r = check::check_file(deck, &Options { dialect });
+    let allowed: Vec<String> = args.allow.iter().map(|c| c.trim().to_ascii_uppercase()).collect();
+    r.diagnostics.retain(|d| !allowed.iter().any(|a| a == d.code));
     let history = match &args.vks {
         Some(p) => {
             let h = msd_io::read_path(p, Format::Auto)?;
@@ -127,7 +140,7 @@ pub fn run(args: &CheckArgs) -> Result<super::Report> {
 
 /// Where the solve's files go and how they are named.
 fn outputs(args: &CheckArgs) -> (PathBuf, String) {
-    let named = args.report.as_deref().unwrap_or(&args.deck);
+    let named = args.report.as_deref().or(args.deck.as_deref()).unwrap_or(Path::new("deck"));
     let stem = named.file_stem().and_then(|s| s.to_str()).unwrap_or("deck").to_string();
     let dir = args
         .out
@@ -163,7 +176,7 @@ fn angles(model: &FeModel, sol: &Solution, h: Option<&VksHistory>) -> Vec<Option
 fn solve_deck(args: &CheckArgs, h: Option<&VksHistory>) -> Result<(String, u8)> {
     let (dir, stem) = outputs(args);
     let o = solve_to_files(
-        &args.deck,
+        deck_of(args)?,
         h,
         &dir,
         &stem,
@@ -341,4 +354,22 @@ pub(crate) fn solve_to_files(
         time: sol.increments.last().map(|r| r.total_time).unwrap_or(0.0),
         duration: model.steps.iter().map(|s| s.duration).sum(),
     })
+}
+
+/// The rule tables of docs/check.md (the one list of the rules), as `kdfem check --list-rules` prints them.
+fn rule_list() -> String {
+    const DOC: &str = include_str!("../../docs/check.md");
+    let mut out = String::from("code      severity  rule (docs/check.md)\n");
+    for line in DOC.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() >= 4 && cells[1].starts_with("KD-") {
+            out.push_str(&format!("{:<9} {:<9} {}\n", cells[1], cells[2], cells[3..cells.len() - 1].join(" | ")));
+        }
+    }
+    out.trim_end().to_string()
+}
+
+/// The deck named on the command line (clap requires it unless `--list-rules`).
+fn deck_of(args: &CheckArgs) -> Result<&Path> {
+    args.deck.as_deref().ok_or_else(|| Error::usage("kdfem check: name the deck to check (or pass --list-rules)"))
 }

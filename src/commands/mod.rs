@@ -259,7 +259,7 @@ fn disc_summary(d: &DiscModel, deck: &Path, dialect: Dialect) -> Result<String> 
     let _ = write!(
         s,
         "\n  disc: L4L5, {} elements, centre height {h:.2} mm, wedge {w:.2}°\n  {}",
-        d.mesh.hexes.len(),
+        d.deck_elements(dialect),
         d.pressure_source
     );
     if dialect == Dialect::Abaqus {

@@ -71,6 +71,16 @@ pub struct DiscModel {
     pub refine: usize,
 }
 
+impl DiscModel {
+    /// Elements the deck holds for the disc: the abaqus dialect's nucleus is a fluid cavity, not elements.
+    pub fn deck_elements(&self, dialect: crate::inp::Dialect) -> usize {
+        match dialect {
+            crate::inp::Dialect::Abaqus => self.mesh.parts.iter().filter(|p| **p != mesh::Part::Nucleus).count(),
+            crate::inp::Dialect::Calculix => self.mesh.hexes.len(),
+        }
+    }
+}
+
 /// The initial nucleus pressure (MPa) and its provenance: the L4L5 pressure of the history's standing
 /// frame (input angle 0, else the first frame of a motion), or [`WILKE_STANDING_MPA`].
 pub fn standing_pressure(h: &VksHistory) -> (f64, String) {
