@@ -715,3 +715,13 @@ fn w071_knows_the_abaqus_output_variables_users_request() {
     assert!(faults(&t, A).is_empty(), "{:?}", faults(&t, A));
     only(&step("*ELEMENT OUTPUT\nSTRES\n"), A, "KD-W071");
 }
+
+#[test]
+fn c121_rigid_only_deck_is_noted() {
+    // Every node of the element in the body (ccx 2.20: `*WARNING: no degrees of freedom in the model`, measured).
+    let t =
+        edit("*RIGID BODY, REF NODE=100, NSET=TOP", "*RIGID BODY, REF NODE=100, NSET=NALL").replace("BOT, 1, 3\n", "");
+    let r = run(&t, C);
+    assert!(r.diagnostics.iter().any(|d| d.code == "KD-C121" && d.severity == Severity::Info), "{:?}", r.diagnostics);
+    assert!(run(BASE, C).diagnostics.iter().all(|d| d.code != "KD-C121"));
+}

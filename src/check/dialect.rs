@@ -129,6 +129,7 @@ pub fn flat_rules(ctx: &mut Ctx<'_>) {
     includes_and_fields(ctx);
     let Some(m) = ctx.model else { return };
     plane_elements_off_z0(ctx, m);
+    rigid_only(ctx, m);
     // Rotations on the REF NODE: ccx ignores them; the ROT NODE carries rotations as DOF 1-3.
     let refs: Vec<(u64, bool)> = m
         .rigid_bodies
@@ -298,5 +299,18 @@ fn plane_elements_off_z0(ctx: &mut Ctx<'_>, m: &crate::inp::Model) {
     });
     if let Some(e) = off {
         ctx.push("KD-C120", Severity::Error, ctx.deck.location(e.span), format!("{} element {} has nodes off the z = 0 plane: ccx expands plane and axisymmetric elements from z = 0 and stops or builds wrong volumes otherwise; translate the mesh to z = 0", e.kind, e.id));
+    }
+}
+
+/// KD-C121 (info): every element node is in a rigid body, so ccx has no unknown to solve for.
+fn rigid_only(ctx: &mut Ctx<'_>, m: &crate::inp::Model) {
+    let elements = m.elements();
+    if elements.is_empty() || m.rigid_bodies.is_empty() {
+        return;
+    }
+    let rigid: HashSet<u64> = m.rigid_bodies.iter().flat_map(|rb| body_nodes(m, rb)).collect();
+    if elements.iter().all(|e| e.nodes.iter().all(|n| rigid.contains(n))) {
+        let at = ctx.deck.location(m.rigid_bodies[0].span);
+        ctx.push("KD-C121", Severity::Info, at, "every element node belongs to a rigid body: ccx prints `*WARNING: no degrees of freedom in the model` and only moves the bodies (measured), which is what a kinematics-only deck wants; add deformable tissue to get stresses");
     }
 }
