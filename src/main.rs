@@ -28,6 +28,18 @@ enum Tissue {
 #[derive(Subcommand)]
 enum Command {
     /// Translate MSD output text (ours, AnyBody, OpenSim, CSV) into a kinematics-driven deck.
+    ///
+    /// MSD output is the time history a musculoskeletal model (AnyBody, OpenSim, `kdfem esn`) writes: per lumbar
+    /// level, the motion of the upper vertebra's endplate node relative to the lower one (translations in m,
+    /// rotations in rad). The deck moves rigid vertebrae through that history in mm-N-MPa; with
+    /// `--tissue l4l5-disc` the disc is built on the input's standing geometry and loaded by the change from it.
+    #[command(after_help = "Examples:
+  kdfem translate fixtures/sample_flexion_djr.txt -o out/flexion.inp
+  kdfem translate motion.sto --format opensim --tissue l4l5-disc -o out/disc.inp
+  kdfem translate motion.txt --tissue l4l5-disc --dialect calculix --ccx-calibrate -o out/disc_ccx.inp
+
+Exit codes: 0 written; 1 the input is wrong (the message names file:line:column); 2 usage error, or an output
+that would replace an input or a non-regular file (nothing is written).")]
     Translate {
         /// The MSD output file.
         input: PathBuf,
@@ -80,8 +92,30 @@ enum Command {
     /// Musculoskeletal solve (ESN or DJR) writing MSD output text.
     Esn(cli::esn::EsnArgs),
     /// Validate a deck (and with --solve, run the reduced FE solver).
+    ///
+    /// Every rule runs in one pass and prints `file:line:column: severity CODE: message`; `--list-rules` lists
+    /// the codes. `--dialect calculix` adds the traps of CalculiX 2.20.
+    #[command(after_help = "Examples:
+  kdfem check out/disc.inp
+  kdfem check out/disc_ccx.inp --dialect calculix --report out/check.json
+  kdfem check out/disc.inp --solve --vks out/msd_flexion.txt -o out/solve
+  kdfem check --list-rules
+
+Exit codes: 0 no error; 1 the deck cannot be opened, or cannot be turned into a solver model; 2 usage error, or
+an output that would replace an input; 3 errors found, nothing modelled to solve, parts left out (without
+--partial), or the solve diverged.")]
     Check(cli::check::CheckArgs),
     /// ESN → translate with tissue → check, into one folder.
+    ///
+    /// Solves the elastic-surface-node musculoskeletal model for the activity, writes its MSD output, translates
+    /// it into abaqus and calculix decks with the L4L5 disc, checks both, solves the abaqus deck with the reduced
+    /// FE solver and compares the figures with published ones.
+    #[command(after_help = "Examples:
+  kdfem pipeline -o out/flexion
+  kdfem pipeline --activity squat -o out/squat
+  kdfem pipeline --ccx -o out/flexion        # also runs CalculiX (minutes)
+
+Exit codes: 0 done; 1 an input is wrong; 2 usage error; 3 a check or a solve failed.")]
     Pipeline(cli::pipeline::PipelineArgs),
     /// The pipeline on the embedded default subject (flexion 0° → −30°, L4L5 disc) into ./out.
     Demo {
