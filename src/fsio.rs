@@ -55,6 +55,17 @@ pub fn check_output(output: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// Refuse (exit 2) an output folder that exists as a file or device.
+pub fn check_output_folder(dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => Err(Error::usage(format!(
+            "{}: the output folder exists and is not a folder; name a new or existing folder",
+            dir.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// [`check_output`] for each output against every input and against the other outputs (two outputs on one
 /// path would overwrite each other).
 pub fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<()> {

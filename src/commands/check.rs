@@ -82,6 +82,9 @@ pub enum C3d8i {
     MeanDilatation,
 }
 
+/// The files `--solve` writes beside `<stem>`, in the order it writes them.
+const SOLVE_FILES: [&str; 4] = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg"];
+
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
     if args.list_rules {
@@ -98,11 +101,8 @@ pub fn run(args: &CheckArgs) -> Result<super::Report> {
     }
     if args.solve {
         let (dir, stem) = outputs(args);
-        super::check_folder(&dir)?;
-        let files: Vec<PathBuf> = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg"]
-            .iter()
-            .map(|x| dir.join(format!("{stem}{x}")))
-            .collect();
+        fsio::check_output_folder(&dir)?;
+        let files: Vec<PathBuf> = SOLVE_FILES.iter().map(|x| dir.join(format!("{stem}{x}"))).collect();
         let mut all: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
         all.extend(args.report.as_deref());
         fsio::check_outputs(&all, &inputs)?;
@@ -300,10 +300,10 @@ pub(crate) fn solve_to_files(
     let angle = angles(&model, &sol, h);
     let path = |ext: &str| dir.join(format!("{stem}{ext}"));
     let json = serde_json::to_string_pretty(&solve_json(&model, &sol, source.as_ref(), &nucleus, &angle))
-        .map_err(|e| Error::invalid(Location::new(path(".solve.json"), 0, 0), format!("cannot encode: {e}")))?;
-    fsio::write_atomic(&path(".solve.json"), json.as_bytes())?;
-    fsio::write_atomic(&path(".increments.csv"), increments_csv(&sol, &nucleus, &angle).as_bytes())?;
-    fsio::write_atomic(&path(".cavity.csv"), sol.cavity_csv().as_bytes())?;
+        .map_err(|e| Error::invalid(Location::new(path(SOLVE_FILES[0]), 0, 0), format!("cannot encode: {e}")))?;
+    fsio::write_atomic(&path(SOLVE_FILES[0]), json.as_bytes())?;
+    fsio::write_atomic(&path(SOLVE_FILES[1]), increments_csv(&sol, &nucleus, &angle).as_bytes())?;
+    fsio::write_atomic(&path(SOLVE_FILES[2]), sol.cavity_csv().as_bytes())?;
     let use_angle = angle.iter().all(Option::is_some) && !angle.is_empty();
     let points: Vec<(f64, f64)> = sol
         .increments
@@ -315,7 +315,7 @@ pub(crate) fn solve_to_files(
     let x_label = if use_angle { "thorax-pelvis angle (deg)" } else { "total time (s)" };
     let svg =
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
-    fsio::write_atomic(&path(".pressure.svg"), svg.as_bytes())?;
+    fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
     if vtu {
         let files = sol.write_vtu(&model, &dir.join(stem))?;

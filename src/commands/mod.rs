@@ -118,17 +118,6 @@ fn summary_of(deck: &Deck, h: &VksHistory, out: &Path, dialect: Dialect) -> Stri
     s.trim_end().to_string()
 }
 
-/// Refuse (exit 2) an output folder that exists as a file or device.
-pub(crate) fn check_folder(dir: &Path) -> Result<()> {
-    match std::fs::metadata(dir) {
-        Ok(m) if !m.is_dir() => Err(Error::usage(format!(
-            "{}: the output folder exists and is not a folder; name a new or existing folder",
-            dir.display()
-        ))),
-        _ => Ok(()),
-    }
-}
-
 /// Write a deck atomically in the given dialect.
 pub(crate) fn write_deck(deck: &Deck, dialect: Dialect, path: &Path) -> Result<()> {
     let text = inp::write(deck, dialect)?;
@@ -316,7 +305,7 @@ pub fn replay(deck_path: &Path, vks: Option<&Path>) -> Result<String> {
 
 /// `kdfem demo`: the pipeline on the embedded default subject, flexion 0° → −30°, into `dir`.
 pub fn demo(dir: &Path) -> Result<Report> {
-    check_folder(dir)?;
+    fsio::check_output_folder(dir)?;
     pipeline::run(&pipeline::PipelineArgs::new("flexion", dir))
 }
 

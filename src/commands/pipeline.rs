@@ -130,7 +130,7 @@ pub fn pipeline_activity(activity: &str) -> Result<Activity> {
 
 /// Run `kdfem pipeline`.
 pub fn run(args: &PipelineArgs) -> Result<Report> {
-    super::check_folder(&args.output)?;
+    fsio::check_output_folder(&args.output)?;
     let subject = match &args.subject {
         Some(p) => Subject::from_file(p)?,
         None => Subject::default_subject(),
@@ -327,19 +327,25 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
 /// the first frame's time; frame 0 is the end of the step before it. Linear between the converged increments
 /// that bracket a frame (the solver's increments need not land on the frames); only frames the solve reached.
 fn frame_pressures(o: &super::check::SolveOutcome, h: &VksHistory) -> Vec<(f64, f64)> {
-    let (Some(angles), Some(&t0)) = (h.input_angle_deg.as_ref(), h.times.first()) else { return vec![] };
     let last = o.steps;
     let mut table: Vec<(f64, f64)> = Vec::new();
     if let Some(prev) = o.curve.iter().rev().find(|c| c.step + 1 == last) {
         table.push((0.0, prev.pressure));
     }
     table.extend(o.curve.iter().filter(|c| c.step == last).map(|c| (c.time, c.pressure)));
-    let (Some(&(first, _)), Some(&(end, _))) = (table.first(), table.last()) else { return vec![] };
-    let curve = crate::fe::Amplitude { points: table, total_time: false };
+    at_frames(table, 0.0, h)
+}
+
+/// A pressure curve (time, MPa) at each frame of `h` it covers, as (angle, MPa): frame k sits at time
+/// `shift + t_k − t_0` of the curve, linear between the curve's points.
+fn at_frames(points: Vec<(f64, f64)>, shift: f64, h: &VksHistory) -> Vec<(f64, f64)> {
+    let (Some(angles), Some(&t0)) = (h.input_angle_deg.as_ref(), h.times.first()) else { return vec![] };
+    let (Some(&(first, _)), Some(&(end, _))) = (points.first(), points.last()) else { return vec![] };
+    let curve = crate::fe::Amplitude { points, total_time: false };
     h.times
         .iter()
         .zip(angles)
-        .map(|(t, a)| (t - t0, *a))
+        .map(|(t, a)| (shift + t - t0, *a))
         .filter(|(t, _)| *t >= first - 1e-9 && *t <= end + 1e-9)
         .map(|(t, a)| (a, curve.at(t)))
         .collect()
@@ -413,17 +419,8 @@ fn pressure_chart(h: &VksHistory, ours: &[(f64, f64)], ccx: &[(f64, f64)]) -> St
 /// ccx's mean nucleus pressure at each frame of `h` that its run reached (angle, MPa): the `.dat` rows (total
 /// time, pressure) interpolated at step 1's end plus the frame's time from the first.
 fn ccx_frame_pressures(rows: &[(f64, f64, usize)], h: &VksHistory) -> Vec<(f64, f64)> {
-    let (Some(angles), Some(&t0), Some(last)) = (h.input_angle_deg.as_ref(), h.times.first(), rows.last()) else {
-        return vec![];
-    };
-    let curve = crate::fe::Amplitude { points: rows.iter().map(|r| (r.0, r.1)).collect(), total_time: false };
-    h.times
-        .iter()
-        .zip(angles)
-        .map(|(t, a)| (1.0 + t - t0, *a))
-        .filter(|(t, _)| *t <= last.0 + 1e-9)
-        .map(|(t, a)| (a, curve.at(t)))
-        .collect()
+    // The motion starts after step 1's second.
+    at_frames(rows.iter().map(|r| (r.0, r.1)).collect(), 1.0, h)
 }
 
 fn solve_stage(
