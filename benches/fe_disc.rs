@@ -21,11 +21,11 @@
 //! FE_DISC_CURVE=1 to print the nucleus curve, FE_PROFILE=1 for the solver's time split.
 
 use kdfem::anatomy::sn_djr::djr_flexion_history;
-use kdfem::fe::report::{nucleus_pressure, nucleus_source};
 use kdfem::fe::{solve, Ordering, SolverOptions};
 use kdfem::fe_adapter::{model_from_input, DeckOptions};
 use kdfem::inp::{self, Dialect};
 use kdfem::tissue::disc::mesh::MeshOptions;
+use kdfem::tissue::disc::nucleus::{nucleus_pressure, nucleus_source};
 use kdfem::tissue::disc::pressure::{nucleus_pressure as ccx_nucleus_pressure, NP_SET};
 use kdfem::tissue::disc::DiscOptions;
 use kdfem::translate::{translate_with_tissue, Tissue, TranslateOptions};
@@ -59,7 +59,7 @@ fn ours(path: &Path, label: &str, refine: usize, ordering: Ordering) {
     };
     let source = nucleus_source(&model, NP_SET);
     let opts = SolverOptions {
-        keep_fields: matches!(source, Some(kdfem::fe::report::NucleusSource::Solid(_))),
+        keep_fields: matches!(source, Some(kdfem::tissue::disc::nucleus::NucleusSource::Solid(_))),
         ordering,
         reuse_factorisation: std::env::var("FE_DISC_REUSE").as_deref() == Ok("1"),
         factor_threads: env("FE_DISC_FACTOR_THREADS", 0),

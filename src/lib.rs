@@ -16,6 +16,7 @@ pub mod kinematics;
 pub mod msd;
 pub mod msd_io;
 pub mod numfmt;
+pub mod output;
 pub mod spine;
 pub mod stl;
 pub mod tissue;

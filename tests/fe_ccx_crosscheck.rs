@@ -10,11 +10,11 @@ mod common;
 use common::ccx_or_skip;
 
 use kdfem::anatomy::sn_djr::djr_flexion_history;
-use kdfem::fe::report::{element_pressures, nucleus_pressure, nucleus_source, NucleusSource};
 use kdfem::fe::{solve, SolverOptions, ThermalRule};
 use kdfem::fe_adapter::{model_from_input, DeckOptions};
 use kdfem::inp::{self, Dialect};
 use kdfem::tissue::disc::mesh::MeshOptions;
+use kdfem::tissue::disc::nucleus::{element_pressures, nucleus_pressure, nucleus_source, NucleusSource};
 use kdfem::tissue::disc::pressure::{nucleus_pressure as ccx_nucleus_pressure, NP_SET};
 use kdfem::tissue::disc::DiscOptions;
 use kdfem::translate::{translate_with_tissue, Tissue, TranslateOptions};

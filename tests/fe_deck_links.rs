@@ -217,7 +217,7 @@ fn free_block_with_hydrostatic_initial_stress_expands_to_j_1_plus_p0_over_k() {
         assert!((u - (stretch - 1.0)).abs() < 1e-8, "{u7:?} vs {}", stretch - 1.0);
     }
     let set = &fe.element_sets.iter().find(|s| s.name == "BLOCK").unwrap().elements;
-    let p = kdfem::fe::report::solid_mean_pressure(&fe, &sol.displacements, &[], set);
+    let p = kdfem::tissue::disc::nucleus::solid_mean_pressure(&fe, &sol.displacements, &[], set);
     assert!(p.abs() < 1e-8, "relaxed mean pressure {p}");
     // Without the initial stress the block stays put.
     let fe = adapt(&text, &DeckOptions { initial_stress: false, ..Default::default() });

@@ -6,9 +6,9 @@
 //! is the Cauchy stress). ccx 2.20 gives 4.878 MPa for the held block below (measured), the closed form
 //! 0.9 · 20 · 0.271 = 4.878.
 
-use kdfem::fe::report::solid_mean_pressure;
 use kdfem::fe::{solve, FeModel, SolverOptions, ThermalRule};
 use kdfem::fe_adapter::{model_from_input, DeckOptions};
+use kdfem::tissue::disc::nucleus::solid_mean_pressure;
 use std::path::Path;
 
 /// C10 = 0.5 (μ = 1), D1 = 0.1 (κ = 2/D1 = 20), α = 1, ZERO = 3 (irrelevant for a constant α); the load is

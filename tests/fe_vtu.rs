@@ -51,7 +51,7 @@ fn vtu_series_of_a_homogeneous_stretch_parses_back() {
     m.steps.push(st);
     let sol = solve(&m, &SolverOptions { keep_fields: true, ..Default::default() }).expect("solves");
     let dir = tempfile::tempdir().unwrap();
-    let paths = sol.write_vtu(&m, &dir.path().join("brick")).expect("writes");
+    let paths = kdfem::output::vtu::write_vtu(&sol, &m, &dir.path().join("brick")).expect("writes");
     assert_eq!(paths.len(), 3, "two increments and the collection");
     let pvd = std::fs::read_to_string(&paths[2]).unwrap();
     assert!(pvd.contains("type=\"Collection\""));

@@ -16,7 +16,7 @@ const LAYERS: &[&[&str]] = &[
     &["fe_adapter"],
     &["tissue"],
     &["msd", "msd_io"],
-    &["translate"],
+    &["translate", "output"],
     &["check"],
     &["commands"],
 ];

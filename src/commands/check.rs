@@ -6,13 +6,14 @@
 
 use crate::check::{self, Options};
 use crate::error::{Error, Result};
-use crate::fe::report::{increments_csv, nucleus_pressure, nucleus_source, solve_json, NucleusSource};
 use crate::fe::{FeError, FeModel, Solution, SolverOptions};
 use crate::fe_adapter::{model_from_input, DeckOptions};
 use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
-use crate::msd::plot::{line_chart, Series};
 use crate::msd_io::{self, Format};
+use crate::output::solve::{cavity_csv, increments_csv, solve_json};
+use crate::output::svg::{line_chart, Series};
+use crate::tissue::disc::nucleus::{nucleus_pressure, nucleus_source, NucleusSource};
 use crate::tissue::disc::pressure::NP_SET;
 use crate::{fsio, Location};
 use std::fmt::Write as _;
@@ -297,7 +298,7 @@ pub(crate) fn solve_to_files(
         ..Default::default()
     };
     // A progress bar on stderr when it is a terminal (silent in pipes, tests and CI).
-    let sol = match crate::fe::progress::solve_with_bar(&model, &opts) {
+    let sol = match crate::commands::progress::solve_with_bar(&model, &opts) {
         Ok(s) => s,
         Err(e @ FeError::Diverged { .. }) => {
             let _ = writeln!(text, "--solve: {e}; no result files written");
@@ -315,7 +316,7 @@ pub(crate) fn solve_to_files(
         .map_err(|e| Error::invalid(Location::new(path(SOLVE_FILES[0]), 0, 0), format!("cannot encode: {e}")))?;
     fsio::write_atomic(&path(SOLVE_FILES[0]), json.as_bytes())?;
     fsio::write_atomic(&path(SOLVE_FILES[1]), increments_csv(&sol, &nucleus, &angle).as_bytes())?;
-    fsio::write_atomic(&path(SOLVE_FILES[2]), sol.cavity_csv().as_bytes())?;
+    fsio::write_atomic(&path(SOLVE_FILES[2]), cavity_csv(&sol).as_bytes())?;
     let use_angle = angle.iter().all(Option::is_some) && !angle.is_empty();
     let points: Vec<(f64, f64)> = sol
         .increments
@@ -330,7 +331,7 @@ pub(crate) fn solve_to_files(
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
     if vtu {
-        let files = sol.write_vtu(&model, &dir.join(stem))?;
+        let files = crate::output::vtu::write_vtu(&sol, &model, &dir.join(stem))?;
         let _ = writeln!(text, "--solve: {} VTU files and {stem}.pvd for ParaView", files.len().saturating_sub(1));
     }
     // Start the summary where the last step begins (the end of the prestress step), not at the first

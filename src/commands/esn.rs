@@ -127,7 +127,7 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
         PathBuf::from(s)
     };
     let sides: Vec<PathBuf> = std::iter::once(".report.json".to_string())
-        .chain(crate::msd::plot::FIGURE_NAMES.iter().map(|n| format!(".{n}.svg")))
+        .chain(crate::output::esn::FIGURE_NAMES.iter().map(|n| format!(".{n}.svg")))
         .map(|s| side(&s))
         .collect();
     let mut inputs: Vec<&Path> = args.subject.iter().map(PathBuf::as_path).collect();
@@ -140,7 +140,7 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
     let res = solve(&subject, &activity, model, criterion, &opts)?;
     let json =
         serde_json::to_string_pretty(&res.report).map_err(|e| usage(format!("cannot serialise the report: {e}")))?;
-    let plots = crate::msd::plot::figures(&res.report);
+    let plots = crate::output::esn::figures(&res.report);
     crate::msd_io::write_anybody_file(&res.history, &args.output)?;
     crate::fsio::write_atomic(&side(".report.json"), json.as_bytes())?;
     for (name, svg) in &plots {

@@ -4,6 +4,7 @@ pub mod check;
 pub mod esn;
 pub mod harness;
 pub mod pipeline;
+pub mod progress;
 
 use crate::anatomy::geometry::default_geometry;
 use crate::error::{Error, Result};

@@ -418,7 +418,7 @@ pub const WILKE_1999_MPA: [(f64, f64); 2] = [(0.0, 0.5), (-30.0, 1.1)];
 /// The pipeline's pressure plot: the FE nucleus pressure per frame (abaqus deck, ours), the ESN's L4L5 pressure
 /// (table 2.2's compression over its 18 cm² disc area), ccx's when it ran, and Wilke's in vivo points.
 fn pressure_chart(h: &VksHistory, ours: &[(f64, f64)], ccx: &[(f64, f64)]) -> String {
-    use crate::msd::plot::{line_chart_with, Series};
+    use crate::output::svg::{line_chart_with, Series};
     let mut lines = vec![Series { label: "FE (abaqus deck)".into(), points: ours.to_vec() }];
     let esn = h.units.get(&crate::anatomy::Unit::L4L5).and_then(|u| u.pressure.as_ref());
     if let (Some(p), Some(a)) = (esn, h.input_angle_deg.as_ref()) {

@@ -20,8 +20,6 @@ pub mod linear;
 pub mod material;
 pub mod mesh;
 pub mod model;
-pub mod progress;
-pub mod report;
 pub mod results;
 pub mod solver;
 pub mod tree_factor;

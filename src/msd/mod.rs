@@ -6,7 +6,6 @@
 pub mod activity;
 pub mod cubic;
 pub mod model;
-pub mod plot;
 pub mod recruit;
 pub mod report;
 pub mod solve;

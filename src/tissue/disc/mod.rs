@@ -12,6 +12,7 @@ pub mod energy;
 pub mod fortran;
 pub mod geometry;
 pub mod mesh;
+pub mod nucleus;
 pub mod pressure;
 pub mod swelling;
 

@@ -1,10 +1,9 @@
-//! What `kdfem check --solve` reports from a solution: the nucleus pressure per increment (fluid cavity, or the
-//! mean pressure of a solid nucleus), and the per-increment CSV and JSON tables.
+//! The disc's nucleus pressure from a solution of our FE solver, per increment: the fluid cavity's pressure, or
+//! the mean hydrostatic pressure of a solid nucleus.
 
 use crate::fe::element;
 use crate::fe::model::FeModel;
 use crate::fe::results::Solution;
-use std::fmt::Write as _;
 
 /// Where the nucleus pressure comes from.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -94,92 +93,4 @@ pub fn nucleus_pressure(model: &FeModel, sol: &Solution, source: &NucleusSource)
             },
         })
         .collect()
-}
-
-/// Per-increment CSV: step, increment, times, iterations, nucleus pressure, every cavity's pressure and
-/// volume, every rigid body's reaction (N, N·mm) and every set's max principal log strain.
-pub fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) -> String {
-    let mut s = String::from("step,increment,step_time,total_time,iterations,angle_deg,nucleus_pressure_mpa");
-    let Some(first) = sol.increments.first() else {
-        s.push('\n');
-        return s;
-    };
-    for c in &first.cavities {
-        let _ = write!(s, ",{0}_pressure_mpa,{0}_volume_mm3", c.name);
-    }
-    for r in &first.reactions {
-        for q in ["fx", "fy", "fz", "mx", "my", "mz"] {
-            let _ = write!(s, ",rp{}_{q}", r.name);
-        }
-    }
-    for st in &first.strains {
-        let _ = write!(s, ",{}_max_log_strain", st.name);
-    }
-    s.push('\n');
-    for (i, r) in sol.increments.iter().enumerate() {
-        let a = angle.get(i).copied().flatten().map(|a| format!("{a:.6}")).unwrap_or_default();
-        let _ = write!(
-            s,
-            "{},{},{:.9e},{:.9e},{},{a},{:.9e}",
-            r.step,
-            r.increment,
-            r.time,
-            r.total_time,
-            r.iterations,
-            nucleus.get(i).copied().unwrap_or(f64::NAN)
-        );
-        for c in &r.cavities {
-            let _ = write!(s, ",{:.9e},{:.9e}", c.pressure, c.volume);
-        }
-        for rr in &r.reactions {
-            for v in rr.force.iter().chain(&rr.moment) {
-                let _ = write!(s, ",{v:.9e}");
-            }
-        }
-        for st in &r.strains {
-            let _ = write!(s, ",{:.9e}", st.max_principal_log_strain);
-        }
-        s.push('\n');
-    }
-    s
-}
-
-/// JSON of a solve: what was not modelled, the nucleus source, and per increment everything the CSV has.
-pub fn solve_json(
-    model: &FeModel,
-    sol: &Solution,
-    source: Option<&NucleusSource>,
-    nucleus: &[f64],
-    angle: &[Option<f64>],
-) -> serde_json::Value {
-    let incs: Vec<serde_json::Value> = sol
-        .increments
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let mut v = serde_json::to_value(r).unwrap_or_default();
-            if let Some(o) = v.as_object_mut() {
-                o.insert(
-                    "nucleus_pressure_mpa".into(),
-                    serde_json::json!(nucleus.get(i).copied().filter(|p| p.is_finite())),
-                );
-                o.insert("angle_deg".into(), serde_json::json!(angle.get(i).copied().flatten()));
-            }
-            v
-        })
-        .collect();
-    serde_json::json!({
-        "nodes": model.mesh_nodes(),
-        "elements": model.elements.len(),
-        "cavities": model.cavities.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
-        "rigid_bodies": model.rigid_bodies.len(),
-        "ties": model.ties.len(),
-        "not_modelled": model.unmodelled,
-        "left_out": model.left_out,
-        "nucleus": source.map(|s| match s {
-            NucleusSource::Cavity(c) => format!("cavity {}", model.cavities.get(*c).map(|c| c.name.as_str()).unwrap_or("")),
-            NucleusSource::Solid(e) => format!("solid set {}", model.element_sets.get(*e).map(|s| s.name.as_str()).unwrap_or("")),
-        }),
-        "increments": incs,
-    })
 }
