@@ -3,7 +3,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 OUT ?= out
 
-.PHONY: demo test deps ccx lint bench golden fuzz validate clean
+.PHONY: demo test test-ccx test-all deps ccx lint bench golden fuzz validate clean
 
 # Debian packages the test suite needs: ccx (CalculiX 2.20) for the solver cross-checks, the ccx
 # test decks for the parser robustness corpus, gfortran for the UANISOHYPER template check.
@@ -19,10 +19,17 @@ deps:
 demo:
 	$(CARGO) run --release --quiet -- demo
 
+# Fast tier: formatting, lints and every test except the CalculiX cross-checks.
 test: deps
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --all-targets --quiet -- -D warnings
 	$(CARGO) test --release
+
+# The tests the fast tier leaves out (CalculiX cross-checks); the full tier is both.
+test-ccx: deps
+	$(CARGO) test --release --test it -- --ignored
+
+test-all: test test-ccx
 
 lint:
 	$(CARGO) fmt --all -- --check
@@ -44,7 +51,7 @@ fuzz:
 
 # Regenerate the golden files deliberately; review the diff before committing.
 golden:
-	KDFEM_UPDATE_GOLDEN=1 $(CARGO) test --release --test golden --test golden_disc
+	KDFEM_UPDATE_GOLDEN=1 $(CARGO) test --release --test it -- translate::golden
 
 clean:
 	$(CARGO) clean

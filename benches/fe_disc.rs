@@ -1,8 +1,8 @@
 //! Reduced FE solver on the default subject's L4L5 disc deck, side by side with ccx 2.20 on the same mesh.
 //!
 //! For each disc mesh refine level, the flexion history 0° → −30° in 1° frames (30 motion increments) is
-//! translated to the calculix-dialect deck (as `tests/fe_ccx_crosscheck.rs` builds it) and to the abaqus-dialect
-//! deck (as `tests/fe_deck_disc.rs`); our solver runs each through `fe::model_from_input` + `solve`, ccx runs
+//! translated to the calculix-dialect deck (as `tests/it/fe/ccx_crosscheck.rs` builds it) and to the abaqus-dialect
+//! deck (as `tests/it/fe_adapter/deck_disc.rs`); our solver runs each through `fe::model_from_input` + `solve`, ccx runs
 //! the calculix deck. What each solver models is printed (the adapter's `unmodelled` list): see docs/fe.md
 //! "Disc benchmark".
 //!

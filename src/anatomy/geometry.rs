@@ -34,7 +34,7 @@
 //!    Sacrum: the coarse mesh merges the S1 endplate with the alae, so S1 takes L5's inferior outline.
 //!
 //! [`SubjectBuild::alignment`] reports what was built (printed by `kdfem esn --activity standing` and the
-//! pipeline; asserted by `tests/anatomy_geometry.rs`).
+//! pipeline; asserted by `tests/it/anatomy/geometry.rs`).
 
 use crate::anatomy::subject::{Subject, ARM_COM_DISTANCE, SHOULDER};
 use crate::anatomy::{Segment, Unit};

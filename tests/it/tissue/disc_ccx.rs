@@ -2,8 +2,7 @@
 //! completion, with no ignored card or parameter, with its three frictionless contact pairs, and the
 //! nucleus reaches the initial pressure in step 1; its pressure per increment goes to CSV.
 
-mod common;
-use common::ccx_or_skip;
+use crate::common::ccx_or_skip;
 
 use kdfem::anatomy::sn_djr::djr_flexion_history;
 use kdfem::inp::{self, Dialect};
@@ -13,6 +12,7 @@ use kdfem::tissue::disc::DiscOptions;
 use kdfem::translate::{translate_with_tissue, Tissue, TranslateOptions};
 
 #[test]
+#[ignore = "full tier (make test-all): runs CalculiX"]
 fn calculix_flexion_deck_with_the_disc_runs_in_ccx() {
     let Some(ccx) = ccx_or_skip() else { return };
     // Coarse mesh and a 0 → −30° sweep in 5° frames keep the run short on a shared 2-core machine.
@@ -75,6 +75,7 @@ fn calculix_flexion_deck_with_the_disc_runs_in_ccx() {
 }
 
 #[test]
+#[ignore = "full tier (make test-all): runs CalculiX"]
 fn calculix_nucleus_swells_to_a_higher_initial_pressure() {
     let Some(ccx) = ccx_or_skip() else { return };
     // An ESN-like standing pressure above the default: step 1 only.
@@ -101,6 +102,7 @@ fn calculix_nucleus_swells_to_a_higher_initial_pressure() {
 }
 
 #[test]
+#[ignore = "full tier (make test-all): runs CalculiX"]
 fn ccx_calibration_swells_another_disc_to_its_initial_pressure() {
     let Some(ccx) = ccx_or_skip() else { return };
     // DJR kinematics on the earlier default skeleton (MyoTorso's neutral pose flexed 14.5°): a standing geometry

@@ -27,8 +27,6 @@ fn golden_path(fixture: &str, dialect: Dialect) -> PathBuf {
 #[test]
 fn fixtures_translate_to_their_golden_decks() {
     let update = std::env::var("KDFEM_UPDATE_GOLDEN").is_ok();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    std::env::set_current_dir(root).unwrap();
     let mut mismatches = Vec::new();
     for fixture in FIXTURES {
         for dialect in [Dialect::Abaqus, Dialect::Calculix] {

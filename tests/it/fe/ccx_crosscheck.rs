@@ -6,8 +6,7 @@
 //! at every increment, the bound (docs/fe.md "Cross-check against CalculiX" has the numbers: 2.6 % at
 //! worst).
 
-mod common;
-use common::ccx_or_skip;
+use crate::common::ccx_or_skip;
 
 use kdfem::anatomy::sn_djr::djr_flexion_history;
 use kdfem::fe::{solve, SolverOptions, ThermalRule};
@@ -25,6 +24,7 @@ fn at(samples: &[(f64, f64)], t: f64) -> f64 {
 }
 
 #[test]
+#[ignore = "full tier (make test-all): runs CalculiX"]
 fn nucleus_pressure_history_matches_ccx_within_10_percent() {
     let Some(ccx) = ccx_or_skip() else { return };
     let h = djr_flexion_history(0.0, -30.0, 5.0);

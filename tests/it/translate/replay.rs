@@ -1,6 +1,6 @@
 //! The translator's RP motions, composed back by the replay, give the input VKS (issue: replay ≤ 1e-9).
 
-mod common;
+use crate::common;
 
 use kdfem::inp::Dialect;
 use kdfem::translate::{replay, translate, TranslateOptions};

@@ -2,12 +2,12 @@
 //! 1° frames, nucleus p0 = the ESN standing L4L5 pressure) to the end, and the pipeline sets its nucleus
 //! pressure beside ours (the abaqus deck) at every frame.
 
-mod common;
-use common::ccx_or_skip;
+use crate::common::ccx_or_skip;
 
 use kdfem::commands::pipeline::{run, PipelineArgs};
 
 #[test]
+#[ignore = "full tier (make test-all): runs CalculiX"]
 fn default_pipeline_calculix_deck_runs_in_ccx_to_the_end() {
     let Some(_) = ccx_or_skip() else { return };
     let dir = tempfile::tempdir().unwrap();

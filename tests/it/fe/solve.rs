@@ -17,8 +17,7 @@ fn fix(node: usize, dir: usize, value: f64) -> Prescribed {
     Prescribed { dof: Dof::Node { node, dir }, value, amplitude: None }
 }
 
-mod common;
-use common::boundary_faces;
+use crate::common::boundary_faces;
 
 fn patch(tets: bool) {
     let mut mesh = brick([3, 3, 3], [1.0, 1.0, 1.0], tets);

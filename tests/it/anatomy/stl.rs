@@ -109,7 +109,7 @@ fn random_garbage_never_panics() {
 
 #[test]
 fn myotorso_vertebra_reads_welded_and_closed() {
-    let m = read_stl(include_bytes!("../fixtures/subject/lumbar4.stl"), Path::new("lumbar4.stl")).unwrap();
+    let m = read_stl(include_bytes!("../../../fixtures/subject/lumbar4.stl"), Path::new("lumbar4.stl")).unwrap();
     assert_eq!(m.triangles.len(), 424);
     // Closed surface: every edge shared by exactly two triangles ⇒ V − E + F = 2 (genus 0) or less.
     let mut edges = std::collections::BTreeMap::new();

@@ -8,7 +8,7 @@ use kdfem::fe::{
 };
 use nalgebra::Vector3;
 
-mod common;
+use crate::common;
 
 /// Young's modulus (MPa) and the brick's side (mm): ν = 0 makes the plated brick uniaxial.
 const E: f64 = 10.0;

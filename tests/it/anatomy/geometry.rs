@@ -1,5 +1,5 @@
 //! Default-subject geometry: surface-node frames, disc heights, shapes and lordosis (printed with
-//! `cargo test --test anatomy_geometry -- --nocapture`).
+//! `cargo test --test it anatomy::geometry -- --nocapture`).
 
 use kdfem::anatomy::geometry::{build_subject, default_geometry, lordosis_t12_s1, zero_load_height};
 use kdfem::anatomy::{Segment, Unit};

@@ -30,7 +30,6 @@ fn compare(path: &Path, text: &str, mismatches: &mut Vec<String>) {
 
 #[test]
 fn default_subject_disc_decks_match_their_goldens() {
-    std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).unwrap();
     let mut mismatches = Vec::new();
     let tissue = Tissue::L4L5Disc(Default::default());
     for (dialect, d) in [(Dialect::Abaqus, "abaqus"), (Dialect::Calculix, "calculix")] {

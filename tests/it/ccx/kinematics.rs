@@ -2,8 +2,7 @@
 //! flexion: it finishes, ignores no card, and its final RP displacements and rotations equal the
 //! replayed VKS (1e-4 mm, 1e-6 rad; ccx prints about 7 significant digits).
 
-mod common;
-use common::ccx_or_skip;
+use crate::common::ccx_or_skip;
 
 use kdfem::anatomy::Segment;
 use kdfem::inp::{self, Dialect};
@@ -13,6 +12,7 @@ use nalgebra::Vector3;
 use std::collections::HashMap;
 
 #[test]
+#[ignore = "full tier (make test-all): runs CalculiX"]
 fn ccx_runs_the_kinematics_deck_and_reproduces_the_vks() {
     let Some(ccx) = ccx_or_skip() else { return };
     let h = kdfem::msd_io::read_str(

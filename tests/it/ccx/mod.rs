@@ -1,0 +1,3 @@
+//! CalculiX runs of kinematics-only decks.
+
+mod kinematics;

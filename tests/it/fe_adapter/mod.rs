@@ -1,0 +1,5 @@
+//! Decks into FE models: materials, rigid bodies, ties, the disc deck.
+
+mod deck;
+mod deck_disc;
+mod deck_links;

@@ -1,0 +1,6 @@
+//! The deck parser: syntax, resolution, round trips, the corpus.
+
+mod corpus;
+mod parse;
+mod resolve;
+mod roundtrip;

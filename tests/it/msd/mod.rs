@@ -1,0 +1,4 @@
+//! The ESN and DJR solvers and the cubic recruitment.
+
+mod cubic;
+mod esn_solver;

@@ -1,0 +1,4 @@
+//! The MSD output readers and writer.
+
+mod io;
+mod real_layouts;

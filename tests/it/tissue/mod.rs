@@ -1,0 +1,6 @@
+//! The L4L5 disc: mesh, energy and its Fortran, the harness, ccx.
+
+mod disc_ccx;
+mod disc_energy;
+mod disc_harness;
+mod disc_mesh;
