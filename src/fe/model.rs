@@ -222,8 +222,12 @@ pub struct PressureLoad {
     pub faces: Vec<Vec<usize>>,
     /// Magnitude (MPa, positive pushes against the normal).
     pub value: f64,
-    /// Optional amplitude; without one the load ramps from 0 over the step.
+    /// Optional amplitude (the magnitude is `value` × amplitude); without one the load ramps from `start` to
+    /// `value` over the step.
     pub amplitude: Option<Amplitude>,
+    /// Magnitude at the step's start when there is no amplitude (0 for a new load; a load carried over from an
+    /// earlier step starts where it ended there). A step's pressures act in that step only.
+    pub start: f64,
 }
 
 /// What a concentrated force (`*CLOAD`) acts on.

@@ -15,6 +15,7 @@
 pub mod geometry;
 pub mod links;
 pub mod loads;
+mod pressure;
 
 use crate::error::{Error, Location, Result};
 use crate::fe::element::ElementKind;
@@ -396,9 +397,10 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
     let mut cavity_p: Vec<Option<f64>> = vec![None; fe.cavities.len()];
     let mut held_nodes: HashSet<Dof> = HashSet::new();
     let mut loaded: Vec<LoadTarget> = Vec::new();
+    let mut pressures = pressure::Carried::default();
     for (si, s) in deck.steps.iter().enumerate() {
-        let st =
-            step_of(&ctx, si, s, &mut cavity_p, &mut held_nodes, &mut loaded, &mut fe.unmodelled, &mut fe.left_out)?;
+        let carried = (&mut loaded, &mut pressures);
+        let st = step_of(&ctx, si, s, &mut cavity_p, &mut held_nodes, carried, &mut fe.unmodelled, &mut fe.left_out)?;
         fe.steps.push(st);
     }
     compact(&mut fe);
@@ -522,7 +524,7 @@ fn step_of(
     s: &inp::Step,
     cavity_p: &mut [Option<f64>],
     held: &mut HashSet<Dof>,
-    loaded: &mut Vec<LoadTarget>,
+    (loaded, pressures): (&mut Vec<LoadTarget>, &mut pressure::Carried),
     notes: &mut Vec<String>,
     left_out: &mut Vec<String>,
 ) -> Result<Step> {
@@ -544,10 +546,12 @@ fn step_of(
     let mut local: BTreeMap<(usize, usize), [Option<Written>; 3]> = BTreeMap::new();
     let mut first_boundary = true;
     let mut cloads = Vec::new();
+    pressures.begin();
     for c in &s.cards {
         match c.keyword.as_str() {
             // Read once the step's boundary conditions are known (a held DOF takes no load).
             "CLOAD" => cloads.push(c),
+            "DSLOAD" | "DLOAD" => pressures.read(ctx, c, &st, notes)?,
             "BOUNDARY" => {
                 if first_boundary && c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")) {
                     // OP=NEW (read on the step's first *BOUNDARY, as ABAQUS and ccx do) drops earlier BCs.
@@ -659,6 +663,7 @@ fn step_of(
     for c in cloads {
         crate::fe_adapter::loads::read(ctx, c, held, loaded, &mut st, notes, left_out)?;
     }
+    st.pressures = pressures.finish(st.duration);
     for ((n, group), comps) in local {
         let frame = ctx.frames[&n];
         let base = |i: usize| match (ctx.rp_body.get(&n), ctx.rot_body.get(&n)) {

@@ -13,7 +13,6 @@ pub(super) fn assemble(
     sys: &System,
     st: &State,
     v_target: &[f64],
-    s: f64,
     kind: Assembly,
 ) -> Result<Assembled, usize> {
     let tangent = kind == Assembly::Full;
@@ -34,7 +33,7 @@ pub(super) fn assemble(
         c_mean: vec![[0.0; 6]; ne],
         rig_load: sys.rig_eq.iter().map(|&(k, _)| st.load_rig[k]).collect(),
     };
-    let at = At { prep, sys, step, st, x: &x, s, v_target, tangent };
+    let at = At { prep, sys, step, st, x: &x, v_target, tangent };
     let mut f_sq: f64 = 0.0;
     for term in TERMS {
         f_sq = f_sq.max(term.add(&at, &mut a)?);

@@ -57,7 +57,7 @@ pub(super) fn run_step(
         let frozen = last.as_ref().filter(|_| last_iters > 0);
         let start = match before.as_ref() {
             Some((u_prev, dt_prev)) if opts.extrapolate && load_only(&saved, st, &v_target) => {
-                extrapolate(prep, opts, step, &sys, (u_prev, &saved.u, dt_now / dt_prev), st, &v_target, s)
+                extrapolate(prep, opts, step, &sys, (u_prev, &saved.u, dt_now / dt_prev), st, &v_target)
             }
             _ => {
                 // The last increment's change, rescaled, as the predictor's first guess (the prescribed motion
@@ -72,7 +72,7 @@ pub(super) fn run_step(
                     }
                     x0
                 });
-                predict(prep, step, &mut sys, &saved, st, &v_target, s, frozen, guess.as_deref())
+                predict(prep, step, &mut sys, &saved, st, &v_target, frozen, guess.as_deref())
             }
         };
         let report = |inc: usize, t: f64, iterations: usize, cutback: bool| Progress {
@@ -87,7 +87,7 @@ pub(super) fn run_step(
             iterations,
             cutback,
         };
-        match newton(prep, opts, step, &mut sys, st, &v_target, s, start) {
+        match newton(prep, opts, step, &mut sys, st, &v_target, start) {
             Ok((a, iters)) => {
                 inc += 1;
                 t = t_new;

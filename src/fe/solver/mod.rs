@@ -181,6 +181,8 @@ struct State {
     p: Vec<f64>,
     rp: Vec<[f64; 6]>,
     temp: Vec<f64>,
+    /// Magnitude of each of the step's pressure loads at the current time.
+    pressure: Vec<f64>,
     /// Translation of each free rigid direction (`Prepared::free_dirs`), on top of the prescribed one.
     rig: Vec<f64>,
     /// Applied force along each free rigid direction at the current time.
@@ -359,6 +361,7 @@ pub fn solve_with(
         p: vec![0.0; model.cavities.len()],
         rp: vec![[0.0; 6]; model.rigid_bodies.len()],
         temp: if model.initial_temperatures.len() == nn { model.initial_temperatures.clone() } else { vec![0.0; nn] },
+        pressure: Vec::new(),
         rig: vec![0.0; prep.free_dirs.len()],
         load_rig: vec![0.0; prep.free_dirs.len()],
         load_node: Vec::new(),

@@ -31,7 +31,6 @@ pub(super) fn newton(
     sys: &mut System,
     st: &mut State,
     v_target: &[f64],
-    s: f64,
     start: Option<Assembled>,
 ) -> Result<(Assembled, usize), Failure> {
     let label = |ei: usize| prep.model.elements[ei].label;
@@ -44,7 +43,7 @@ pub(super) fn newton(
     };
     let mut a = match start {
         Some(a) => a,
-        None => assemble(prep, step, sys, st, v_target, s, Assembly::Full).map_err(inverted)?,
+        None => assemble(prep, step, sys, st, v_target, Assembly::Full).map_err(inverted)?,
     };
     let mut frozen = opts.reuse_factorisation && sys.pattern.can_resolve();
     let (mut rn_prev, mut eta_prev): (Option<f64>, f64) = (None, 0.0);
@@ -82,7 +81,7 @@ pub(super) fn newton(
             if sys.pattern.resolve(&mut b).is_ok() {
                 let base = st.clone();
                 apply(prep, sys, st, &base, &b, 1.0, &a);
-                if let Ok(trial) = assemble(prep, step, sys, st, v_target, s, Assembly::Full) {
+                if let Ok(trial) = assemble(prep, step, sys, st, v_target, Assembly::Full) {
                     let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                     if e2 < err {
                         frozen = e2 < 0.25 * err;
@@ -97,7 +96,7 @@ pub(super) fn newton(
         frozen = opts.reuse_factorisation;
         // A line-search trial was assembled without the tangent: this iteration needs it.
         if !a.tangent {
-            let full = assemble(prep, step, sys, st, v_target, s, Assembly::Full).map_err(inverted)?;
+            let full = assemble(prep, step, sys, st, v_target, Assembly::Full).map_err(inverted)?;
             sys.recycle(std::mem::replace(&mut a, full));
         }
         let mut values = std::mem::take(&mut a.values);
@@ -121,7 +120,7 @@ pub(super) fn newton(
             worst_element: None,
         })?;
         let base = st.clone();
-        let (best, last_bad) = line_search(prep, opts, step, sys, (&base, st), (v_target, s), (&rhs, &a), err);
+        let (best, last_bad) = line_search(prep, opts, step, sys, (&base, st), v_target, (&rhs, &a), err);
         match best {
             Some((_, sl, trial)) => {
                 if std::env::var_os("FE_DEBUG").is_some() {
@@ -161,7 +160,7 @@ fn line_search(
     step: &Step,
     sys: &System,
     (base, st): (&State, &mut State),
-    (v_target, s): (&[f64], f64),
+    v_target: &[f64],
     (dx, a): (&[f64], &Assembled),
     err: f64,
 ) -> (Option<(f64, f64, Assembled)>, Option<usize>) {
@@ -172,7 +171,7 @@ fn line_search(
         apply(prep, sys, st, base, dx, step_len, a);
         // Without the tangent: most trials end the increment or are rejected; the one Newton goes on from
         // gets its tangent at the top of the next iteration.
-        match assemble(prep, step, sys, st, v_target, s, Assembly::Residual) {
+        match assemble(prep, step, sys, st, v_target, Assembly::Residual) {
             Ok(trial) => {
                 let (e2, _, _) = error_measure(prep, opts, sys, &trial);
                 // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:

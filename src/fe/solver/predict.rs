@@ -25,13 +25,13 @@ pub(super) fn predict(
     old: &State,
     st: &mut State,
     v_target: &[f64],
-    s: f64,
     last: Option<&Assembled>,
     guess: Option<&[f64]>,
 ) -> Option<Assembled> {
     let mut base = old.clone();
     base.p = st.p.clone();
     base.temp = st.temp.clone();
+    base.pressure = st.pressure.clone();
     if load_only(old, st, v_target) {
         return None;
     }
@@ -49,7 +49,7 @@ pub(super) fn predict(
     let rhs = match rhs {
         Some(b) => b,
         None => {
-            let a = assemble(prep, step, sys, &base, v_target, s, Assembly::Full).ok()?;
+            let a = assemble(prep, step, sys, &base, v_target, Assembly::Full).ok()?;
             let mut b = predictor_rhs(prep, sys, &a, &base, &du, v_target);
             let solved = match b.as_mut() {
                 Some(b) => sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), symmetric(prep, step)),
@@ -83,7 +83,7 @@ pub(super) fn predict(
     if let Some(a) = fresh {
         sys.recycle(a);
     }
-    let at = assemble(prep, step, sys, &trial, v_target, s, Assembly::Full).ok()?;
+    let at = assemble(prep, step, sys, &trial, v_target, Assembly::Full).ok()?;
     *st = trial;
     Some(at)
 }
@@ -108,15 +108,14 @@ pub(super) fn extrapolate(
     (u_prev, u_now, ratio): (&[f64], &[f64], f64),
     st: &mut State,
     v_target: &[f64],
-    s: f64,
 ) -> Option<Assembled> {
     let mut trial = st.clone();
     let free = |g: usize| sys.eq[g] != NONE;
     for g in (0..trial.u.len()).filter(|&g| free(g)).chain(prep.mode_dofs.iter().copied()) {
         trial.u[g] = u_now[g] + ratio * (u_now[g] - u_prev[g]);
     }
-    let ex = assemble(prep, step, sys, &trial, v_target, s, Assembly::Full).ok()?;
-    let plain = match assemble(prep, step, sys, st, v_target, s, Assembly::Residual) {
+    let ex = assemble(prep, step, sys, &trial, v_target, Assembly::Full).ok()?;
+    let plain = match assemble(prep, step, sys, st, v_target, Assembly::Residual) {
         Ok(a) => a,
         Err(_) => {
             *st = trial;

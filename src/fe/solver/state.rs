@@ -172,6 +172,11 @@ pub(super) fn impose(prep: &Prepared, step: &Step, d: &Drivers, t: f64, t_total:
             None => start + s * (tp.value - start),
         };
     }
+    st.pressure.clear();
+    st.pressure.extend(step.pressures.iter().map(|l| match &l.amplitude {
+        Some(a) => l.value * a.at(if a.total_time { t_total } else { t }),
+        None => l.start + s * (l.value - l.start),
+    }));
     for (c, pc) in d.p_ctrl.iter().enumerate() {
         if let Some((p0, p1)) = pc {
             st.p[c] = p0 + s * (p1 - p0);

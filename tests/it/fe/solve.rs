@@ -86,7 +86,7 @@ fn yeoh_uniaxial_follower_traction_gives_the_closed_form_stretch() {
     let faces: Vec<Vec<usize>> =
         boundary_faces(&m).into_iter().filter(|f| f.iter().all(|&n| (mesh.nodes[n][0] - 1.0).abs() < 1e-12)).collect();
     assert_eq!(faces.len(), 4);
-    st.pressures.push(PressureLoad { faces, value: -sigma, amplitude: None });
+    st.pressures.push(PressureLoad { faces, value: -sigma, amplitude: None, start: 0.0 });
     m.steps.push(st);
     let sol = solve(&m, &SolverOptions::default()).expect("uniaxial solves");
     let corner = mesh.nodes.iter().position(|p| (p[0] - 1.0).abs() < 1e-12 && p[1] > 0.99 && p[2] > 0.99).unwrap();

@@ -82,7 +82,7 @@ fn tet10_yeoh_uniaxial_follower_traction_gives_the_closed_form_stretch() {
         }
     }
     assert_eq!(faces.len(), 2);
-    st.pressures.push(PressureLoad { faces, value: -sigma, amplitude: None });
+    st.pressures.push(PressureLoad { faces, value: -sigma, amplitude: None, start: 0.0 });
     m.steps.push(st);
     let sol = solve(&m, &SolverOptions::default()).expect("uniaxial solves");
     for (i, p) in mesh.nodes.iter().enumerate() {

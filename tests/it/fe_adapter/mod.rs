@@ -3,3 +3,4 @@
 mod deck;
 mod deck_disc;
 mod deck_links;
+mod pressure;

@@ -24,7 +24,7 @@ pub(super) const TERMS: &[&dyn Contribution] = &[
     &pressure::Pressures,
 ];
 
-/// What a term sees at one assembly.
+/// What a term sees at one assembly (time-dependent magnitudes are in `st`, set by `state::impose`).
 pub(super) struct At<'a> {
     pub prep: &'a Prepared<'a>,
     pub sys: &'a System,
@@ -32,8 +32,6 @@ pub(super) struct At<'a> {
     pub st: &'a State,
     /// Current nodal positions.
     pub x: &'a [[f64; 3]],
-    /// Fraction of the step's ramp reached.
-    pub s: f64,
     /// Target volume of each volume-controlled cavity.
     pub v_target: &'a [f64],
     /// The tangent values are wanted, not only the residual.

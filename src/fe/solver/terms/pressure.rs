@@ -24,12 +24,8 @@ impl Contribution for Pressures {
     }
 
     fn add(&self, at: &At, a: &mut Assembled) -> Result<f64, usize> {
-        let (step, sys, s) = (at.step, at.sys, at.s);
-        for load in &step.pressures {
-            let p = match &load.amplitude {
-                Some(amp) => load.value * amp.at(s * step.duration),
-                None => load.value * s,
-            };
+        let sys = at.sys;
+        for (load, &p) in at.step.pressures.iter().zip(&at.st.pressure) {
             for face in &load.faces {
                 for (nodes, f, k) in face_load(at.x, face, p) {
                     for (ai, &na) in nodes.iter().enumerate() {
