@@ -29,6 +29,35 @@ pub struct SetStrain {
     pub name: String,
     /// max over elements of ½ ln λ²_max.
     pub max_principal_log_strain: f64,
+    /// max over elements of the largest absolute principal log strain, max_i |½ ln λ²_i| (compression counts).
+    pub max_abs_principal_log_strain: f64,
+    /// 99th percentile (nearest rank) over the set's elements of the largest absolute principal log strain.
+    pub p99_abs_principal_log_strain: f64,
+}
+
+impl SetStrain {
+    /// The strain measures of a set whose elements have largest principal log strains `max` and largest
+    /// absolute principal log strains `abs` (same order).
+    pub fn of(name: &str, max: &[f64], abs: &[f64]) -> SetStrain {
+        let mut sorted = abs.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        SetStrain {
+            name: name.to_string(),
+            max_principal_log_strain: max.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            max_abs_principal_log_strain: sorted.last().copied().unwrap_or(f64::NEG_INFINITY),
+            p99_abs_principal_log_strain: nearest_rank(&sorted, 0.99),
+        }
+    }
+}
+
+/// The `q` quantile (0 < q ≤ 1) of ascending `sorted` values by nearest rank: the value of rank ⌈q n⌉; −∞ when
+/// empty.
+pub fn nearest_rank(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NEG_INFINITY;
+    }
+    let rank = (q * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
 /// Results of one converged increment.

@@ -37,7 +37,7 @@ pub fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) ->
         }
     }
     for st in &first.strains {
-        let _ = write!(s, ",{}_max_log_strain", st.name);
+        let _ = write!(s, ",{0}_max_log_strain,{0}_max_abs_log_strain,{0}_p99_abs_log_strain", st.name);
     }
     s.push('\n');
     for (i, r) in sol.increments.iter().enumerate() {
@@ -61,7 +61,11 @@ pub fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) ->
             }
         }
         for st in &r.strains {
-            let _ = write!(s, ",{:.9e}", st.max_principal_log_strain);
+            let _ = write!(
+                s,
+                ",{:.9e},{:.9e},{:.9e}",
+                st.max_principal_log_strain, st.max_abs_principal_log_strain, st.p99_abs_principal_log_strain
+            );
         }
         s.push('\n');
     }

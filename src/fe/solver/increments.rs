@@ -6,7 +6,9 @@ use super::predict::{extrapolate, load_only, predict};
 use super::state::{impose, ramp, rigid_translation};
 use super::terms::contact::hold_facets;
 use super::terms::TERMS;
-use super::{max_log_strain, positions, Assembled, Drivers, Prepared, Progress, SolverOptions, State, System, NONE};
+use super::{
+    log_strain_extremes, positions, Assembled, Drivers, Prepared, Progress, SolverOptions, State, System, NONE,
+};
 use crate::fe::cavity;
 use crate::fe::error::FeError;
 use crate::fe::model::Step;
@@ -93,8 +95,9 @@ pub(super) fn run_step(
                 t = t_new;
                 // Once per element and increment: an element is in several sets, and the eigenvalues were
                 // 10 % of a disc solve.
-                let strains: Vec<f64> = a.c_mean.iter().map(max_log_strain).collect();
-                sol.increments.push(record(prep, si, step, (inc, t, total0 + t, iters), st, &a, &strains));
+                let (strains, abs): (Vec<f64>, Vec<f64>) = a.c_mean.iter().map(log_strain_extremes).unzip();
+                let per_element = (strains.as_slice(), abs.as_slice());
+                sol.increments.push(record(prep, si, step, (inc, t, total0 + t, iters), st, &a, per_element));
                 if opts.keep_fields {
                     sol.fields.push(st.u.chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
                     sol.element_strains.push(strains);
@@ -144,7 +147,7 @@ pub(super) fn record(
     (inc, t, total, iterations): (usize, f64, f64, usize),
     st: &State,
     a: &Assembled,
-    per_element: &[f64],
+    per_element: (&[f64], &[f64]),
 ) -> IncrementResult {
     let m = prep.model;
     let x = positions(m, &st.u);
@@ -179,25 +182,15 @@ pub(super) fn record(
             RigidReaction { name: body.name.clone(), force: f, moment: mo }
         })
         .collect();
-    let strain_of = |ei: usize| per_element[ei];
-    let mut strains: Vec<SetStrain> = m
-        .element_sets
-        .iter()
-        .map(|s| SetStrain {
-            name: s.name.clone(),
-            max_principal_log_strain: s
-                .elements
-                .iter()
-                .filter(|&&e| e < a.c_mean.len())
-                .map(|&e| strain_of(e))
-                .fold(f64::NEG_INFINITY, f64::max),
-        })
-        .collect();
+    let (max, abs) = per_element;
+    let of = |name: &str, elements: &mut dyn Iterator<Item = usize>| {
+        let (mx, ab): (Vec<f64>, Vec<f64>) = elements.filter(|&e| e < max.len()).map(|e| (max[e], abs[e])).unzip();
+        SetStrain::of(name, &mx, &ab)
+    };
+    let mut strains: Vec<SetStrain> =
+        m.element_sets.iter().map(|s| of(&s.name, &mut s.elements.iter().copied())).collect();
     if strains.is_empty() && !a.c_mean.is_empty() {
-        strains.push(SetStrain {
-            name: "ALL".into(),
-            max_principal_log_strain: (0..a.c_mean.len()).map(strain_of).fold(f64::NEG_INFINITY, f64::max),
-        });
+        strains.push(of("ALL", &mut (0..a.c_mean.len())));
     }
     IncrementResult {
         step: si + 1,

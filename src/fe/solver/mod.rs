@@ -418,7 +418,14 @@ pub fn thermal_strains(m: &FeModel, e: &Element, temp: &[f64], out: &mut [f64; M
 
 /// Largest principal logarithmic strain ½ ln(λ²_max) of a (mean) right Cauchy-Green tensor.
 pub fn max_log_strain(c: &[f64; 6]) -> f64 {
+    log_strain_extremes(c).0
+}
+
+/// Largest principal logarithmic strain ½ ln(λ²_max) and largest absolute one max_i |½ ln λ²_i| of a (mean)
+/// right Cauchy-Green tensor, from one eigen-decomposition.
+pub fn log_strain_extremes(c: &[f64; 6]) -> (f64, f64) {
     let m = nalgebra::Matrix3::new(c[0], c[3], c[5], c[3], c[1], c[4], c[5], c[4], c[2]);
     let e = m.symmetric_eigenvalues();
-    0.5 * e.max().max(1e-300).ln()
+    let eps = |l: f64| 0.5 * l.max(1e-300).ln();
+    (eps(e.max()), eps(e.max()).abs().max(eps(e.min()).abs()))
 }

@@ -14,11 +14,14 @@ pub enum NucleusSource {
     Solid(usize),
 }
 
-/// The nucleus of a model: its first fluid cavity that is not a prestress carrier, else the solid element set
-/// carrying an initial stress, else the element set named `set_name`.
+/// The nucleus of a model: its fluid cavity named `set_name` (else its first fluid cavity that is not a prestress
+/// carrier), else the solid element set carrying an initial stress, else the element set named `set_name`.
 pub fn nucleus_source(model: &FeModel, set_name: &str) -> Option<NucleusSource> {
     let carriers: Vec<usize> = model.prestress.iter().map(|p| p.cavity).collect();
-    if let Some(c) = (0..model.cavities.len()).find(|c| !carriers.contains(c)) {
+    let fluid: Vec<usize> = (0..model.cavities.len()).filter(|c| !carriers.contains(c)).collect();
+    // With several fluid cavities (the canal's CSF beside the nucleus) the nucleus is the one named so.
+    let named = fluid.iter().copied().find(|&c| model.cavities[c].name.eq_ignore_ascii_case(set_name));
+    if let Some(c) = named.or(fluid.first().copied()) {
         return Some(NucleusSource::Cavity(c));
     }
     let by_name = |n: &str| model.element_sets.iter().position(|s| s.name.eq_ignore_ascii_case(n));

@@ -1,6 +1,7 @@
 //! `*DSLOAD` and `*DLOAD` read from a deck: a neo-Hooke unit block on symmetry planes under a follower pressure
 //! on its top face, against the closed-form uniaxial Cauchy stress; the load carried into a later step, changed
-//! with a ramp from its last magnitude, removed by `OP=NEW`, and scaled by a total-time amplitude.
+//! with a ramp from its last magnitude, removed by `OP=NEW`, and scaled by a total-time amplitude; the set strain
+//! measures of the compressed block.
 
 use kdfem::fe::{solve, Solution, SolverOptions};
 use kdfem::fe_adapter::model_from_deck;
@@ -61,6 +62,27 @@ fn closed_form(p: f64) -> f64 {
         l3 -= (-j21 * f1 + j11 * f2) / det;
     }
     l3 - 1.0
+}
+
+/// Lateral and axial stretch (λ, λ3) of the block under the pressure p of [`closed_form`].
+fn stretches(p: f64) -> (f64, f64) {
+    let l3 = 1.0 + closed_form(p);
+    // σ_xx = 0 for the lateral stretch at this axial stretch (bisection on a bracket around 1).
+    let sxx = |l: f64| {
+        let j = l * l * l3;
+        let (b1, b3) = (j.powf(-2.0 / 3.0) * l * l, j.powf(-2.0 / 3.0) * l3 * l3);
+        2.0 * C10 / j * (b1 - (2.0 * b1 + b3) / 3.0) + 2.0 / D1 * (j - 1.0)
+    };
+    let (mut lo, mut hi) = (0.9, 1.1);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if sxx(lo) * sxx(mid) <= 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    (0.5 * (lo + hi), l3)
 }
 
 fn close(got: f64, want: f64, what: &str) {
@@ -147,4 +169,20 @@ fn ccx_gives_the_same_block_under_the_carried_and_ramped_pressure() {
         // displacement here (measured: 1.7e-4 at t = 1, where ours is within 1e-6 of the closed form).
         assert!((a - b).abs() <= 1e-3 * a.abs(), "t = {t}: ours {a}, ccx {b}");
     }
+}
+
+#[test]
+fn set_strains_count_compression_and_give_a_99th_percentile() {
+    let sol = run(&deck(&step(0.5, "*DSLOAD\nTOP, P, 0.05\n")));
+    let (l, l3) = stretches(0.05);
+    let s = sol.increments.last().unwrap().strains.iter().find(|s| s.name.eq_ignore_ascii_case("BLOCK")).unwrap();
+    // Uniaxial compression: the largest principal strain is the lateral stretch, the largest absolute the axial.
+    close(s.max_principal_log_strain, l.ln(), "largest principal log strain");
+    close(s.max_abs_principal_log_strain, -l3.ln(), "largest absolute principal log strain");
+    assert_eq!(s.p99_abs_principal_log_strain, s.max_abs_principal_log_strain, "one element: p99 = max");
+    // Nearest rank: the 99th of 1…100 is 99, of 1…10 it is 10, of one value that value.
+    let v: Vec<f64> = (1..=100).map(f64::from).collect();
+    assert_eq!(kdfem::fe::results::nearest_rank(&v, 0.99), 99.0);
+    assert_eq!(kdfem::fe::results::nearest_rank(&v[..10], 0.99), 10.0);
+    assert_eq!(kdfem::fe::results::nearest_rank(&[0.3], 0.99), 0.3);
 }

@@ -4,3 +4,4 @@ mod disc_ccx;
 mod disc_energy;
 mod disc_harness;
 mod disc_mesh;
+mod nucleus;
