@@ -71,6 +71,9 @@ fn kind_of(kind: &str, modes: bool) -> Option<ElementKind> {
         Some(ElementKind::Hex8)
     } else if k == "C3D4" || k == "C3D4H" {
         Some(ElementKind::Tet4)
+    } else if k.starts_with("C3D10") {
+        // The P2/P0 element does not lock at ν → 0.5, which is what the hybrid C3D10H is for.
+        Some(ElementKind::Tet10)
     } else {
         None
     }
@@ -304,7 +307,7 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
         };
         let upper = e.kind.to_ascii_uppercase();
         let as_written = match upper.as_str() {
-            "C3D8" | "C3D8H" | "C3D4" | "C3D4H" => true,
+            "C3D8" | "C3D8H" | "C3D4" | "C3D4H" | "C3D10" | "C3D10H" => true,
             "C3D8I" => kind == ElementKind::Hex8I,
             _ => false,
         };
@@ -334,7 +337,11 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
         fe.unmodelled.push(note);
     }
     for (k, n) in stand_in {
-        let how = if k.starts_with("C3D8") { "mean-dilatation C3D8" } else { "C3D4" };
+        let how = match &k[..k.len().min(5)] {
+            "C3D10" => "C3D10 (P2/P0)",
+            _ if k.starts_with("C3D8") => "mean-dilatation C3D8",
+            _ => "C3D4",
+        };
         fe.unmodelled.push(format!("{n} {k} element(s) solved as {how}"));
     }
     for s in deck.elsets.iter() {

@@ -186,3 +186,73 @@ fn set_strains_count_compression_and_give_a_99th_percentile() {
     assert_eq!(kdfem::fe::results::nearest_rank(&v[..10], 0.99), 10.0);
     assert_eq!(kdfem::fe::results::nearest_rank(&[0.3], 0.99), 0.3);
 }
+
+/// The unit cube as six C3D10H tetrahedra (Kuhn's split along the diagonal (0,0,0)–(1,1,1)), mid-side nodes
+/// shared, the top faces (z = 1) as the surface TOP.
+fn tet10_deck(steps: &str) -> String {
+    let corner = |k: usize| [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64];
+    // Corners by binary xyz; the six tets share the diagonal 0-7 and each follows one path along the edges.
+    let paths = [[1, 3], [1, 5], [2, 3], [2, 6], [4, 5], [4, 6]];
+    let mut nodes: Vec<[f64; 3]> = (0..8).map(corner).collect();
+    let mut mid = std::collections::BTreeMap::new();
+    let mut id_of = |a: usize, b: usize, nodes: &mut Vec<[f64; 3]>| {
+        *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            nodes.push(std::array::from_fn(|i| 0.5 * (nodes[a][i] + nodes[b][i])));
+            nodes.len() - 1
+        })
+    };
+    let mut elements = String::new();
+    let mut top = String::new();
+    for (e, [p, q]) in paths.iter().enumerate() {
+        let mut c = [0usize, *p, *q, 7];
+        let x = |k: usize| nodes[c[k]];
+        let d = |k: usize, i: usize| x(k)[i] - x(0)[i];
+        let vol = d(1, 0) * (d(2, 1) * d(3, 2) - d(2, 2) * d(3, 1)) - d(1, 1) * (d(2, 0) * d(3, 2) - d(2, 2) * d(3, 0))
+            + d(1, 2) * (d(2, 0) * d(3, 1) - d(2, 1) * d(3, 0));
+        if vol < 0.0 {
+            c.swap(1, 2);
+        }
+        let m: Vec<usize> = [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)]
+            .iter()
+            .map(|&(a, b)| id_of(c[a], c[b], &mut nodes))
+            .collect();
+        let ids: Vec<String> = c.iter().chain(&m).map(|n| (n + 1).to_string()).collect();
+        elements.push_str(&format!("{}, {}\n", e + 1, ids.join(", ")));
+        for (label, face) in [[0, 1, 2], [0, 3, 1], [1, 3, 2], [2, 3, 0]].iter().enumerate() {
+            if face.iter().all(|&k| nodes[c[k]][2] == 1.0) {
+                top.push_str(&format!("{}, S{}\n", e + 1, label + 1));
+            }
+        }
+    }
+    let set = |axis: usize| -> String {
+        let ids: Vec<String> =
+            (0..nodes.len()).filter(|&n| nodes[n][axis] == 0.0).map(|n| (n + 1).to_string()).collect();
+        ids.join(", ")
+    };
+    let node_lines: String =
+        nodes.iter().enumerate().map(|(n, x)| format!("{}, {}, {}, {}\n", n + 1, x[0], x[1], x[2])).collect();
+    format!(
+        "*NODE\n{node_lines}*ELEMENT, TYPE=C3D10H, ELSET=BLOCK\n{elements}*NSET, NSET=X0\n{}\n*NSET, NSET=Y0\n{}\n\
+         *NSET, NSET=Z0\n{}\n*SURFACE, NAME=TOP, TYPE=ELEMENT\n{top}*MATERIAL, NAME=M\n*HYPERELASTIC, NEO HOOKE\n\
+         {C10}, {D1}\n*SOLID SECTION, ELSET=BLOCK, MATERIAL=M\n{steps}",
+        set(0),
+        set(1),
+        set(2)
+    )
+}
+
+#[test]
+fn a_c3d10h_block_reads_and_takes_the_pressure_on_its_quadratic_faces() {
+    let text = tet10_deck(&step(0.5, "*DSLOAD\nTOP, P, 0.05\n"));
+    let d = inp::parse_str(&text, std::path::Path::new("tet10.inp")).unwrap();
+    let m = model_from_deck(&inp::resolve(&d).unwrap()).unwrap();
+    assert_eq!(m.elements.len(), 6);
+    assert!(m.elements.iter().all(|e| e.kind == kdfem::fe::ElementKind::Tet10));
+    assert!(m.unmodelled.is_empty(), "{:?}", m.unmodelled);
+    assert_eq!(m.steps[0].pressures[0].faces.len(), 2, "two triangles on top");
+    assert!(m.steps[0].pressures[0].faces.iter().all(|f| f.len() == 6), "quadratic faces");
+    let sol = solve(&m, &SolverOptions { keep_fields: true, ..Default::default() }).unwrap();
+    // Node 8 is the corner (1, 1, 1); the state is homogeneous, which the quadratic element represents exactly.
+    let uz = sol.fields.last().unwrap()[7][2];
+    close(uz, closed_form(0.05), "C3D10H block");
+}
