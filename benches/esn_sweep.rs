@@ -4,6 +4,7 @@ use kdfem::msd::{solve, Activity, Criterion, Model, SolveOptions};
 use std::time::Instant;
 
 fn main() {
+    kdfem::init_logging();
     let s = Subject::default_subject();
     // The full sweep with both models; the ESN also over 0° → −30° (the pipeline's range).
     let full = Activity::flexion(25.0, -30.0, 1.0);

@@ -18,7 +18,7 @@
 //! 0.25 s cap: ≥ 120), FE_DISC_KEEP=dir to keep the decks and ccx's output, FE_DISC_MODES=1 to solve C3D8I with
 //! its incompatible modes (as the ccx cross-check does), FE_DISC_ACTIVE_SET=0 without the contact active-set
 //! correction, FE_DISC_EXTRAPOLATE=0 without the extrapolated start of load-only increments, FE_DISC_FORCE_TOL,
-//! FE_DISC_CURVE=1 to print the nucleus curve, FE_PROFILE=1 for the solver's time split.
+//! FE_DISC_CURVE=1 to print the nucleus curve, KDFEM_LOG=kdfem::profile=debug for the solver's time split.
 
 use kdfem::anatomy::sn_djr::djr_flexion_history;
 use kdfem::fe::{solve, Ordering, SolverOptions};
@@ -142,6 +142,7 @@ fn ccx(path: &Path, refine: usize) {
 }
 
 fn main() {
+    kdfem::init_logging();
     let refines = std::env::var("FE_DISC_REFINE").unwrap_or_else(|_| "1,2,3,4".into());
     let step_deg: f64 = env("FE_DISC_STEP_DEG", 1.0);
     let decks = std::env::var("FE_DISC_DECKS").unwrap_or_else(|_| "calculix".into());

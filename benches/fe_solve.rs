@@ -3,7 +3,7 @@
 //!
 //! `cargo bench --bench fe_solve` (env FE_BENCH_SIZES="10x10x10,16x16x16,20x20x25" to choose meshes,
 //! FE_BENCH_INCREMENTS=30, FE_BENCH_THREADS=0 (auto) / 1 / 2 for the element loop,
-//! FE_BENCH_FACTOR_THREADS=1 / 2 for the factorisation, FE_BENCH_ORDERING=auto / amd / nd / metis, FE_PROFILE=1 for the time split, FE_BENCH_INP=dir to also write each mesh as a
+//! FE_BENCH_FACTOR_THREADS=1 / 2 for the factorisation, FE_BENCH_ORDERING=auto / amd / nd / metis, KDFEM_LOG=kdfem::profile=debug for the time split, FE_BENCH_INP=dir to also write each mesh as a
 //! CalculiX deck `<dir>/fe_solve_<size>.inp` with the same material, boundary conditions and fixed increments,
 //! for timing `ccx` side by side).
 
@@ -67,6 +67,7 @@ fn ccx_deck(m: &FeModel, incs: usize) -> String {
 }
 
 fn main() {
+    kdfem::init_logging();
     let incs: usize = std::env::var("FE_BENCH_INCREMENTS").ok().and_then(|s| s.parse().ok()).unwrap_or(30);
     let threads: usize = std::env::var("FE_BENCH_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);
     let factor_threads: usize = std::env::var("FE_BENCH_FACTOR_THREADS").ok().and_then(|s| s.parse().ok()).unwrap_or(0);

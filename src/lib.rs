@@ -23,3 +23,10 @@ pub mod tissue;
 pub mod translate;
 
 pub use error::{Error, Location};
+
+/// Prints the library's diagnostics on stderr as `KDFEM_LOG` asks (env_logger filter syntax, e.g.
+/// `KDFEM_LOG=kdfem::fe=debug` for the Newton iterations, `kdfem::profile=debug` for the FE solver's time split,
+/// `kdfem::msd=trace` for the ESN iterations); silent without it. Calling it twice is harmless.
+pub fn init_logging() {
+    let _ = env_logger::Builder::from_env(env_logger::Env::new().filter("KDFEM_LOG")).format_timestamp(None).try_init();
+}

@@ -311,6 +311,7 @@ Exit codes:
 }
 
 fn main() -> ExitCode {
+    kdfem::init_logging();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Translate { input, format, mesh, stl_units, tissue, dialect, ccx_calibrate, axial, read, output } => {

@@ -4,6 +4,9 @@
 //! vertices with bit-identical coordinates are merged ("welded"). No tolerance is applied: the
 //! exporters we read write shared corners with identical bits, and a tolerance would silently merge
 //! genuinely distinct nodes of fine meshes.
+//!
+//! Kept rather than `stl_io`: a malformed ASCII file must be reported at its file, line and column (the project's
+//! rule for bad input), which a reader returning `std::io::Error` does not give.
 
 use crate::error::{Error, Location, Result};
 use nalgebra::Vector3;

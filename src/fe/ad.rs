@@ -3,6 +3,10 @@
 //! Hyperelastic energies are written once, generic over [`Real`]; evaluating them with [`Hd6`] seeded by the
 //! Green-Lagrange strain (Voigt, engineering shears) gives W, the second Piola-Kirchhoff stress and the
 //! material tangent in one pass, so stress and tangent can never disagree with the energy.
+//!
+//! Kept rather than `num-dual`: it does this one job on the stack for a fixed six variables, the energies are
+//! generic over its [`Real`], and `tests/it/fe/material.rs` checks it against finite differences; a crate's
+//! second-order duals would replace it without adding a capability the solver uses.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 

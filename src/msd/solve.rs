@@ -256,9 +256,7 @@ fn djr_frame(
     let w = external(ms, &g, loads, opts);
     let rhs = -w;
     let fast = if criterion == Criterion::Cubic { djr_cubic(&a, &b_mat, &rhs, warm) } else { None };
-    if trace() {
-        eprintln!("djr frame {frame}: dual {}", fast.as_ref().map_or(-1, |r| r.iterations as i64));
-    }
+    log::trace!("djr frame {frame}: dual {}", fast.as_ref().map_or(-1, |r| r.iterations as i64));
     let Recruited { activity, free, iterations } = match fast {
         Some(r) => r,
         None => recruit(&a, &b_mat, &rhs, criterion).map_err(|e| why(e, frame))?,
@@ -313,11 +311,6 @@ fn djr_cubic(
     let z = btb.cholesky()?.solve(&b.tr_mul(&resid));
     *warm = Some(&n * &sol.multipliers);
     Some(Recruited { activity: sol.activity, free: z, iterations: sol.iterations })
-}
-
-/// Per-iteration diagnostics on stderr when `KDFEM_ESN_TRACE` is set.
-fn trace() -> bool {
-    std::env::var_os("KDFEM_ESN_TRACE").is_some()
 }
 
 fn external(ms: &MsModel, g: &BTreeMap<Segment, Rigid>, loads: &[BodyPoint], opts: &SolveOptions) -> DVector<f64> {
@@ -612,11 +605,11 @@ fn esn_frame(
             }
             alpha *= 0.5;
         }
-        if trace() {
+        if log::log_enabled!(log::Level::Trace) {
             // Smallest singular value of the rotational block of J (N·m/rad): the column's stability margin.
             let rot: Vec<usize> = (0..36).filter(|c| c % 6 >= 3).collect();
             let jr = DMatrix::from_fn(18, 18, |a, b| j[(rot[a], rot[b])]);
-            eprintln!(
+            log::trace!(
                 "esn frame {frame} it {it}: |r| {:.3e} |d| {:.3e} alpha {alpha:.3e} scale {scale:.3e} rho {rho:.1e} \
                  dual {} smin_rot {:.3e} amax {:.3} kink {kinked:?} theta_z {:?}",
                 r.amax(),

@@ -1,4 +1,7 @@
 //! Minimal SVG line charts (pressure, compression, shear, rotation share vs the thorax-pelvis angle).
+//!
+//! Kept rather than `plotters`: the figures are a few polylines, markers, round ticks and a legend written as
+//! plain SVG text, with no raster backend or font handling to carry.
 
 use std::fmt::Write as _;
 

@@ -1,4 +1,7 @@
 //! ParaView output of a solution: one VTU (ASCII unstructured grid) per increment and the PVD collection.
+//!
+//! Kept rather than `vtkio`: we write one fixed layout (points, cells, one point and one cell array) as ASCII
+//! text through `fsio::write_atomic`, and never read VTK files, so a general VTK model is more than the job needs.
 
 use crate::error::Result;
 use crate::fe::model::FeModel;

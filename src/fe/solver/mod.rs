@@ -224,7 +224,7 @@ struct System {
     threads: usize,
     /// Spare value / residual buffers (large: reused rather than reallocated every assembly).
     pool: Mutex<Vec<Vec<f64>>>,
-    /// Assemblies of this step and their wall time (reported with `FE_PROFILE=1`).
+    /// Assemblies of this step and their wall time (logged to target `kdfem::profile` at debug level).
     assembly: Mutex<(usize, f64)>,
     /// Per contact pair and slave: the master triangle nearest to it at the start of the increment (see
     /// [`contact_point`]); empty until the first increment sets them.
@@ -382,10 +382,11 @@ pub fn solve_with(
         }
         let clock = Clock { total0: total_time, total_duration, steps: model.steps.len() };
         let sys = run_step(&prep, opts, si, step, &drivers, sys, &mut st, &mut sol, &clock, progress)?;
-        if std::env::var_os("FE_PROFILE").is_some() {
+        if log::log_enabled!(target: "kdfem::profile", log::Level::Debug) {
             let a = sys.assembly.lock().map(|g| *g).unwrap_or((0, 0.0));
-            eprintln!(
-                "FE_PROFILE step {}: {} DOFs, nnz {}, {} threads; {} assemblies {:.2} s; {:?}",
+            log::debug!(
+                target: "kdfem::profile",
+                "step {}: {} DOFs, nnz {}, {} threads; {} assemblies {:.2} s; {:?}",
                 si + 1,
                 sys.pattern.dim(),
                 sys.pattern.nnz(),

@@ -49,9 +49,7 @@ pub(super) fn newton(
     let (mut rn_prev, mut eta_prev): (Option<f64>, f64) = (None, 0.0);
     for it in 0..=opts.max_iterations {
         let (err, rn, tol) = error_measure(prep, opts, sys, &a);
-        if std::env::var_os("FE_DEBUG").is_some() {
-            eprintln!("  it {it}: err {err:.3e} r {rn:.3e} tol {tol:.3e}");
-        }
+        log::debug!("  it {it}: err {err:.3e} r {rn:.3e} tol {tol:.3e}");
         if !err.is_finite() {
             return Err(Failure {
                 reason: "non-finite residual".into(),
@@ -123,11 +121,11 @@ pub(super) fn newton(
         let (best, last_bad) = line_search(prep, opts, step, sys, (&base, st), v_target, (&rhs, &a), err);
         match best {
             Some((_, sl, trial)) => {
-                if std::env::var_os("FE_DEBUG").is_some() {
+                if log::log_enabled!(log::Level::Debug) {
                     let g = worst_index(sys, &trial);
                     let (xg, wn) = (prep.model.nodes[g], prep.model.node_label(g));
                     let rr: f64 = (0..3).map(|i| trial.r[3 * g + i].powi(2)).sum::<f64>().sqrt();
-                    eprintln!("    sl {sl} worst {wn} at {:.1} {:.1} {:.1} |r| {rr:.3e}", xg[0], xg[1], xg[2]);
+                    log::debug!("    sl {sl} worst {wn} at {:.1} {:.1} {:.1} |r| {rr:.3e}", xg[0], xg[1], xg[2]);
                 }
                 apply(prep, sys, st, &base, &rhs, sl, &a);
                 sys.recycle(std::mem::replace(&mut a, trial));
@@ -177,9 +175,7 @@ fn line_search(
                 // A non-finite trial (an overflowing fibre exponential far along the step) is never kept:
                 // as the first trial it would become `best`, and no shorter step could replace it.
                 let e2 = if e2.is_finite() { e2 } else { f64::INFINITY };
-                if std::env::var_os("FE_DEBUG").is_some() {
-                    eprintln!("      trial {step_len}: err {e2:.3e}");
-                }
+                log::debug!("      trial {step_len}: err {e2:.3e}");
                 let better = e2.is_finite() && best.as_ref().map(|b| e2 < b.0).unwrap_or(true);
                 if better {
                     if let Some((_, _, old)) = best.replace((e2, step_len, trial)) {

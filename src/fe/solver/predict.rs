@@ -123,9 +123,7 @@ pub(super) fn extrapolate(
         }
     };
     let (e_ex, e_plain) = (error_measure(prep, opts, sys, &ex).0, error_measure(prep, opts, sys, &plain).0);
-    if std::env::var_os("FE_DEBUG").is_some() {
-        eprintln!("  extrapolated start: err {e_ex:.3e} (last converged state {e_plain:.3e})");
-    }
+    log::debug!("  extrapolated start: err {e_ex:.3e} (last converged state {e_plain:.3e})");
     if e_ex < e_plain {
         sys.recycle(plain);
         *st = trial;

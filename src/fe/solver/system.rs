@@ -146,9 +146,7 @@ pub(super) fn system(
             Ok(order) => candidates.push(("metis", expand(&order.iter().map(|&k| free[k]).collect::<Vec<_>>()))),
             // Auto still has nested dissection and AMD to fall back on.
             Err(e) if ordering == Ordering::Auto => {
-                if std::env::var_os("FE_PROFILE").is_some() {
-                    eprintln!("FE_PROFILE: METIS ordering skipped: {e}");
-                }
+                log::debug!(target: "kdfem::profile", "METIS ordering skipped: {e}");
             }
             Err(e) => return Err(FeError::Model(format!("METIS ordering: {e}"))),
         }

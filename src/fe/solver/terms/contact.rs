@@ -170,9 +170,7 @@ pub(in crate::fe::solver) fn relinearise_closures(
             add_contact(sys, &x, dofs, ka, false, &mut r, values);
             forced.push((ci, k));
         }
-        if std::env::var_os("FE_DEBUG").is_some() {
-            eprintln!("    {} slave(s) linearised as closed", forced.len());
-        }
+        log::debug!("    {} slave(s) linearised as closed", forced.len());
         // From the last correction: the changed tangent and residual differ from the old ones at a few slaves,
         // so the defect there is small and GMRES (if it solves) needs fewer iterations than from zero.
         let mut b = free_rhs_of(sys, &r, a);
