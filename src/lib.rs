@@ -13,6 +13,7 @@ pub mod fe_adapter;
 pub mod fsio;
 pub mod inp;
 pub mod kinematics;
+pub mod linalg;
 pub mod msd;
 pub mod msd_io;
 pub mod numfmt;

@@ -191,7 +191,7 @@ fn metis_ordering_gives_the_amd_solution_with_less_fill() {
 
 #[test]
 fn metis_order_is_a_permutation_and_rejects_malformed_graphs() {
-    use kdfem::fe::linear::metis_order;
+    use kdfem::linalg::metis_order;
     // A 20×20 grid graph: the order must be a permutation of its 400 vertices.
     let k = 20;
     let adj: Vec<Vec<usize>> = (0..k * k)

@@ -10,8 +10,7 @@
 use crate::fe::material::Material;
 use crate::fe::model::ThermalRule;
 use faer::linalg::matmul::matmul;
-use faer::mat::{from_row_major_slice, from_row_major_slice_mut, from_row_major_slice_with_stride_mut};
-use faer::Parallelism;
+use faer::{Accum, MatMut, MatRef, Par};
 
 /// Natural coordinates of a hexahedron's eight corners in ABAQUS node order (C3D8, and the corners of C3D20).
 pub const HEX8_CORNERS: [[f64; 3]; 8] = [
@@ -551,9 +550,9 @@ fn kernel<const N: usize>(
             continue;
         }
         // (w/θ)·D·B of this Gauss point (rows as B's); Σ_gp Bᵀ (w/θ) D B is one product after the loop.
-        let dg = from_row_major_slice_mut(&mut sc.dbs[6 * g * nd..6 * (g + 1) * nd], 6, nd);
-        let bgm = from_row_major_slice(&sc.bs[6 * g * nd..6 * (g + 1) * nd], 6, nd);
-        matmul(dg, from_row_major_slice(r.d.as_flattened(), 6, 6), bgm, None, wt, Parallelism::None);
+        let dg = MatMut::from_row_major_slice_mut(&mut sc.dbs[6 * g * nd..6 * (g + 1) * nd], 6, nd);
+        let bgm = MatRef::from_row_major_slice(&sc.bs[6 * g * nd..6 * (g + 1) * nd], 6, nd);
+        matmul(dg, Accum::Replace, MatRef::from_row_major_slice(r.d.as_flattened(), 6, 6), bgm, wt, Par::Seq);
         // Geometric term (∇N_a · S ∇N_b) I, upper node triangle.
         for a in 0..N {
             let sa = [
@@ -609,10 +608,10 @@ fn kernel<const N: usize>(
     if want_k {
         // Σ_gp Bᵀ (w/θ) D B as one product (faer's kernels, vectorised for the CPU at run time).
         let rows = 6 * ng;
-        let bmat = from_row_major_slice(&sc.bs[..rows * nd], rows, nd);
-        let dmat = from_row_major_slice(&sc.dbs[..rows * nd], rows, nd);
-        let k = from_row_major_slice_with_stride_mut(out.k.as_flattened_mut(), nd, nd, 3 * MAX_NODES);
-        matmul(k, bmat.transpose(), dmat, None, 1.0, Parallelism::None);
+        let bmat = MatRef::from_row_major_slice(&sc.bs[..rows * nd], rows, nd);
+        let dmat = MatRef::from_row_major_slice(&sc.dbs[..rows * nd], rows, nd);
+        let k = MatMut::from_row_major_slice_with_stride_mut(out.k.as_flattened_mut(), nd, nd, 3 * MAX_NODES);
+        matmul(k, Accum::Replace, bmat.transpose(), dmat, 1.0, Par::Seq);
         // Σ w J q qᵀ weighted: the volumetric geometric term is its block-wise antisymmetric part,
         // H[(a,i),(b,j)] = Σ w J (q_ai q_bj − q_aj q_bi); C3D8I adds the pointwise rank-one Σ U″ (wJ)² q qᵀ.
         let q_product = |weights: &[f64; 8], qw: &mut [f64], into: &mut [f64]| {
@@ -621,15 +620,17 @@ fn kernel<const N: usize>(
                     qw[g * nd + c] = weights[g] * sc.qs[g * nd + c];
                 }
             }
-            let (lhs, rhs) =
-                (from_row_major_slice(&qw[..ng * nd], ng, nd), from_row_major_slice(&sc.qs[..ng * nd], ng, nd));
+            let (lhs, rhs) = (
+                MatRef::from_row_major_slice(&qw[..ng * nd], ng, nd),
+                MatRef::from_row_major_slice(&sc.qs[..ng * nd], ng, nd),
+            );
             matmul(
-                from_row_major_slice_mut(&mut into[..nd * nd], nd, nd),
+                MatMut::from_row_major_slice_mut(&mut into[..nd * nd], nd, nd),
+                Accum::Replace,
                 lhs.transpose(),
                 rhs,
-                None,
                 1.0,
-                Parallelism::None,
+                Par::Seq,
             );
         };
         q_product(&q_anti, &mut sc.qw, &mut sc.qq);

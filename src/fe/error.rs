@@ -35,6 +35,9 @@ pub enum FeError {
         /// Label of the element that inverted, if one did.
         worst_element: Option<u64>,
     },
+    /// The linear algebra failed outside a Newton iteration (a pattern or ordering it cannot use).
+    #[error("linear algebra: {0}")]
+    Linalg(#[from] crate::linalg::LinalgError),
     /// An input deck could not be turned into a model.
     #[error(transparent)]
     Deck(#[from] crate::Error),

@@ -5,7 +5,7 @@
 //! materials; prescribed displacements; rigid bodies driven by reference-point motions (rotation vectors);
 //! penalty ties; frictionless penalty contact; follower pressure loads; thermal expansion (multiplicative, or
 //! CalculiX's rule); fluid cavities with the pressure as a Lagrange
-//! multiplier. Linear systems are factorised by faer's sparse LDLᵀ (LU for non-symmetric ones). See docs/fe.md.
+//! multiplier. Linear systems are solved by [`crate::linalg`]. See docs/fe.md.
 
 // Tensor algebra reads best with explicit component indices.
 #![allow(clippy::needless_range_loop)]
@@ -16,7 +16,6 @@ pub mod condense;
 pub mod contact;
 pub mod element;
 pub mod error;
-pub mod linear;
 pub mod material;
 pub mod mesh;
 pub mod model;
@@ -24,8 +23,6 @@ pub mod progress;
 pub mod report;
 pub mod results;
 pub mod solver;
-pub mod tree_factor;
-pub mod tree_solve;
 
 pub use element::ElementKind;
 pub use error::FeError;

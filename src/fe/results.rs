@@ -75,7 +75,7 @@ pub struct Solution {
     pub element_strains: Vec<Vec<f64>>,
     /// Per step, the factorisation counters of its sparse system (ordering used, fill, time).
     #[serde(skip)]
-    pub linear: Vec<crate::fe::linear::SolveStats>,
+    pub linear: Vec<crate::linalg::SolveStats>,
     /// Nodal temperatures per converged increment (only with `keep_fields`).
     #[serde(skip)]
     pub temperatures: Vec<Vec<f64>>,

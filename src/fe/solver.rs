@@ -6,12 +6,12 @@ use crate::fe::contact::closest_on_triangle;
 use crate::fe::contact::{contact_point, nearest, plane_gap};
 use crate::fe::element::{self, ElementKind, Precomputed, MAX_NODES};
 use crate::fe::error::FeError;
-use crate::fe::linear::Pattern;
 use crate::fe::model::{
     CavityMode, ConcentratedLoad, Dof, Element, FeModel, LoadTarget, Prescribed, Step, Temperature, ThermalRule,
 };
 use crate::fe::results::{CavityResult, IncrementResult, RigidReaction, SetStrain, Solution};
 use crate::kinematics::rotvec_to_matrix;
+use crate::linalg::{LinalgError, Pattern, SolveParams};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::sync::Mutex;
@@ -69,9 +69,9 @@ pub enum Ordering {
     Auto,
     /// Approximate minimum degree (faer's).
     Amd,
-    /// Geometric nested dissection of the mesh nodes ([`crate::fe::linear::nested_dissection`]).
+    /// Geometric nested dissection of the mesh nodes ([`crate::linalg::nested_dissection`]).
     NestedDissection,
-    /// METIS's multilevel nested dissection of the mesh's node graph ([`crate::fe::linear::metis_order`]).
+    /// METIS's multilevel nested dissection of the mesh's node graph ([`crate::linalg::metis_order`]).
     Metis,
 }
 
@@ -326,7 +326,7 @@ pub fn solve_with(
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(2)
     };
     let ft = opts.factor_threads;
-    faer::set_global_parallelism(if ft > 1 { faer::Parallelism::Rayon(ft) } else { faer::Parallelism::None });
+    crate::linalg::set_global_threads(ft);
     let prep = prepare(model, opts)?;
     let nn = model.nodes.len();
     let mut st = State {
@@ -856,7 +856,7 @@ fn system(
     } else {
         Vec::new()
     };
-    let mut pattern = Pattern::new(n, n_free, cols).map_err(FeError::Model)?;
+    let mut pattern = Pattern::new(n, n_free, cols)?;
     // Auto (0): a second factorisation thread pays off only on large factors (refine-4 disc, 30k DOFs: 83 s
     // against 104 s of LDLᵀ on the loaded machine); on small ones rayon's start-up and spinning cost more.
     let cores = std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1);
@@ -887,7 +887,7 @@ fn system(
         }
         let sub: Vec<Vec<usize>> = free.iter().map(|&a| adj[a].iter().map(|&b| local[b]).collect()).collect();
         let w: Vec<usize> = free.iter().map(|&a| (0..3).filter(|&i| eq[3 * a + i] != NONE).count()).collect();
-        match crate::fe::linear::metis_order(&sub, &w) {
+        match crate::linalg::metis_order(&sub, &w) {
             Ok(order) => candidates.push(("metis", expand(&order.iter().map(|&k| free[k]).collect::<Vec<_>>()))),
             // Auto still has nested dissection and AMD to fall back on.
             Err(e) if ordering == Ordering::Auto => {
@@ -899,7 +899,7 @@ fn system(
         }
     }
     if use_nd {
-        candidates.push(("nd", expand(&crate::fe::linear::nested_dissection(&m.nodes, &adj))));
+        candidates.push(("nd", expand(&crate::linalg::nested_dissection(&m.nodes, &adj))));
     }
     if !candidates.is_empty() {
         pattern
@@ -1636,18 +1636,16 @@ fn newton(
         let mut values = std::mem::take(&mut a.values);
         if opts.inexact_newton {
             eta_prev = forcing_term(rn, rn_prev, eta_prev, tol);
-            sys.pattern.set_krylov_tol(eta_prev);
         }
+        let params = SolveParams::inexact(symmetric(prep, step), eta_prev);
         rn_prev = Some(rn);
-        let mut solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
+        let mut solved = sys.pattern.solve(&values, &mut rhs, params);
         if solved.is_ok() && opts.contact_active_set && !prep.model.contacts.is_empty() {
-            solved = relinearise_closures(prep, sys, step, st, &a, rn, &mut values, &mut rhs);
+            solved = relinearise_closures(prep, sys, st, &a, rn, &mut values, &mut rhs, params);
         }
-        // Back to exact: the predictor's resolve and any other solve must not inherit a loose tolerance.
-        sys.pattern.set_krylov_tol(0.0);
         sys.give(values);
-        solved.map_err(|reason| Failure {
-            reason,
+        solved.map_err(|e| Failure {
+            reason: e.to_string(),
             residual: rn,
             tolerance: tol,
             worst_node: worst_node(prep, sys, &a),
@@ -1727,13 +1725,13 @@ const CLOSURE_ROUNDS: usize = 2;
 fn relinearise_closures(
     prep: &Prepared,
     sys: &mut System,
-    step: &Step,
     st: &State,
     a: &Assembled,
     rn: f64,
     values: &mut [f64],
     rhs: &mut Vec<f64>,
-) -> Result<(), String> {
+    params: SolveParams,
+) -> Result<(), LinalgError> {
     let x = positions(prep.model, &st.u);
     let mut forced: Vec<(usize, usize)> = Vec::new();
     let mut r = a.r.clone();
@@ -1752,7 +1750,7 @@ fn relinearise_closures(
         // From the last correction: the changed tangent and residual differ from the old ones at a few slaves,
         // so the defect there is small and GMRES (if it solves) needs fewer iterations than from zero.
         let mut b = free_rhs_of(sys, &r, a);
-        sys.pattern.solve_from(Some(values), &mut b, rhs, symmetric(prep, step))?;
+        sys.pattern.solve_from(Some(values), &mut b, rhs, params)?;
         *rhs = b;
     }
     Ok(())
@@ -1809,7 +1807,7 @@ fn predict(
     let mut rhs = None;
     if let (true, Some(a)) = (frozen, last) {
         let mut b = predictor_rhs(prep, sys, a, &base, &du, v_target)?;
-        if sys.pattern.solve_from(None, &mut b, guess.unwrap_or(&[]), true).is_ok() {
+        if sys.pattern.solve_from(None, &mut b, guess.unwrap_or(&[]), SolveParams::exact(true)).is_ok() {
             rhs = Some(b);
         }
     }
@@ -1820,13 +1818,13 @@ fn predict(
         None => {
             let a = assemble(prep, step, sys, &base, v_target, s, Assembly::Full).ok()?;
             let mut b = predictor_rhs(prep, sys, &a, &base, &du, v_target);
-            let solved = match b.as_mut() {
-                Some(b) => sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), symmetric(prep, step)),
-                None => Err(String::new()),
-            };
+            let params = SolveParams::exact(symmetric(prep, step));
+            let solved = b
+                .as_mut()
+                .is_some_and(|b| sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), params).is_ok());
             fresh = Some(a);
             match (solved, b) {
-                (Ok(()), Some(b)) => b,
+                (true, Some(b)) => b,
                 _ => {
                     fresh.into_iter().for_each(|a| sys.recycle(a));
                     return None;

@@ -1,12 +1,17 @@
-//! Single-precision solves with a supernodal LDLᵀ factor, split over the threads along its elimination tree.
+//! Single-precision solves with a supernodal LDLᵀ factor, split over the threads along its elimination tree
+//! (the `tree-split` feature).
 //!
-//! GMRES applies the factor of an earlier tangent once per iteration, and on the large disc meshes that
-//! back-substitution is most of a solve: a pass that reads every factor entry twice and does little arithmetic on
-//! each, so it runs at the speed of memory. One thread reads about half what the machine's memory delivers (on
-//! the 2-core machine 9.4 of 16.5 GB/s, measured), and faer's solve walks the supernodes one after another. Here
-//! disjoint subtrees of the supernodal elimination tree go to different threads (they touch disjoint unknowns
-//! except their common ancestors), then the ancestors — the top separators of a nested-dissection order — with
-//! their large supernodes split in column blocks between the threads.
+//! GMRES applies the factor of an earlier tangent once per iteration, and on large meshes that back-substitution
+//! is most of a solve: a pass that reads every factor entry twice and does little arithmetic on each, so it runs
+//! at the speed of memory, which one thread does not saturate, while faer's solve walks the supernodes one after
+//! another. Here disjoint subtrees of the supernodal elimination tree go to different threads (they touch
+//! disjoint unknowns except their common ancestors), then the ancestors — the top separators of a
+//! nested-dissection order — with their large supernodes split in column blocks between the threads.
+//!
+//! Invariants, checked when the plan is made (else there is no plan and faer's solve is used): every supernode's
+//! parent has a larger index, and each supernode's row pattern is strictly ascending. The plan reads faer's
+//! symbolic structure only through its public accessors and its value layout (per supernode a column-major block
+//! of its columns × (its columns + its rows below)), which [`TreeSolve::new`] checks against the value pointers.
 
 use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 
@@ -42,9 +47,19 @@ impl TreeSolve {
         let n = sn.nrows();
         let mut begin = sn.supernode_begin().to_vec();
         begin.push(sn.supernode_end().last().copied().unwrap_or(0));
-        let row_ptr = sn.col_ptrs_for_row_indices()[..=ns].to_vec();
-        let rows = sn.row_indices().to_vec();
-        let val_ptr = sn.col_ptrs_for_values()[..=ns].to_vec();
+        let (mut row_ptr, mut rows) = (vec![0], Vec::new());
+        for s in 0..ns {
+            rows.extend_from_slice(sn.supernode(s).pattern());
+            row_ptr.push(rows.len());
+        }
+        let val_ptr = sn.col_ptr_for_val()[..=ns].to_vec();
+        let layout = (0..ns).all(|s| {
+            let m = begin[s + 1] - begin[s];
+            val_ptr[s + 1] - val_ptr[s] == m * (m + row_ptr[s + 1] - row_ptr[s])
+        });
+        if !layout {
+            return None;
+        }
         let fwd = match symbolic.perm() {
             Some(p) => p.arrays().0.to_vec(),
             None => (0..n).collect(),
@@ -332,8 +347,7 @@ fn split(
         let h = roots.swap_remove(i);
         top.push(h);
         // Counted in full although a large ancestor is solved on both threads: its column blocks synchronise
-        // the threads twice per block and ran near one thread's speed (refine-4 disc: expanding only the root
-        // gave 12.4 ms per solve, expanding to ten ancestors 15.4 ms).
+        // the threads twice per block, which leaves them near one thread's speed.
         serial += weight[h];
         roots.extend(&children[h]);
     }
@@ -376,10 +390,10 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::dyn_stack::{GlobalPodBuffer, PodStack};
+    use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
     use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-    use faer::{Parallelism, Side};
+    use faer::{Par, Side};
 
     /// Lower triangle (CSC) of the 7-point Laplacian on a k×k×k grid plus 0.1 on the diagonal (positive
     /// definite), and b = A·1.
@@ -425,18 +439,20 @@ mod tests {
         let sym =
             factorize_symbolic_cholesky(pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, Default::default())
                 .unwrap();
-        let req = sym.factorize_numeric_ldlt_req::<f64>(false, Parallelism::None).unwrap();
-        let mut stack = GlobalPodBuffer::new(req);
-        let mut l = vec![0.0; sym.len_values()];
+        let req = sym.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default());
+        let mut stack = MemBuffer::new(req);
+        let mut l = vec![0.0; sym.len_val()];
         let mat = SparseColMatRef::<usize, f64>::new(pattern.as_ref(), vals);
         sym.factorize_numeric_ldlt::<f64>(
             &mut l,
             mat,
             Side::Lower,
             Default::default(),
-            Parallelism::None,
-            PodStack::new(&mut stack),
-        );
+            Par::Seq,
+            MemStack::new(&mut stack),
+            Default::default(),
+        )
+        .expect("positive definite");
         (sym, l)
     }
 
@@ -467,10 +483,10 @@ mod tests {
         let (sym, l) = faer_factor(&pattern, &vals);
         let tree = TreeSolve::new(&sym, 2).expect("a supernodal factor");
         assert!(tree.parts.iter().all(|p| !p.is_empty()) && !tree.top.is_empty());
-        let a = crate::fe::tree_factor::PermutedLower::new(&pattern, &tree.fwd);
+        let a = crate::linalg::tree_factor::PermutedLower::new(pattern.as_ref(), &tree.fwd);
         let mut mine = vec![f64::NAN; l.len()];
-        let mut stack = GlobalPodBuffer::new(tree.factor_req(Parallelism::Rayon(2)).unwrap());
-        tree.factor(&a, &vals, &mut mine, Parallelism::Rayon(2), PodStack::new(&mut stack)).expect("a work space");
+        let mut stack = MemBuffer::new(tree.factor_req(Par::rayon(2)));
+        tree.factor(&a, &vals, &mut mine, Par::rayon(2), MemStack::new(&mut stack)).expect("positive definite");
         let big = l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let worst = l.iter().zip(&mine).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-12 * big, "largest difference {worst:e} of {big:e}");
