@@ -65,7 +65,7 @@ pub fn run(ctx: &mut Ctx<'_>) {
                 Some(n) => (n, format!("{n} constant(s) for its form")),
                 None => continue,
             },
-            "ELASTIC" if c.get("TYPE").map_or(true, |t| t.eq_ignore_ascii_case("ISOTROPIC")) => {
+            "ELASTIC" if c.get("TYPE").is_none_or(|t| t.eq_ignore_ascii_case("ISOTROPIC")) => {
                 (2, "E and ν".to_string())
             }
             "DENSITY" | "EXPANSION" | "CONDUCTIVITY" => (1, "a value".to_string()),

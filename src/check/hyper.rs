@@ -277,7 +277,7 @@ pub fn run(ctx: &mut Ctx<'_>) -> Vec<MaterialStability> {
     let mut out = Vec::new();
     for mat in m.materials.iter() {
         for c in &mat.options {
-            if c.is("ELASTIC") && !c.get("TYPE").is_some_and(|t| !t.eq_ignore_ascii_case("ISOTROPIC")) {
+            if c.is("ELASTIC") && c.get("TYPE").is_none_or(|t| t.eq_ignore_ascii_case("ISOTROPIC")) {
                 let e = c.data.get(0).and_then(|l| l.get(0)).and_then(real);
                 let nu = c.data.get(0).and_then(|l| l.get(1)).and_then(real);
                 if let (Some(e), Some(nu)) = (e, nu) {

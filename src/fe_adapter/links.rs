@@ -234,7 +234,7 @@ fn tie(m: &inp::Model, c: &Card, node_ix: &HashMap<u64, usize>, fe: &mut FeModel
                     continue;
                 }
                 let (w, d) = closest_on_triangle(&p, &fe.nodes[t[0]], &fe.nodes[t[1]], &fe.nodes[t[2]]);
-                if best.as_ref().map_or(true, |b| d < b.1) {
+                if best.as_ref().is_none_or(|b| d < b.1) {
                     best = Some((w, d, *t));
                 }
             }

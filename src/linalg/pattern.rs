@@ -167,10 +167,11 @@ impl Pattern {
             rows.iter().map(|&r| u32::try_from(r).map_err(|_| LinalgError::TooLarge)).collect::<Result<_, _>>()?;
         let (mut sp, mut sr, mut sub_map) = (vec![0], Vec::new(), Vec::new());
         for c in 0..n_free {
-            for k in col_ptr[c]..col_ptr[c + 1] {
+            let cols = col_ptr[c]..col_ptr[c + 1];
+            for (k, &r) in cols.clone().zip(&rows[cols]) {
                 // Lower triangle only: the factorisation reads one side.
-                if rows[k] < n_free && rows[k] >= c {
-                    sr.push(rows[k]);
+                if r < n_free && r >= c {
+                    sr.push(r);
                     sub_map.push(k);
                 }
             }

@@ -225,7 +225,7 @@ fn why(e: RecruitError, frame: usize) -> Error {
 }
 
 fn weights(a: &DVector<f64>, free: usize) -> DVector<f64> {
-    DVector::from_iterator(a.len() + free, a.iter().map(|v| v.abs() + 1e-9).chain(std::iter::repeat(1.0).take(free)))
+    DVector::from_iterator(a.len() + free, a.iter().map(|v| v.abs() + 1e-9).chain(std::iter::repeat_n(1.0, free)))
 }
 
 fn hstack(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
@@ -737,7 +737,7 @@ fn release_test(
         let vm = b - nu * (s_f - s_e);
         let tol = 1e-6 * (vp.abs() + vm.abs()) + 1e-14;
         for (ext, descent) in [(true, -vp), (false, vm)] {
-            if descent > tol && best.map_or(true, |bb| descent > bb.2) {
+            if descent > tol && best.is_none_or(|bb| descent > bb.2) {
                 best = Some((k, ext, descent));
             }
         }
