@@ -70,7 +70,7 @@ fn read_text(path: &Path) -> Result<String> {
 /// [`read_text`]'s decoding of the bytes of a file.
 pub fn decode_text(bytes: &[u8]) -> std::result::Result<String, String> {
     let utf16 = |b: &[u8], le: bool| {
-        if b.len() % 2 != 0 {
+        if !b.len().is_multiple_of(2) {
             return Err("UTF-16 text with an odd number of bytes: the file is cut or not UTF-16".to_string());
         }
         let units =
