@@ -18,9 +18,9 @@ mod terms;
 use crate::fe::element::Precomputed;
 use crate::fe::element::MAX_NODES;
 use crate::fe::error::FeError;
-use crate::fe::linear::Pattern;
 use crate::fe::model::{ConcentratedLoad, Dof, Element, FeModel, Prescribed, Temperature};
 use crate::fe::results::Solution;
+use crate::linalg::Pattern;
 use std::collections::BTreeMap;
 use std::sync::Mutex;
 
@@ -83,9 +83,9 @@ pub enum Ordering {
     Auto,
     /// Approximate minimum degree (faer's).
     Amd,
-    /// Geometric nested dissection of the mesh nodes ([`crate::fe::linear::nested_dissection`]).
+    /// Geometric nested dissection of the mesh nodes ([`crate::linalg::nested_dissection`]).
     NestedDissection,
-    /// METIS's multilevel nested dissection of the mesh's node graph ([`crate::fe::linear::metis_order`]).
+    /// METIS's multilevel nested dissection of the mesh's node graph ([`crate::linalg::metis_order`]).
     Metis,
 }
 
@@ -353,7 +353,7 @@ pub fn solve_with(
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(2)
     };
     let ft = opts.factor_threads;
-    faer::set_global_parallelism(if ft > 1 { faer::Parallelism::Rayon(ft) } else { faer::Parallelism::None });
+    crate::linalg::set_global_threads(ft);
     let prep = prepare(model, opts)?;
     let nn = model.nodes.len();
     let mut st = State {

@@ -7,6 +7,7 @@ use super::state::apply;
 use super::terms::contact::relinearise_closures;
 use super::{assemble_system as assemble, Assembled, Assembly, Prepared, SolverOptions, State, System};
 use crate::fe::model::Step;
+use crate::linalg::SolveParams;
 
 /// Why an increment's Newton iterations failed, and where.
 pub(super) struct Failure {
@@ -100,18 +101,16 @@ pub(super) fn newton(
         let mut values = std::mem::take(&mut a.values);
         if opts.inexact_newton {
             eta_prev = forcing_term(rn, rn_prev, eta_prev, tol);
-            sys.pattern.set_krylov_tol(eta_prev);
         }
+        let params = SolveParams::inexact(symmetric(prep, step), eta_prev);
         rn_prev = Some(rn);
-        let mut solved = sys.pattern.solve(&values, &mut rhs, symmetric(prep, step));
+        let mut solved = sys.pattern.solve(&values, &mut rhs, params);
         if solved.is_ok() && opts.contact_active_set && !prep.model.contacts.is_empty() {
-            solved = relinearise_closures(prep, sys, step, st, &a, rn, &mut values, &mut rhs);
+            solved = relinearise_closures(prep, sys, st, &a, rn, &mut values, &mut rhs, params);
         }
-        // Back to exact: the predictor's resolve and any other solve must not inherit a loose tolerance.
-        sys.pattern.set_krylov_tol(0.0);
         sys.give(values);
-        solved.map_err(|reason| Failure {
-            reason,
+        solved.map_err(|e| Failure {
+            reason: e.to_string(),
             residual: rn,
             tolerance: tol,
             worst_node: worst_node(prep, sys, &a),

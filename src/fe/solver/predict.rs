@@ -10,6 +10,7 @@ use crate::fe::cavity;
 use crate::fe::condense::{self, RECOVERY};
 use crate::fe::element::{self, MAX_NODES};
 use crate::fe::model::Step;
+use crate::linalg::SolveParams;
 
 /// Consistent predictor: linearise about the last converged state so the prescribed increment spreads into the
 /// free DOFs (K_ff Δu_f = −r_f − K_fp Δu_p) instead of concentrating in the boundary layer of elements.
@@ -40,7 +41,7 @@ pub(super) fn predict(
     let mut rhs = None;
     if let (true, Some(a)) = (frozen, last) {
         let mut b = predictor_rhs(prep, sys, a, &base, &du, v_target)?;
-        if sys.pattern.solve_from(None, &mut b, guess.unwrap_or(&[]), true).is_ok() {
+        if sys.pattern.solve_from(None, &mut b, guess.unwrap_or(&[]), SolveParams::exact(true)).is_ok() {
             rhs = Some(b);
         }
     }
@@ -51,13 +52,13 @@ pub(super) fn predict(
         None => {
             let a = assemble(prep, step, sys, &base, v_target, Assembly::Full).ok()?;
             let mut b = predictor_rhs(prep, sys, &a, &base, &du, v_target);
-            let solved = match b.as_mut() {
-                Some(b) => sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), symmetric(prep, step)),
-                None => Err(String::new()),
-            };
+            let params = SolveParams::exact(symmetric(prep, step));
+            let solved = b
+                .as_mut()
+                .is_some_and(|b| sys.pattern.solve_from(Some(&a.values), b, guess.unwrap_or(&[]), params).is_ok());
             fresh = Some(a);
             match (solved, b) {
-                (Ok(()), Some(b)) => b,
+                (true, Some(b)) => b,
                 _ => {
                     fresh.into_iter().for_each(|a| sys.recycle(a));
                     return None;

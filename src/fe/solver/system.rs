@@ -3,8 +3,8 @@
 use super::terms::{Coupler, TERMS};
 use super::{Drivers, LoadKey, Ordering, Prepared, SolverOptions, System, AUTO_FACTOR_THREADS_DOFS, NONE};
 use crate::fe::error::FeError;
-use crate::fe::linear::Pattern;
 use crate::fe::model::{Dof, Prescribed};
+use crate::linalg::Pattern;
 use std::collections::BTreeMap;
 use std::sync::Mutex;
 
@@ -111,7 +111,7 @@ pub(super) fn system(
     } else {
         Vec::new()
     };
-    let mut pattern = Pattern::new(n, n_free, cols).map_err(FeError::Model)?;
+    let mut pattern = Pattern::new(n, n_free, cols)?;
     // Auto (0): a second factorisation thread pays off only on large factors (refine-4 disc, 30k DOFs: 83 s
     // against 104 s of LDLᵀ on the loaded machine); on small ones rayon's start-up and spinning cost more.
     let cores = std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1);
@@ -142,7 +142,7 @@ pub(super) fn system(
         }
         let sub: Vec<Vec<usize>> = free.iter().map(|&a| adj[a].iter().map(|&b| local[b]).collect()).collect();
         let w: Vec<usize> = free.iter().map(|&a| (0..3).filter(|&i| eq[3 * a + i] != NONE).count()).collect();
-        match crate::fe::linear::metis_order(&sub, &w) {
+        match crate::linalg::metis_order(&sub, &w) {
             Ok(order) => candidates.push(("metis", expand(&order.iter().map(|&k| free[k]).collect::<Vec<_>>()))),
             // Auto still has nested dissection and AMD to fall back on.
             Err(e) if ordering == Ordering::Auto => {
@@ -152,7 +152,7 @@ pub(super) fn system(
         }
     }
     if use_nd {
-        candidates.push(("nd", expand(&crate::fe::linear::nested_dissection(&m.nodes, &adj))));
+        candidates.push(("nd", expand(&crate::linalg::nested_dissection(&m.nodes, &adj))));
     }
     if !candidates.is_empty() {
         pattern

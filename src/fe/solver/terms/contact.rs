@@ -4,11 +4,11 @@
 use super::{At, Contribution, Coupler};
 use crate::fe::contact::{contact_point, nearest, plane_gap};
 use crate::fe::error::FeError;
-use crate::fe::model::{FeModel, Step};
+use crate::fe::model::FeModel;
 use crate::fe::solver::assemble::free_rhs_of;
-use crate::fe::solver::increments::symmetric;
 use crate::fe::solver::state::positions;
 use crate::fe::solver::{Assembled, Prepared, State, System, NONE};
+use crate::linalg::{LinalgError, SolveParams};
 
 /// The model's contact pairs.
 pub(in crate::fe::solver) struct Contacts;
@@ -151,13 +151,13 @@ const CLOSURE_ROUNDS: usize = 2;
 pub(in crate::fe::solver) fn relinearise_closures(
     prep: &Prepared,
     sys: &mut System,
-    step: &Step,
     st: &State,
     a: &Assembled,
     rn: f64,
     values: &mut [f64],
     rhs: &mut Vec<f64>,
-) -> Result<(), String> {
+    params: SolveParams,
+) -> Result<(), LinalgError> {
     let x = positions(prep.model, &st.u);
     let mut forced: Vec<(usize, usize)> = Vec::new();
     let mut r = a.r.clone();
@@ -174,7 +174,7 @@ pub(in crate::fe::solver) fn relinearise_closures(
         // From the last correction: the changed tangent and residual differ from the old ones at a few slaves,
         // so the defect there is small and GMRES (if it solves) needs fewer iterations than from zero.
         let mut b = free_rhs_of(sys, &r, a);
-        sys.pattern.solve_from(Some(values), &mut b, rhs, symmetric(prep, step))?;
+        sys.pattern.solve_from(Some(values), &mut b, rhs, params)?;
         *rhs = b;
     }
     Ok(())
