@@ -33,6 +33,26 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+/// The deck with the data line of every `*STATIC` whose time period is `period` (the motion step) set to
+/// 1 s increments, fixed; and whether there was one.
+fn one_frame_increments(text: &str, period: f64) -> (String, bool) {
+    let mut out = String::with_capacity(text.len());
+    let mut after_static = false;
+    let mut found = false;
+    for line in text.lines() {
+        let fields: Vec<f64> = line.split(',').filter_map(|f| f.trim().parse().ok()).collect();
+        if after_static && fields.len() == 4 && (fields[1] - period).abs() < 1e-9 {
+            out.push_str(&format!("1., {period}., 1.e-5, 1."));
+            found = true;
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+        after_static = line.trim().eq_ignore_ascii_case("*STATIC");
+    }
+    (out, found)
+}
+
 fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
     std::env::var(name).ok().and_then(|s| s.parse().ok()).unwrap_or(default)
 }
@@ -177,16 +197,17 @@ fn main() {
             // The motion step in fixed 1-frame increments (30) for both solvers, unless FE_DISC_FRAME_INC=0 keeps
             // the deck's 0.1 s start and 0.25 s cap (≥ 120 increments).
             let text = inp::write(&deck, dialect).map(|t| {
-                let period = (30.0 / step_deg).round();
-                let from = format!("0.1, {period}., 1.e-5, 0.25");
-                if frame_inc && t.contains(&from) {
-                    t.replace(&from, &format!("1., {period}., 1.e-5, 1."))
-                } else {
-                    if frame_inc {
-                        println!("fe_disc refine {refine} {label}: no `{from}` *STATIC line, increments unchanged");
-                    }
-                    t
+                if !frame_inc {
+                    return t;
                 }
+                let period = (30.0 / step_deg).round();
+                let (t, found) = one_frame_increments(&t, period);
+                if !found {
+                    println!(
+                        "fe_disc refine {refine} {label}: no motion *STATIC of period {period}, increments unchanged"
+                    );
+                }
+                t
             });
             if let Err(e) = text.map(|t| std::fs::write(&path, t)) {
                 println!("fe_disc refine {refine} {label}: cannot write the deck: {e}");
