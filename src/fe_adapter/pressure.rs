@@ -98,7 +98,8 @@ impl Carried {
                 continue;
             }
             let key = (kind.clone(), format!("{}|{load}", target.to_ascii_uppercase()));
-            let previous = self.active.get(&key).filter(|a| !a.removed).map(|a| a.end).unwrap_or(0.0);
+            // Redefined after an OP=NEW of the same card, it still starts where it ended (no jump at the step start).
+            let previous = self.active.get(&key).map(|a| a.end).unwrap_or(0.0);
             self.active.insert(
                 key,
                 Active { faces, end: previous, start: previous, value, amplitude: amplitude.clone(), removed: false },
