@@ -2,7 +2,7 @@
 //! frees its body along the force (in the point's `*TRANSFORM` frame when it has one); a force on a DOF that a
 //! boundary condition holds goes into the reaction, as in ABAQUS.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Result};
 use crate::fe::model::{ConcentratedLoad, Dof, LoadTarget, Step};
 use crate::fe_adapter::{amplitude_of, StepCtx};
 use crate::inp::{self, Card};
@@ -31,7 +31,7 @@ pub(crate) fn read(
     let amplitude = amplitude_of(ctx.deck, c)?;
     for line in c.data.iter() {
         let f: Vec<&str> = line.fields().map(str::trim).collect();
-        let loc = Location::new(format!("<deck file {}>", c.span.file), line.line() as usize, 0);
+        let loc = crate::fe_adapter::at_line(c, line.line() as usize);
         let target = f.first().copied().unwrap_or("");
         let nodes = crate::fe_adapter::node_targets(ctx.deck, ctx.node_ix, target);
         if nodes.is_empty() {

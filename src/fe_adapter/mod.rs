@@ -63,6 +63,11 @@ fn at(span: &Span) -> Location {
     Location::new(format!("<deck file {}>", span.file), span.line as usize, 0)
 }
 
+/// Where data line `line` of card `c` is.
+pub(crate) fn at_line(c: &Card, line: usize) -> Location {
+    Location::new(format!("<deck file {}>", c.span.file), line, 0)
+}
+
 fn kind_of(kind: &str, modes: bool) -> Option<ElementKind> {
     let k = kind.to_ascii_uppercase();
     if k == "C3D8I" && modes {
@@ -575,7 +580,7 @@ fn step_of(
                 let amp = amplitude_of(ctx.deck, c)?;
                 for line in c.data.iter() {
                     let f: Vec<&str> = line.fields().collect();
-                    let loc = Location::new(format!("<deck file {}>", c.span.file), line.line() as usize, 0);
+                    let loc = at_line(c, line.line() as usize);
                     let target = f.first().copied().unwrap_or("");
                     let nodes: Vec<usize> = match target.parse::<u64>() {
                         Ok(id) => vec![*ctx.node_ix.get(&id).ok_or_else(|| {

@@ -4,25 +4,18 @@
 //! in a static ABAQUS step); without an amplitude a changed load ramps from its previous magnitude. A *DSLOAD
 //! and a *DLOAD on the same face are separate loads and add.
 
-use crate::error::{Error, Location, Result};
+use crate::error::{Error, Result};
 use crate::fe::model::{Amplitude, PressureLoad, Step};
-use crate::fe_adapter::geometry::face_of;
-use crate::fe_adapter::{amplitude_of, StepCtx};
+use crate::fe_adapter::{amplitude_of, at_line, kind_of, StepCtx};
 use crate::inp::{self, Card};
 use std::collections::BTreeMap;
-
-/// Edge (pair of corner positions, sorted) → mid-side node position of a C3D10.
-const TET10_MIDS: [((usize, usize), usize); 6] =
-    [((0, 1), 4), ((1, 2), 5), ((0, 2), 6), ((0, 3), 7), ((1, 3), 8), ((2, 3), 9)];
 
 /// One pressure load as the analysis has it so far.
 #[derive(Clone, Debug)]
 struct Active {
     faces: Vec<Vec<usize>>,
-    /// Magnitude at the end of the last step that had it.
+    /// Magnitude at the end of the last step that had it (this step's start until `finish`).
     end: f64,
-    /// Magnitude at this step's start.
-    start: f64,
     /// Magnitude this step ends at (× amplitude when it has one).
     value: f64,
     amplitude: Option<Amplitude>,
@@ -43,7 +36,6 @@ impl Carried {
     pub(crate) fn begin(&mut self) {
         self.active.retain(|_, a| !a.removed);
         for a in self.active.values_mut() {
-            a.start = a.end;
             a.value = a.end;
             a.amplitude = None;
         }
@@ -64,7 +56,7 @@ impl Carried {
         let amplitude = amplitude_of(ctx.deck, c)?;
         for line in c.data.iter() {
             let f: Vec<&str> = line.fields().map(str::trim).collect();
-            let loc = Location::new(format!("<deck file {}>", c.span.file), line.line() as usize, 0);
+            let loc = at_line(c, line.line() as usize);
             let target = f.first().copied().unwrap_or("");
             let load = f.get(1).map(|s| s.to_ascii_uppercase()).unwrap_or_default();
             let Some(value) = f.get(2).and_then(|s| inp::real(s)) else {
@@ -100,35 +92,29 @@ impl Carried {
             let key = (kind.clone(), format!("{}|{load}", target.to_ascii_uppercase()));
             // Redefined after an OP=NEW of the same card, it still starts where it ended (no jump at the step start).
             let previous = self.active.get(&key).map(|a| a.end).unwrap_or(0.0);
-            self.active.insert(
-                key,
-                Active { faces, end: previous, start: previous, value, amplitude: amplitude.clone(), removed: false },
-            );
+            self.active
+                .insert(key, Active { faces, end: previous, value, amplitude: amplitude.clone(), removed: false });
         }
         Ok(())
     }
 
     /// Ends a step of duration `duration`: its pressure loads, and the magnitudes they leave for the next step.
     pub(crate) fn finish(&mut self, duration: f64) -> Vec<PressureLoad> {
-        let t_end = |a: &Amplitude| if a.total_time { self.elapsed + duration } else { duration };
+        let t_total = self.elapsed + duration;
+        self.elapsed = t_total;
         let mut out = Vec::with_capacity(self.active.len());
-        let mut ends = Vec::with_capacity(self.active.len());
-        for a in self.active.values() {
-            ends.push(match &a.amplitude {
-                Some(amp) => a.value * amp.at(t_end(amp)),
-                None => a.value,
-            });
+        for a in self.active.values_mut() {
             out.push(PressureLoad {
                 faces: a.faces.clone(),
                 value: a.value,
                 amplitude: a.amplitude.clone(),
-                start: a.start,
+                start: a.end,
             });
+            a.end = match &a.amplitude {
+                Some(amp) => a.value * amp.at(if amp.total_time { t_total } else { duration }),
+                None => a.value,
+            };
         }
-        for (a, e) in self.active.values_mut().zip(ends) {
-            a.end = e;
-        }
-        self.elapsed += duration;
         out
     }
 }
@@ -144,30 +130,22 @@ fn surface_faces(ctx: &StepCtx, name: &str) -> Option<Vec<Vec<usize>>> {
     Some(faces)
 }
 
-/// Solver faces `label` (`S1`…) of an element or element set, outward-oriented, with the mid-side nodes of a
-/// C3D10; `None` if the target names neither.
+/// Solver faces `label` (`S1`…) of an element or element set, as the solver's element orders them (outward,
+/// with a C3D10's mid-side nodes); `None` if the target names neither.
 fn element_faces(ctx: &StepCtx, target: &str, label: &str) -> Option<Vec<Vec<usize>>> {
     let ids: Vec<u64> = match target.trim().parse::<u64>() {
         Ok(id) => vec![id],
         Err(_) => ctx.deck.elsets.get(target.trim())?.ids.clone(),
     };
+    let k: usize = label.trim().strip_prefix(['S', 's'])?.parse().ok()?;
     let mut out = Vec::new();
     for id in ids {
         let e = ctx.deck.element(id)?;
-        let Some(corners) = face_of(&e.kind, label) else { continue };
-        // ABAQUS face order has its right-hand normal into the element; a PressureLoad face points out.
-        let mut pos: Vec<usize> = corners.to_vec();
-        pos[1..].reverse();
-        if e.kind.to_ascii_uppercase().starts_with("C3D10") {
-            let n = pos.len();
-            for k in 0..n {
-                let (a, b) = (pos[k], pos[(k + 1) % n]);
-                let edge = (a.min(b), a.max(b));
-                pos.push(TET10_MIDS.iter().find(|(e, _)| *e == edge)?.1);
-            }
-        }
+        let Some(local) = kind_of(&e.kind, true).and_then(|kind| kind.faces().get(k.checked_sub(1)?).copied()) else {
+            continue;
+        };
         let face: Option<Vec<usize>> =
-            pos.iter().map(|&k| e.nodes.get(k).and_then(|id| ctx.node_ix.get(id).copied())).collect();
+            local.iter().map(|&p| e.nodes.get(p).and_then(|id| ctx.node_ix.get(id).copied())).collect();
         out.extend(face);
     }
     Some(out)
