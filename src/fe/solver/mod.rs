@@ -244,13 +244,8 @@ struct System {
 impl System {
     /// Calls `f(equation, coefficient)` for each unknown node DOF `g` moves with: its own equation, or the
     /// free rigid directions of its body.
-    fn targets(&self, g: usize, mut f: impl FnMut(usize, f64)) {
-        let e = self.eq[g];
-        if e != NONE {
-            f(e, 1.0);
-        } else if let Some(list) = self.rig_map.get(g) {
-            list.iter().for_each(|&(e, c)| f(e, c));
-        }
+    fn targets(&self, g: usize, f: impl FnMut(usize, f64)) {
+        targets_of(&self.eq, &self.rig_map, g, f)
     }
 
     /// Adds `v` at node DOFs (gr, gc) of the tangent, through the free rigid directions where they lead.
@@ -334,6 +329,16 @@ enum Assembly {
     /// tangent is two thirds of an element's cost); condensed elements still form their tangent, which their
     /// residual needs.
     Residual,
+}
+
+/// Calls `f(equation, coefficient)` for each unknown node DOF `g` moves with under the numbering `eq` and the
+/// free rigid directions `rig_map` (see [`System::targets`]).
+fn targets_of(eq: &[usize], rig_map: &[Vec<(usize, f64)>], g: usize, mut f: impl FnMut(usize, f64)) {
+    if eq[g] != NONE {
+        f(eq[g], 1.0);
+    } else if let Some(list) = rig_map.get(g) {
+        list.iter().for_each(|&(e, c)| f(e, c));
+    }
 }
 
 /// Solve every step of `model`.

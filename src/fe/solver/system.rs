@@ -1,7 +1,7 @@
 //! Equation numbering, sparsity pattern and fill-reducing ordering of one step's system.
 
 use super::terms::{Coupler, TERMS};
-use super::{Drivers, LoadKey, Ordering, Prepared, SolverOptions, System, AUTO_FACTOR_THREADS_DOFS, NONE};
+use super::{targets_of, Drivers, LoadKey, Ordering, Prepared, SolverOptions, System, AUTO_FACTOR_THREADS_DOFS, NONE};
 use crate::fe::error::FeError;
 use crate::fe::model::{Dof, Prescribed};
 use crate::linalg::Pattern;
@@ -186,11 +186,9 @@ pub(super) fn system(
                     return out;
                 }
                 let with = |g: usize| -> Vec<(usize, f64)> {
-                    if eq[g] != NONE {
-                        vec![(eq[g], 1.0)]
-                    } else {
-                        rig_map[g].clone()
-                    }
+                    let mut v = Vec::new();
+                    targets_of(&eq, &rig_map, g, |e, c| v.push((e, c)));
+                    v
                 };
                 for (i, &gr) in dofs.iter().enumerate() {
                     for (j, &gc) in dofs.iter().enumerate() {

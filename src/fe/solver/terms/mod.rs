@@ -10,7 +10,7 @@ mod loads;
 mod pressure;
 mod ties;
 
-use super::{Assembled, Prepared, State, System, NONE};
+use super::{Assembled, Prepared, State, System};
 use crate::fe::error::FeError;
 use crate::fe::model::{FeModel, Step};
 
@@ -78,11 +78,7 @@ impl<'a> Coupler<'a> {
 
     /// The equations node DOF `g` moves with, appended to `out`.
     pub fn targets_of(&self, g: usize, out: &mut Vec<usize>) {
-        if self.eq[g] != NONE {
-            out.push(self.eq[g]);
-        } else if let Some(l) = self.rig_map.get(g) {
-            out.extend(l.iter().map(|x| x.0));
-        }
+        super::targets_of(self.eq, self.rig_map, g, |e, _| out.push(e));
     }
 
     /// Couples every DOF of `nodes` with every other.
