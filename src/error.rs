@@ -1,4 +1,8 @@
-//! Typed errors shared by the readers, the deck parser and the translator.
+//! The crate error every command returns, and its one mapping to the exit codes.
+//!
+//! The readers, the deck parser and the translator report with it directly (a file:line:column and what was
+//! expected); the solver layers have their own typed errors (`linalg::LinalgError`, `fe::FeError`,
+//! `msd::EsnError`), converted into it where they meet the commands, keeping the typed error as the source.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -68,12 +72,25 @@ pub enum Error {
         /// What was refused and what to do instead.
         message: String,
     },
+    /// The inputs were read but describe a model the solver cannot take (exit 1): an element inverted in its
+    /// reference state, an index out of range, a linear system it cannot order.
+    #[error("{message}")]
+    Model {
+        /// What is wrong with the model.
+        message: String,
+        /// The layer's own typed error, when there is one.
+        #[source]
+        source: Option<Box<dyn std::error::Error + Send + Sync>>,
+    },
     /// The inputs were read but the job could not be done (exit 3): a solve without equilibrium, a
     /// recruitment without a solution.
     #[error("{message}")]
     Failed {
         /// What failed, where in the job, and what to try.
         message: String,
+        /// The layer's own typed error (e.g. `msd::EsnError`, `fe::FeError`), for callers that match on it.
+        #[source]
+        source: Option<Box<dyn std::error::Error + Send + Sync>>,
     },
 }
 
@@ -96,12 +113,21 @@ impl Error {
     }
     /// A job that failed on readable inputs (exit 3).
     pub fn failed(message: impl Into<String>) -> Self {
-        Error::Failed { message: message.into() }
+        Error::Failed { message: message.into(), source: None }
     }
-    /// The process exit code of the README: 1 an input is wrong, 2 a refused command line, 3 a failed job.
+    /// A job that failed on readable inputs (exit 3), keeping the layer's typed error as the source.
+    pub fn failed_by(source: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Error::Failed { message: source.to_string(), source: Some(Box::new(source)) }
+    }
+    /// A model the solver cannot take (exit 1), keeping the layer's typed error as the source.
+    pub fn model_by(source: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Error::Model { message: source.to_string(), source: Some(Box::new(source)) }
+    }
+    /// The process exit code of the README: 1 an input is wrong, 2 a refused command line, 3 a failed job. This
+    /// is the one mapping: every layer's error reaches the command line as one of these variants.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Error::Io { .. } | Error::Syntax { .. } | Error::Invalid { .. } => 1,
+            Error::Io { .. } | Error::Syntax { .. } | Error::Invalid { .. } | Error::Model { .. } => 1,
             Error::Usage { .. } => 2,
             Error::Failed { .. } => 3,
         }
@@ -109,7 +135,7 @@ impl Error {
     /// The location of the error, if it has one.
     pub fn location(&self) -> Option<&Location> {
         match self {
-            Error::Io { .. } | Error::Usage { .. } | Error::Failed { .. } => None,
+            Error::Io { .. } | Error::Usage { .. } | Error::Model { .. } | Error::Failed { .. } => None,
             Error::Syntax { at, .. } | Error::Invalid { at, .. } => Some(at),
         }
     }

@@ -37,7 +37,7 @@ struct Cli {
 }
 
 /// Soft-tissue model to merge into the deck.
-#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
 enum Tissue {
     /// Rigid vertebrae only.
     None,
@@ -45,6 +45,16 @@ enum Tissue {
     L4l5Disc,
     /// The lumbar canal (not yet available).
     Canal,
+}
+
+impl From<Tissue> for cli::TissueName {
+    fn from(t: Tissue) -> Self {
+        match t {
+            Tissue::None => Self::None,
+            Tissue::L4l5Disc => Self::L4L5Disc,
+            Tissue::Canal => Self::Canal,
+        }
+    }
 }
 
 /// `--axial` of `translate`.
@@ -83,7 +93,7 @@ impl From<MsdFormat> for kdfem::msd_io::Format {
 }
 
 /// `--dialect` of `translate`.
-#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
 enum DeckDialect {
     /// ABAQUS/Standard.
     Abaqus,
@@ -108,6 +118,299 @@ enum StlUnits {
     M,
     /// Millimetres.
     Mm,
+}
+
+/// `--angles`: the unit of an MSD file's rotation columns.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum AngleArg {
+    /// Degrees.
+    Deg,
+    /// Radians.
+    Rad,
+}
+
+/// `--lengths`: the unit of an MSD file's translation columns.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum LengthArg {
+    /// Metres (what AnyBody, OpenSim and kdfem write).
+    M,
+    /// Millimetres.
+    Mm,
+}
+
+/// How MSD files named on the command line are read: unit overrides and a column map (translate, replay, check).
+#[derive(Debug, Clone, Default, clap::Args)]
+struct MsdReadCli {
+    /// Unit of the file's rotation columns (default: the file's own, OpenSim's `inDegrees` line, radians for
+    /// AnyBody and CSV); the `…ThoraxPelvis` column of AnyBody and CSV files stays in degrees.
+    #[arg(long, value_enum, value_name = "deg|rad")]
+    angles: Option<AngleArg>,
+    /// Unit of the surface-node translations `<Unit>.T[i]` (default m, as AnyBody, OpenSim and kdfem write them).
+    #[arg(long, value_enum, value_name = "m|mm")]
+    lengths: Option<LengthArg>,
+    /// JSON object giving roles to columns the readers do not recognise, e.g. `{"L4-5 flex": "L4L5.FE"}`
+    /// (roles and format: docs/msd-inputs.md); default: none, columns are recognised by name.
+    #[arg(long, value_name = "MAP.json")]
+    columns: Option<PathBuf>,
+}
+
+impl From<MsdReadCli> for cli::MsdReadArgs {
+    fn from(a: MsdReadCli) -> Self {
+        use kdfem::msd_io::{AngleUnit, LengthUnit};
+        cli::MsdReadArgs {
+            angles: a.angles.map(|u| match u {
+                AngleArg::Deg => AngleUnit::Deg,
+                AngleArg::Rad => AngleUnit::Rad,
+            }),
+            lengths: a.lengths.map(|u| match u {
+                LengthArg::M => LengthUnit::M,
+                LengthArg::Mm => LengthUnit::Mm,
+            }),
+            columns: a.columns,
+        }
+    }
+}
+
+/// `--model` of `esn`.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum ModelArg {
+    /// Elastic surface nodes: six-DOF discs, force-dependent kinematics.
+    Esn,
+    /// Default joints and rhythm: spherical joints, fixed spinal rhythm.
+    Djr,
+}
+
+/// `--criterion` of `esn`: how the load is shared among the muscles.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum CriterionArg {
+    /// Minimise Σ (f/N)³, AnyBody's default polynomial criterion.
+    Cubic,
+    /// Minimise Σ (f/N)².
+    Quadratic,
+    /// Minimise the largest muscle activity f/N.
+    #[value(alias = "min/max")]
+    Minmax,
+}
+
+/// `--zero-load` of `esn`: where a disc carries no force or moment.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum ZeroLoadArg {
+    /// Endplates parallel at the zero-load height h0 (the dissertation's model).
+    #[value(alias = "parallel-endplates")]
+    Parallel,
+    /// The standing skeleton carries no disc load (not the dissertation's model).
+    #[value(aliases = ["standing-skeleton", "physiological-neutral"])]
+    Standing,
+}
+
+/// `--step`: a positive, finite number of degrees.
+fn positive_degrees(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("expected a positive number of degrees, found {v}")),
+        Err(_) => Err(format!("expected a number of degrees such as 1 or 2.5, found `{s}`")),
+    }
+}
+
+/// `--activity` of `esn`: one of the named activities or a path ending in `.json`.
+fn esn_activity(s: &str) -> Result<String, String> {
+    if cli::esn::ACTIVITIES.contains(&s) || s.ends_with(".json") {
+        Ok(s.to_string())
+    } else {
+        Err(format!("expected one of {} or an activity .json file", cli::esn::ACTIVITIES.join(", ")))
+    }
+}
+
+/// Arguments of `kdfem esn` (DESIGN.md command-line contract).
+#[derive(Debug, Clone, clap::Args)]
+struct EsnCli {
+    /// Subject JSON file (height, mass, …; fixtures/subject/); default: the embedded default subject.
+    #[arg(long)]
+    subject: Option<PathBuf>,
+    /// Musculoskeletal model.
+    #[arg(long, value_enum, default_value = "esn", ignore_case = true)]
+    model: ModelArg,
+    /// Activity: flexion (θ_TP from --from to --to by --step), standing (one frame), chest (standing, then 20 kg
+    /// held at the chest), extended (standing, then 20 kg in arms stretched forward), squat (standing, then 20 kg
+    /// in hanging arms at θ_TP = --to), or an activity JSON file (docs/esn.md).
+    #[arg(long, default_value = "flexion", value_parser = esn_activity)]
+    activity: String,
+    /// First thorax-pelvis angle θ_TP (degrees; flexion negative, extension positive).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    from: f64,
+    /// Last thorax-pelvis angle θ_TP (degrees); for `--activity squat`, the squat's angle.
+    #[arg(long, default_value_t = -30.0, allow_hyphen_values = true)]
+    to: f64,
+    /// Angle step between frames (degrees, > 0; flexion only).
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = positive_degrees)]
+    step: f64,
+    /// Muscle recruitment criterion (how the load is shared among the muscles).
+    #[arg(long, value_enum, default_value = "cubic", ignore_case = true)]
+    criterion: CriterionArg,
+    /// Zero-load state of the discs (where a disc carries no force or moment).
+    #[arg(long, value_enum, default_value = "parallel", ignore_case = true)]
+    zero_load: ZeroLoadArg,
+    /// Output MSD text (AnyBody layout); `<stem>.report.json` and `<stem>.<figure>.svg` are written beside it.
+    #[arg(short, long, alias = "out", value_name = "OUT.txt")]
+    output: PathBuf,
+}
+
+impl From<EsnCli> for cli::esn::EsnArgs {
+    fn from(a: EsnCli) -> Self {
+        use kdfem::msd::{Criterion, Model, ZeroLoad};
+        cli::esn::EsnArgs {
+            subject: a.subject,
+            model: match a.model {
+                ModelArg::Esn => Model::Esn,
+                ModelArg::Djr => Model::Djr,
+            },
+            activity: a.activity,
+            from: a.from,
+            to: a.to,
+            step: a.step,
+            criterion: match a.criterion {
+                CriterionArg::Cubic => Criterion::Cubic,
+                CriterionArg::Quadratic => Criterion::Quadratic,
+                CriterionArg::Minmax => Criterion::MinMax,
+            },
+            zero_load: match a.zero_load {
+                ZeroLoadArg::Parallel => ZeroLoad::ParallelEndplates,
+                ZeroLoadArg::Standing => ZeroLoad::StandingSkeleton,
+            },
+            output: a.output,
+        }
+    }
+}
+
+/// `--c3d8i` of `check --solve`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum C3d8iArg {
+    /// Incompatible modes (the deck's element).
+    Modes,
+    /// Mean-dilatation C3D8.
+    MeanDilatation,
+}
+
+/// A relative tolerance in (0, 1).
+fn relative_tolerance(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
+        Ok(v) => Err(format!("expected a relative tolerance between 0 and 1, found {v}")),
+        Err(_) => Err(format!("expected a number such as 1e-5, found `{s}`")),
+    }
+}
+
+/// Arguments of `kdfem check` (DESIGN.md command-line contract).
+#[derive(Debug, Clone, clap::Args)]
+struct CheckCli {
+    /// The deck to check.
+    #[arg(required_unless_present = "list_rules")]
+    deck: Option<PathBuf>,
+    /// Print every rule (code, severity, what it finds) and exit.
+    #[arg(long)]
+    list_rules: bool,
+    /// Leave out the findings of this rule code (repeatable, e.g. `--allow KD-W203`); the exit code counts the rest.
+    #[arg(long = "allow", value_name = "CODE")]
+    allow: Vec<String>,
+    /// Also solve the reduced nonlinear FE model (writes `<stem>.solve.json`, `<stem>.increments.csv`,
+    /// `<stem>.cavity.csv`, `<stem>.pressure.svg`; pressures in MPa); off by default.
+    #[arg(long)]
+    solve: bool,
+    /// Write the findings (and the replay comparison) as JSON to this file; default: no report file.
+    #[arg(long, value_name = "REPORT.json")]
+    report: Option<PathBuf>,
+    /// Solver the deck is meant for; `calculix` adds the rules for what CalculiX 2.20 refuses or misreads.
+    #[arg(long, value_enum, default_value = "abaqus", ignore_case = true)]
+    dialect: DeckDialect,
+    /// MSD output text to compare the deck's replayed vertebral kinematics with (translations in m, rotations in
+    /// rad; its thorax-pelvis angle, degrees, also labels the solve's pressure curve); default: no comparison.
+    #[arg(long)]
+    vks: Option<PathBuf>,
+    /// How the --vks file is read (unit overrides, column map).
+    #[command(flatten)]
+    read: MsdReadCli,
+    /// Folder for the solve's outputs (default: the report's folder, else the deck's; `--out` also works).
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// With --solve, also write the deformed mesh (mm) of every converged increment for ParaView
+    /// (`<stem>_0001.vtu`, … and the time series `<stem>.pvd`); off by default.
+    #[arg(long, requires = "solve")]
+    vtu: bool,
+    /// With --solve, how C3D8I elements are solved: `modes` (their incompatible modes, as ccx and ABAQUS do) or
+    /// `mean-dilatation` (as C3D8, stable under the large compressions where the modes stall Newton).
+    #[arg(long, value_enum, default_value = "modes", requires = "solve")]
+    c3d8i: C3d8iArg,
+    /// With --solve, the Newton force tolerance: converged when the residual norm is at most this fraction of the
+    /// reference force norm (default 1e-5; tighter costs about one iteration per increment per decade).
+    #[arg(long, value_parser = relative_tolerance, requires = "solve")]
+    force_tol: Option<f64>,
+    /// With --solve, solve what the solver models even when the deck has elements, materials or sections it
+    /// leaves out (off by default: such a deck exits 3 with the list); the report says what was left out.
+    #[arg(long, requires = "solve")]
+    partial: bool,
+}
+
+impl From<CheckCli> for cli::check::CheckArgs {
+    fn from(a: CheckCli) -> Self {
+        cli::check::CheckArgs {
+            deck: a.deck,
+            list_rules: a.list_rules,
+            allow: a.allow,
+            solve: a.solve,
+            report: a.report,
+            dialect: a.dialect.into(),
+            vks: a.vks,
+            read: a.read.into(),
+            out: a.out,
+            vtu: a.vtu,
+            c3d8i: match a.c3d8i {
+                C3d8iArg::Modes => cli::check::C3d8i::Modes,
+                C3d8iArg::MeanDilatation => cli::check::C3d8i::MeanDilatation,
+            },
+            force_tol: a.force_tol,
+            partial: a.partial,
+        }
+    }
+}
+
+/// `--activity` of `pipeline`, with the help of each value.
+fn pipeline_activities() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(
+        cli::pipeline::ACTIVITIES.iter().map(|(name, help)| clap::builder::PossibleValue::new(*name).help(*help)),
+    )
+}
+
+/// Arguments of `kdfem pipeline` (DESIGN.md command-line contract).
+#[derive(Debug, Clone, clap::Args)]
+struct PipelineCli {
+    /// Subject JSON file (height, mass, …; fixtures/subject/); default: the embedded default subject.
+    #[arg(long)]
+    subject: Option<PathBuf>,
+    /// Activity solved by the ESN (elastic-surface-node) musculoskeletal model.
+    #[arg(long, default_value = "flexion", value_parser = pipeline_activities())]
+    activity: String,
+    /// Soft-tissue model merged into the decks.
+    #[arg(long, value_enum, default_value = "l4l5-disc")]
+    tissue: Tissue,
+    /// Output folder (created when missing): the MSD output text, both decks, check reports, the solve's files.
+    #[arg(short, long, alias = "out", value_name = "DIR")]
+    output: PathBuf,
+    /// Run ccx on the calculix deck and compare its nucleus pressure with ours per frame (also with
+    /// KDFEM_PIPELINE_CCX=1); minutes on a 2-core machine; off by default.
+    #[arg(long)]
+    ccx: bool,
+}
+
+impl From<PipelineCli> for cli::pipeline::PipelineArgs {
+    fn from(a: PipelineCli) -> Self {
+        cli::pipeline::PipelineArgs {
+            subject: a.subject,
+            activity: a.activity,
+            tissue: a.tissue.into(),
+            output: a.output,
+            ccx: a.ccx,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -169,7 +472,7 @@ Exit codes:
         axial: Axial,
         /// How the MSD file is read.
         #[command(flatten)]
-        read: cli::MsdReadArgs,
+        read: MsdReadCli,
         /// Output deck (.inp); an abaqus deck with the disc also gets `<stem>_uanisohyper_inv.f` beside it.
         #[arg(short, long, alias = "out", value_name = "DECK.inp")]
         output: PathBuf,
@@ -199,7 +502,7 @@ Exit codes:
         #[arg(long, default_value_t = -30.0, allow_hyphen_values = true)]
         to: f64,
         /// Angle step between frames (degrees, > 0); one frame per second.
-        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = cli::esn::positive_degrees)]
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = positive_degrees)]
         step: f64,
         /// Output MSD text (AnyBody layout).
         #[arg(short, long, alias = "out", value_name = "OUT.txt")]
@@ -229,7 +532,7 @@ Exit codes:
         vks: Option<PathBuf>,
         /// How the --vks file is read.
         #[command(flatten)]
-        read: cli::MsdReadArgs,
+        read: MsdReadCli,
     },
     /// Musculoskeletal solve (ESN or DJR model) of the default or a given subject, writing MSD output text.
     ///
@@ -249,7 +552,7 @@ Exit codes:
   1  the input is wrong (subject or activity file), or the solve found no equilibrium (nothing is
      written)
   2  usage error (--step not a positive number), or an output that would replace an input")]
-    Esn(cli::esn::EsnArgs),
+    Esn(EsnCli),
     /// Validate a deck (and with --solve, run the reduced FE solver).
     ///
     /// Every rule runs in one pass and prints `file:line:column: severity CODE: message`; `--list-rules` lists
@@ -270,7 +573,7 @@ Exit codes:
   2  usage error, or an output that would replace an input
   3  errors found, nothing modelled to solve, parts left out (without --partial), or the solve
      diverged")]
-    Check(cli::check::CheckArgs),
+    Check(CheckCli),
     /// ESN solve → translate with tissue → check → FE solve, into one folder.
     ///
     /// Solves the elastic-surface-node (ESN) musculoskeletal model for the activity, writes its MSD output, translates
@@ -287,7 +590,7 @@ Exit codes:
   1  an input is wrong
   2  usage error, or an output folder that is not a folder
   3  a check or a solve failed")]
-    Pipeline(cli::pipeline::PipelineArgs),
+    Pipeline(PipelineCli),
     /// The pipeline on the embedded default subject (flexion 0° → −30°, L4L5 disc) into ./out.
     ///
     /// Runs `kdfem pipeline -o DIR` with the defaults: the elastic-surface-node (ESN) solve of the default subject's
@@ -334,14 +637,14 @@ fn main() -> ExitCode {
             };
             let (format, dialect) = (format.into(), dialect.into());
             let args = cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, axial, output };
-            cli::translate_tissue_read(&args, &t, ccx_calibrate, &read).map(Report::from)
+            cli::translate_tissue_read(&args, &t, ccx_calibrate, &read.into()).map(Report::from)
         }
         Command::Kinematics { from, to, step, output } => cli::kinematics(from, to, step, &output).map(Report::from),
-        Command::Replay { deck, vks, read } => cli::replay_read(&deck, vks.as_deref(), &read).map(Report::from),
+        Command::Replay { deck, vks, read } => cli::replay_read(&deck, vks.as_deref(), &read.into()).map(Report::from),
         Command::Demo { output } => cli::demo(&output),
-        Command::Esn(a) => cli::esn::run(&a),
-        Command::Check(a) => cli::check::run(&a),
-        Command::Pipeline(a) => cli::pipeline::run(&a),
+        Command::Esn(a) => cli::esn::run(&a.into()),
+        Command::Check(a) => cli::check::run(&a.into()),
+        Command::Pipeline(a) => cli::pipeline::run(&a.into()),
     };
     match result {
         Ok(r) => {

@@ -19,92 +19,56 @@ use crate::{fsio, Location};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Arguments of `kdfem check` (DESIGN.md command-line contract).
-#[derive(Debug, Clone, clap::Args)]
+/// Arguments of `kdfem check` (DESIGN.md command-line contract); `main.rs` fills them from the command line.
+#[derive(Debug, Clone)]
 pub struct CheckArgs {
-    /// The deck to check.
-    #[arg(required_unless_present = "list_rules")]
+    /// The deck to check (required unless `list_rules`).
     pub deck: Option<PathBuf>,
-    /// Print every rule (code, severity, what it finds) and exit.
-    #[arg(long)]
+    /// Print every rule (code, severity, what it finds) and return.
     pub list_rules: bool,
-    /// Leave out the findings of this rule code (repeatable, e.g. `--allow KD-W203`); the exit code counts the rest.
-    #[arg(long = "allow", value_name = "CODE")]
+    /// Rule codes whose findings are left out; the exit code counts the rest.
     pub allow: Vec<String>,
-    /// Also solve the reduced nonlinear FE model (writes `<stem>.solve.json`, `<stem>.increments.csv`,
-    /// `<stem>.cavity.csv`, `<stem>.pressure.svg`; pressures in MPa); off by default.
-    #[arg(long)]
+    /// Also solve the reduced nonlinear FE model (writes the [`SOLVE_FILES`] beside the report stem).
     pub solve: bool,
-    /// Write the findings (and the replay comparison) as JSON to this file; default: no report file.
-    #[arg(long, value_name = "REPORT.json")]
+    /// Write the findings (and the replay comparison) as JSON to this file.
     pub report: Option<PathBuf>,
-    /// Solver the deck is meant for; `calculix` adds the rules for what CalculiX 2.20 refuses or misreads.
-    #[arg(long, default_value = "abaqus", ignore_case = true, value_parser = dialect_values())]
-    pub dialect: String,
-    /// MSD output text to compare the deck's replayed vertebral kinematics with (translations in m, rotations in
-    /// rad; its thorax-pelvis angle, degrees, also labels the solve's pressure curve); default: no comparison.
-    #[arg(long)]
+    /// Solver the deck is meant for; `Calculix` adds the rules for what CalculiX 2.20 refuses or misreads.
+    pub dialect: Dialect,
+    /// MSD output text to compare the deck's replayed vertebral kinematics with.
     pub vks: Option<PathBuf>,
-    /// How the --vks file is read (unit overrides, column map).
-    #[command(flatten)]
+    /// How the `vks` file is read (unit overrides, column map).
     pub read: super::MsdReadArgs,
-    /// Folder for the solve's outputs (default: the report's folder, else the deck's; `--out` also works).
-    #[arg(short = 'o', long = "output", alias = "out", value_name = "DIR")]
+    /// Folder for the solve's outputs (default: the report's folder, else the deck's).
     pub out: Option<PathBuf>,
-    /// With --solve, also write the deformed mesh (mm) of every converged increment for ParaView
-    /// (`<stem>_0001.vtu`, … and the time series `<stem>.pvd`); off by default.
-    #[arg(long, requires = "solve")]
+    /// With `solve`, also write the deformed mesh of every converged increment for ParaView.
     pub vtu: bool,
-    /// With --solve, how C3D8I elements are solved: `modes` (their incompatible modes, as ccx and ABAQUS do) or
-    /// `mean-dilatation` (as C3D8, stable under the large compressions where the modes stall Newton).
-    #[arg(long, value_enum, default_value = "modes", requires = "solve")]
+    /// With `solve`, how C3D8I elements are solved.
     pub c3d8i: C3d8i,
-    /// With --solve, the Newton force tolerance: converged when the residual norm is at most this fraction of the
-    /// reference force norm (default 1e-5; tighter costs about one iteration per increment per decade).
-    #[arg(long, value_parser = relative_tolerance, requires = "solve")]
+    /// With `solve`, the Newton force tolerance relative to the reference force norm (default: the solver's).
     pub force_tol: Option<f64>,
-    /// With --solve, solve what the solver models even when the deck has elements, materials or sections it
-    /// leaves out (off by default: such a deck exits 3 with the list); the report says what was left out.
-    #[arg(long, requires = "solve")]
+    /// With `solve`, solve what the solver models even when the deck has parts it leaves out.
     pub partial: bool,
 }
 
-/// The values of `--dialect`, with their help.
-fn dialect_values() -> clap::builder::PossibleValuesParser {
-    use clap::builder::PossibleValue;
-    clap::builder::PossibleValuesParser::new([
-        PossibleValue::new("abaqus").help("ABAQUS/Standard"),
-        PossibleValue::new("calculix").alias("ccx").help("CalculiX 2.20 (ccx)"),
-    ])
-}
-
-/// A relative tolerance in (0, 1).
-fn relative_tolerance(s: &str) -> std::result::Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
-        Ok(v) => Err(format!("expected a relative tolerance between 0 and 1, found {v}")),
-        Err(_) => Err(format!("expected a number such as 1e-5, found `{s}`")),
-    }
-}
-
 /// How `kdfem check --solve` treats C3D8I elements.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum C3d8i {
-    /// Incompatible modes (the deck's element).
+    /// Incompatible modes (the deck's element, as ccx and ABAQUS solve it).
+    #[default]
     Modes,
-    /// Mean-dilatation C3D8.
+    /// Mean-dilatation C3D8 (stable under the large compressions where the modes stall Newton).
     MeanDilatation,
 }
 
 /// The files `--solve` writes beside `<stem>`, in the order it writes them.
-const SOLVE_FILES: [&str; 4] = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg"];
+pub const SOLVE_FILES: [&str; 4] = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg"];
 
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
     if args.list_rules {
         return Ok(super::Report { text: rule_list(), exit: 0 });
     }
-    let dialect: Dialect = args.dialect.parse().map_err(|e: String| Error::usage(format!("--dialect: {e}")))?;
+    let dialect = args.dialect;
     let deck = deck_of(args)?;
     // A deck that cannot be opened is an input error (exit 1), not a failed check.
     std::fs::File::open(deck).map_err(|e| Error::io(deck, e))?;
@@ -382,7 +346,7 @@ fn rule_list() -> String {
     out.trim_end().to_string()
 }
 
-/// The deck named on the command line (clap requires it unless `--list-rules`).
+/// The deck named on the command line (required unless `--list-rules`).
 fn deck_of(args: &CheckArgs) -> Result<&Path> {
     args.deck.as_deref().ok_or_else(|| Error::usage("kdfem check: name the deck to check (or pass --list-rules)"))
 }

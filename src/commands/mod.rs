@@ -58,19 +58,37 @@ pub struct TranslateArgs {
 }
 
 /// How MSD files named on the command line are read: unit overrides and a column map (translate, replay, check).
-#[derive(Debug, Clone, Default, clap::Args)]
+#[derive(Debug, Clone, Default)]
 pub struct MsdReadArgs {
-    /// Unit of the file's rotation columns (default: the file's own, OpenSim's `inDegrees` line, radians for
+    /// Unit of the file's rotation columns (`None`: the file's own, OpenSim's `inDegrees` line, radians for
     /// AnyBody and CSV); the `…ThoraxPelvis` column of AnyBody and CSV files stays in degrees.
-    #[arg(long, value_enum, value_name = "deg|rad")]
     pub angles: Option<msd_io::AngleUnit>,
-    /// Unit of the surface-node translations `<Unit>.T[i]` (default m, as AnyBody, OpenSim and kdfem write them).
-    #[arg(long, value_enum, value_name = "m|mm")]
+    /// Unit of the surface-node translations `<Unit>.T[i]` (`None`: metres, as AnyBody, OpenSim and kdfem write).
     pub lengths: Option<msd_io::LengthUnit>,
-    /// JSON object giving roles to columns the readers do not recognise, e.g. `{"L4-5 flex": "L4L5.FE"}`
-    /// (roles and format: docs/msd-inputs.md); default: none, columns are recognised by name.
-    #[arg(long, value_name = "MAP.json")]
+    /// JSON file giving roles to columns the readers do not recognise (docs/msd-inputs.md).
     pub columns: Option<PathBuf>,
+}
+
+/// The soft-tissue model a command merges into its decks, as the command line names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TissueName {
+    /// Rigid vertebrae only.
+    None,
+    /// The L4L5 intervertebral disc of the dissertation.
+    L4L5Disc,
+    /// The lumbar canal (not yet available).
+    Canal,
+}
+
+impl TissueName {
+    /// The command-line spelling: `none`, `l4l5-disc`, `canal`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TissueName::None => "none",
+            TissueName::L4L5Disc => "l4l5-disc",
+            TissueName::Canal => "canal",
+        }
+    }
 }
 
 impl MsdReadArgs {

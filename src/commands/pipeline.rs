@@ -6,7 +6,7 @@
 //! so the MSD output text carries ESN kinematics, disc loads and the standing L4L5 pressure that the nucleus
 //! takes as its initial pressure.
 
-use super::{fill_initial_poses, fortran_path, write_deck, Report};
+use super::{fill_initial_poses, fortran_path, write_deck, Report, TissueName};
 use crate::anatomy::subject::Subject;
 use crate::error::{Error, Result};
 use crate::inp::Dialect;
@@ -20,24 +20,19 @@ use crate::{fsio, Location};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-/// Arguments of `kdfem pipeline` (DESIGN.md command-line contract).
-#[derive(Debug, Clone, clap::Args)]
+/// Arguments of `kdfem pipeline` (DESIGN.md command-line contract); `main.rs` fills them from the command line.
+#[derive(Debug, Clone)]
 pub struct PipelineArgs {
-    /// Subject JSON file (height, mass, …; fixtures/subject/); default: the embedded default subject.
-    #[arg(long)]
+    /// Subject JSON file (height, mass, …; fixtures/subject/); `None`: the embedded default subject.
     pub subject: Option<PathBuf>,
-    /// Activity solved by the ESN (elastic-surface-node) musculoskeletal model.
-    #[arg(long, default_value = "flexion", value_parser = activity_values())]
+    /// Activity solved by the ESN (elastic-surface-node) musculoskeletal model: one of [`ACTIVITIES`].
     pub activity: String,
     /// Soft-tissue model merged into the decks.
-    #[arg(long, default_value = "l4l5-disc", value_parser = tissue_values())]
-    pub tissue: String,
+    pub tissue: TissueName,
     /// Output folder (created when missing): the MSD output text, both decks, check reports, the solve's files.
-    #[arg(short, long, alias = "out", value_name = "DIR")]
     pub output: PathBuf,
     /// Run ccx on the calculix deck and compare its nucleus pressure with ours per frame (also with
-    /// KDFEM_PIPELINE_CCX=1); minutes on a 2-core machine; off by default.
-    #[arg(long)]
+    /// KDFEM_PIPELINE_CCX=1).
     pub ccx: bool,
 }
 
@@ -47,34 +42,21 @@ impl PipelineArgs {
         PipelineArgs {
             subject: None,
             activity: activity.into(),
-            tissue: "l4l5-disc".into(),
+            tissue: TissueName::L4L5Disc,
             output: output.to_path_buf(),
             ccx: false,
         }
     }
 }
 
-/// The values of `--activity`, with their help.
-fn activity_values() -> clap::builder::PossibleValuesParser {
-    use clap::builder::PossibleValue;
-    clap::builder::PossibleValuesParser::new([
-        PossibleValue::new("flexion").help("thorax-pelvis angle θ_TP from 0° (standing) to −30° in 1° frames"),
-        PossibleValue::new("standing").help("one standing frame, no load in the hands"),
-        PossibleValue::new("chest").help("standing, then 20 kg held at the chest"),
-        PossibleValue::new("extended").help("standing, then 20 kg in arms stretched forward"),
-        PossibleValue::new("squat").help("standing, then 20 kg in hanging arms at θ_TP = −30°"),
-    ])
-}
-
-/// The values of `--tissue`, with their help.
-fn tissue_values() -> clap::builder::PossibleValuesParser {
-    use clap::builder::PossibleValue;
-    clap::builder::PossibleValuesParser::new([
-        PossibleValue::new("l4l5-disc").help("the L4L5 intervertebral disc (annulus, nucleus, endplates, ligaments)"),
-        PossibleValue::new("none").help("rigid vertebrae only"),
-        PossibleValue::new("canal").help("the lumbar canal (not yet available)"),
-    ])
-}
+/// The activities `kdfem pipeline` runs, with what each is.
+pub const ACTIVITIES: [(&str, &str); 5] = [
+    ("flexion", "thorax-pelvis angle θ_TP from 0° (standing) to −30° in 1° frames"),
+    ("standing", "one standing frame, no load in the hands"),
+    ("chest", "standing, then 20 kg held at the chest"),
+    ("extended", "standing, then 20 kg in arms stretched forward"),
+    ("squat", "standing, then 20 kg in hanging arms at θ_TP = −30°"),
+];
 
 /// Thorax-pelvis angles (deg) of the postures as the ESN activities define them (src/msd/activity.rs): chest and
 /// extended hold 20 kg upright, the squat holds 20 kg at SPEC §4's −30°; standing carries no load.
@@ -162,17 +144,11 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
         Some(p) => format!("subject {}", p.display()),
         None => "default subject".to_string(),
     };
-    let tissue = match args.tissue.as_str() {
-        "l4l5-disc" => Tissue::L4L5Disc(DiscOptions::default()),
-        "none" => Tissue::None,
-        "canal" => {
+    let tissue = match args.tissue {
+        TissueName::L4L5Disc => Tissue::L4L5Disc(DiscOptions::default()),
+        TissueName::None => Tissue::None,
+        TissueName::Canal => {
             return Ok(Report { text: "kdfem pipeline: --tissue canal is not available yet".into(), exit: 2 });
-        }
-        t => {
-            return Ok(Report {
-                text: format!("kdfem pipeline: unknown --tissue `{t}` (expected none, l4l5-disc or canal)"),
-                exit: 2,
-            })
         }
     };
     let dir = &args.output;
@@ -198,7 +174,7 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     fill_initial_poses(&mut h);
     let mut s = String::new();
     let mut json = serde_json::Map::new();
-    let _ = writeln!(s, "kdfem pipeline: {who}, activity `{act}`, tissue {}", args.tissue);
+    let _ = writeln!(s, "kdfem pipeline: {who}, activity `{act}`, tissue {}", args.tissue.as_str());
     let _ = writeln!(s, "  {KINEMATICS_NOTE}");
     let _ = writeln!(
         s,

@@ -38,7 +38,14 @@ pub enum FeError {
     /// The linear algebra failed outside a Newton iteration (a pattern or ordering it cannot use).
     #[error("linear algebra: {0}")]
     Linalg(#[from] crate::linalg::LinalgError),
-    /// An input deck could not be turned into a model.
-    #[error(transparent)]
-    Deck(#[from] crate::Error),
+}
+
+impl From<FeError> for crate::Error {
+    /// A solve that did not converge is a failed job (exit 3); a model the solver cannot take is an input error.
+    fn from(e: FeError) -> Self {
+        match e {
+            FeError::Diverged { .. } => crate::Error::failed_by(e),
+            FeError::Model(_) | FeError::Linalg(_) => crate::Error::model_by(e),
+        }
+    }
 }

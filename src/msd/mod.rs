@@ -5,6 +5,7 @@
 
 pub mod activity;
 pub mod cubic;
+pub mod error;
 pub mod model;
 pub mod recruit;
 pub mod report;
@@ -12,6 +13,7 @@ pub mod solve;
 pub mod stiffness;
 
 pub use activity::{Activity, Frame};
+pub use error::EsnError;
 pub use model::MsModel;
 pub use report::{EsnReport, FrameReport, UnitFrame};
 pub use solve::solve;

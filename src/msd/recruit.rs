@@ -22,11 +22,16 @@ pub struct Recruited {
 }
 
 /// Why recruitment failed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, thiserror::Error)]
 pub enum RecruitError {
     /// No activities ≥ 0 satisfy the equalities (muscles cannot balance the load).
+    #[error(
+        "no non-negative muscle forces balance the load (recruitment infeasible: the muscles cannot produce the \
+         moments required, e.g. a load beyond what this lumbar model can hold)"
+    )]
     Infeasible,
     /// The solver stopped without a solution (status text).
+    #[error("the recruitment solver stopped ({0})")]
     Solver(String),
 }
 

@@ -16,6 +16,7 @@ use super::model::{reference_point, MsModel, Rigid, BODIES};
 use super::recruit::{polish, recruit, RecruitError, Recruited};
 use super::report::{EsnReport, FrameReport, UnitFrame};
 use super::stiffness::elastic_wrench;
+use super::EsnError;
 use super::{Criterion, EsnResult, Model, SolveOptions};
 use crate::anatomy::geometry::SubjectGeometry;
 use crate::anatomy::sn_djr::SnDjrOffsets;
@@ -34,8 +35,9 @@ pub const LOAD_SHARING: f64 = 1.54;
 const CONTINUATION_STEPS: usize = 4;
 const DOF_NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];
 
-fn fail(msg: String) -> Error {
-    Error::failed(format!("kdfem esn: {msg}"))
+/// No equilibrium at `frame` (θ_TP = `angle_deg`), for `reason`.
+fn no_equilibrium(frame: usize, angle_deg: f64, reason: String) -> Error {
+    EsnError::NoEquilibrium { frame, angle_deg, reason }.into()
 }
 
 /// Solve `activity` for `subject` with `model` and `criterion` (module doc); no partial result on error.
@@ -48,7 +50,7 @@ pub fn solve(
 ) -> Result<EsnResult> {
     activity.check(std::path::Path::new("activity"))?;
     if !(opts.tolerance.is_finite() && opts.tolerance > 0.0) || opts.max_iterations == 0 {
-        return Err(Error::usage("kdfem esn: the tolerance must be positive and max_iterations at least 1"));
+        return Err(EsnError::Options("the tolerance must be positive and max_iterations at least 1".into()).into());
     }
     let ms = MsModel::with_options(subject, opts.mirror_muscles, opts.zero_load)?;
     let geo = SubjectGeometry { surface_nodes: ms.nodes.clone(), joints: ms.joints.clone(), shapes: BTreeMap::new() };
@@ -214,14 +216,8 @@ struct FrameSol {
     at_kink: Vec<String>,
 }
 
-fn why(e: RecruitError, frame: usize) -> Error {
-    match e {
-        RecruitError::Infeasible => fail(format!(
-            "frame {frame}: no non-negative muscle forces balance the load (recruitment infeasible: the muscles \
-             cannot produce the moments required, e.g. a load beyond what this lumbar model can hold)"
-        )),
-        RecruitError::Solver(s) => fail(format!("frame {frame}: the recruitment solver stopped ({s})")),
-    }
+fn why(cause: RecruitError, frame: usize) -> Error {
+    EsnError::Recruitment { frame, cause }.into()
 }
 
 fn weights(a: &DVector<f64>, free: usize) -> DVector<f64> {
@@ -430,7 +426,7 @@ fn esn_frame(
             if criterion == Criterion::Cubic && !feasibility { a.iter().map(|v| v * v * v).sum() } else { 0.0 };
         crit + pr * r.iter().map(|v| v.abs()).sum::<f64>() + pd * d.iter().map(|v| v.abs()).sum::<f64>()
     };
-    let out_of_range = |m: String| fail(format!("frame {frame} (θ_TP = {angle}°): {m}; no equilibrium found"));
+    let out_of_range = |m: String| no_equilibrium(frame, angle, format!("{m}; no equilibrium found"));
     let n = ms.muscles.len();
     let mut q = vks_to_q(&start);
     let mut act = warm.act.clone().filter(|a| a.len() == n).unwrap_or_else(|| DVector::zeros(n));
@@ -527,10 +523,11 @@ fn esn_frame(
         let base = &r - &a_mat * &act;
         let lu = j.clone().lu();
         let (Some(ja), Some(jb)) = (lu.solve(&a_mat), lu.solve(&base)) else {
-            return Err(fail(format!(
-                "frame {frame} (θ_TP = {angle}°): the disc stiffness matrix is singular at this configuration; \
-                 no equilibrium found"
-            )));
+            return Err(no_equilibrium(
+                frame,
+                angle,
+                "the disc stiffness matrix is singular at this configuration; no equilibrium found".into(),
+            ));
         };
         let nk = kinked.len();
         let mut lhs = DMatrix::zeros(3 + nk, n);
@@ -689,14 +686,18 @@ fn esn_frame(
     } else {
         " (Newton stalled: the disc stiffness is too low for the load, or the step limit is too tight)".to_string()
     };
-    Err(fail(format!(
-        "frame {frame} (θ_TP = {angle}°): no equilibrium after {} iterations; largest residual {val:.3e} in {} of {} \
-         (the disc unit below it is {unit}), driver error {:.2e} rad{hint}",
-        opts.max_iterations,
-        DOF_NAMES[k % 6],
-        seg.label(),
-        d.amax()
-    )))
+    Err(no_equilibrium(
+        frame,
+        angle,
+        format!(
+            "no equilibrium after {} iterations; largest residual {val:.3e} in {} of {} (the disc unit below it is \
+             {unit}), driver error {:.2e} rad{hint}",
+            opts.max_iterations,
+            DOF_NAMES[k % 6],
+            seg.label(),
+            d.amax()
+        ),
+    ))
 }
 
 /// Release test of the discs held at the kink (one at a time). With θz = t imposed on disc k, the criterion's

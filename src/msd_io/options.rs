@@ -7,7 +7,7 @@ use crate::error::{Error, Location, Result};
 use std::path::Path;
 
 /// Unit of the angle columns, overriding what the file says (`--angles`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AngleUnit {
     /// Degrees.
     Deg,
@@ -16,7 +16,7 @@ pub enum AngleUnit {
 }
 
 /// Unit of the translation columns, overriding the formats' metres (`--lengths`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LengthUnit {
     /// Metres (what AnyBody, OpenSim and kdfem write).
     M,

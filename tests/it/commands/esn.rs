@@ -6,13 +6,13 @@ use std::path::PathBuf;
 fn args(dir: &std::path::Path, subject: Option<PathBuf>, activity: &str) -> EsnArgs {
     EsnArgs {
         subject,
-        model: "djr".into(),
+        model: kdfem::msd::Model::Djr,
         activity: activity.into(),
         from: 0.0,
         to: -10.0,
         step: 10.0,
-        criterion: "cubic".into(),
-        zero_load: "parallel".into(),
+        criterion: kdfem::msd::Criterion::Cubic,
+        zero_load: kdfem::msd::ZeroLoad::ParallelEndplates,
         output: dir.join("out.txt"),
     }
 }

@@ -100,7 +100,7 @@ fn bad_values_exit_2_with_the_values_listed_and_nothing_written() {
         (&["esn", "--zero-load", "upright", "-o", "e.txt"], "parallel, standing"),
         (&["esn", "--activity", "jogging", "-o", "e.txt"], "flexion, standing, chest, extended, squat"),
         (&["pipeline", "--activity", "jogging", "-o", "p"], "flexion, standing, chest, extended, squat"),
-        (&["pipeline", "--tissue", "bone", "-o", "p"], "l4l5-disc, none, canal"),
+        (&["pipeline", "--tissue", "bone", "-o", "p"], "none, l4l5-disc, canal"),
         (&["esn", "--step", "0", "-o", "e.txt"], "positive number of degrees"),
         (&["kinematics", "--step", "-1", "-o", "k.txt"], "positive number of degrees"),
     ];

@@ -101,7 +101,7 @@ fn unknown_activity_and_canal_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     assert!(run(&args("jumping", dir.path())).is_err());
     let mut a = args("flexion", dir.path());
-    a.tissue = "canal".into();
+    a.tissue = kdfem::commands::TissueName::Canal;
     assert_eq!(run(&a).unwrap().exit, 2);
 }
 
