@@ -68,9 +68,9 @@ pub struct SubjectGeometry {
 }
 
 /// Lumbar depth scale factor of the default subject (SPEC §5), applied to `shapes` depths.
-pub const DEPTH_SCALE: f64 = 1.06475;
+pub(crate) const DEPTH_SCALE: f64 = 1.06475;
 /// Lumbar width scale factor of the default subject (SPEC §5), applied to `shapes` widths.
-pub const WIDTH_SCALE: f64 = 1.00636;
+pub(crate) const WIDTH_SCALE: f64 = 1.00636;
 
 /// Zero-load disc height h0 of SPEC table 2.2 (m); `None` for SacrumPelvis (no disc).
 ///
@@ -95,12 +95,12 @@ pub fn default_geometry() -> SubjectGeometry {
 }
 
 /// [`default_geometry`] with the errors of the embedded data surfaced instead of panicking.
-pub fn try_default_geometry() -> Result<SubjectGeometry> {
+pub(crate) fn try_default_geometry() -> Result<SubjectGeometry> {
     default_build().map(|b| b.standing.clone())
 }
 
 /// The default subject's build ([`build_subject`]), made once per process: it depends only on compiled-in data.
-pub fn default_build() -> Result<&'static SubjectBuild> {
+pub(crate) fn default_build() -> Result<&'static SubjectBuild> {
     static CACHE: OnceLock<std::result::Result<SubjectBuild, String>> = OnceLock::new();
     CACHE
         .get_or_init(|| build_subject().map_err(|e| e.to_string()))
@@ -129,7 +129,7 @@ pub struct EndplateFit {
 ///
 /// `body_depth` limits the search to triangles whose centroid is within that distance of the most
 /// anterior vertex (the vertebral body). Returns `None` when no triangle qualifies.
-pub fn fit_endplate(mesh: &TriMesh, dir: Vector3<f64>, body_depth: f64) -> Option<EndplateFit> {
+pub(crate) fn fit_endplate(mesh: &TriMesh, dir: Vector3<f64>, body_depth: f64) -> Option<EndplateFit> {
     const BAND: f64 = 0.004;
     let cos_max = 40f64.to_radians().cos();
     let x_ant = mesh.vertices.iter().map(|v| v.x).fold(f64::NEG_INFINITY, f64::max);
@@ -254,21 +254,21 @@ impl StandingAlignment {
 /// fixtures/subject/SOURCE.md).
 pub mod standing_targets {
     /// Lordosis T12-S1 of 627 asymptomatic standing adults, mean (deg).
-    pub const T12_S1_DEG: f64 = 49.8;
+    pub(crate) const T12_S1_DEG: f64 = 49.8;
     /// Local lordosis L4-S1 of the same cohort, mean (deg).
-    pub const L4_S1_DEG: f64 = 34.2;
+    pub(crate) const L4_S1_DEG: f64 = 34.2;
     /// Pelvic incidence, mean of asymptomatic adults (deg).
-    pub const PELVIC_INCIDENCE_DEG: f64 = 53.0;
+    pub(crate) const PELVIC_INCIDENCE_DEG: f64 = 53.0;
     /// Table 3.1: L4L5 disc height at the anterior and posterior periphery (m).
-    pub const L4L5_HEIGHTS_M: (f64, f64) = (0.0122, 0.0069);
+    pub(crate) const L4L5_HEIGHTS_M: (f64, f64) = (0.0122, 0.0069);
     /// Table 3.1: L4 and L5 endplate depths (m).
-    pub const L4L5_DEPTHS_M: (f64, f64) = (0.0345, 0.0330);
+    pub(crate) const L4L5_DEPTHS_M: (f64, f64) = (0.0345, 0.0330);
     /// Age of the default subject (SPEC §5), for the disc-height regressions.
-    pub const AGE_YEARS: f64 = 45.0;
+    pub(crate) const AGE_YEARS: f64 = 45.0;
     /// Hip joint centre in the pelvis frame of the OpenSim lower-limb model (m): Delp et al. 1990.
-    pub const HIP_IN_PELVIS_M: [f64; 3] = [-0.0707, -0.0661, 0.0];
+    pub(crate) const HIP_IN_PELVIS_M: [f64; 3] = [-0.0707, -0.0661, 0.0];
     /// Pelvis origin above the sacrum origin in Lumbar_C_210 (ground y 0.979 against 0.930, m).
-    pub const PELVIS_ABOVE_SACRUM_M: f64 = 0.049;
+    pub(crate) const PELVIS_ABOVE_SACRUM_M: f64 = 0.049;
 }
 
 /// Mean of table 3.1's L4 and L5 endplate depths (m): the depth the L4L5 wedge is measured over.
@@ -419,7 +419,7 @@ fn body_name(s: Segment) -> &'static str {
 /// Masses of the movable segments of `subject` and their centres of mass in the reference configuration
 /// (global, m): L1-L5 are the MyoTorso bodies × the mass scale; the thorax carries de Leva's head, neck,
 /// upper and middle trunk less the modelled L1-L3 (which lie in the middle trunk), at the `torso` centre of mass.
-pub fn reference_masses(subject: &Subject) -> Result<BTreeMap<Segment, (f64, Vector3<f64>)>> {
+pub(crate) fn reference_masses(subject: &Subject) -> Result<BTreeMap<Segment, (f64, Vector3<f64>)>> {
     let bodies = read_bodies()?;
     masses_of(&bodies, &frames_of(&bodies)?, subject)
 }
@@ -687,7 +687,7 @@ fn hip_centre(s1: &Pose) -> Vector3<f64> {
 /// Fit the upward-facing plate of `mesh` under the endplate `above` (a node pose, y pointing away from the
 /// plate): triangles whose centroid lies within its outline (± `half_depth` along x, ± `half_width` along z of
 /// `above`) and less than 20 mm below it, with normals within 50° of its y axis.
-pub fn fit_under(mesh: &TriMesh, above: &Pose, half_depth: f64, half_width: f64) -> Option<EndplateFit> {
+pub(crate) fn fit_under(mesh: &TriMesh, above: &Pose, half_depth: f64, half_width: f64) -> Option<EndplateFit> {
     let (x, y, z) = (above.axes.column(0), above.axes.column(1), above.axes.column(2));
     let cos_max = 50f64.to_radians().cos();
     let (mut area, mut n, mut c, mut count) = (0.0, Vector3::zeros(), Vector3::zeros(), 0usize);
@@ -744,7 +744,7 @@ pub fn lordosis_t12_s1(g: &SubjectGeometry) -> Option<f64> {
 /// the skeleton's reference configuration (the sacrum frame is global), composed from the embedded body chain.
 ///
 /// The muscle via points of `lumbar_muscles.csv` are given in these frames.
-pub fn myotorso_reference_frames() -> Result<BTreeMap<String, Pose>> {
+pub(crate) fn myotorso_reference_frames() -> Result<BTreeMap<String, Pose>> {
     frames_of(&read_bodies()?)
 }
 

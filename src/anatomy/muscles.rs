@@ -7,11 +7,11 @@ use nalgebra::Vector3;
 use std::path::Path;
 
 /// The embedded muscle table.
-pub const MUSCLES_CSV: &str = include_str!("../../fixtures/subject/lumbar_muscles.csv");
+pub(crate) const MUSCLES_CSV: &str = include_str!("../../fixtures/subject/lumbar_muscles.csv");
 
 /// One via point of a fascicle path.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ViaPoint {
+pub(crate) struct ViaPoint {
     /// The MyoTorso body the point is fixed in (`sacrum`, `lumbar5`, …, `torso`, `Abdomen`).
     pub body: String,
     /// The model segment that carries it (`Abdomen` is taken as fixed on L5: its slides are ignored).
@@ -22,7 +22,7 @@ pub struct ViaPoint {
 
 /// One fascicle: a path of straight segments between via points; each segment pulls on the bodies it joins.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Fascicle {
+pub(crate) struct Fascicle {
     /// Fascicle name (`Ps_L1_VB_r`, …).
     pub name: String,
     /// Muscle group (`Ps`, `IL`, `LTpT`, `LTpL`, `QL`, `MF`, `rect_abd`, `EO`, `IO`).
@@ -36,7 +36,7 @@ pub struct Fascicle {
 }
 
 /// The segment a MyoTorso body belongs to.
-pub fn segment_of_body(body: &str) -> Option<Segment> {
+pub(crate) fn segment_of_body(body: &str) -> Option<Segment> {
     Some(match body {
         "sacrum" => Segment::Sacrum,
         "lumbar5" | "Abdomen" => Segment::L5,
@@ -50,12 +50,12 @@ pub fn segment_of_body(body: &str) -> Option<Segment> {
 }
 
 /// Parse the embedded muscle table.
-pub fn default_fascicles() -> Result<Vec<Fascicle>> {
+pub(crate) fn default_fascicles() -> Result<Vec<Fascicle>> {
     parse_fascicles(MUSCLES_CSV, Path::new("fixtures/subject/lumbar_muscles.csv"))
 }
 
 /// Parse a muscle table in the layout of `shared/data/lumbar_muscles.csv` (one row per via point).
-pub fn parse_fascicles(text: &str, file: &Path) -> Result<Vec<Fascicle>> {
+pub(crate) fn parse_fascicles(text: &str, file: &Path) -> Result<Vec<Fascicle>> {
     let mut rdr = csv::Reader::from_reader(text.as_bytes());
     let headers = rdr.headers().map_err(|e| Error::syntax(Location::new(file, 1, 0), e.to_string()))?.clone();
     let names = ["muscle", "group", "side", "max_isometric_force_N", "point_index", "body", "x_m", "y_m", "z_m"];

@@ -19,7 +19,7 @@ use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 /// The note every SN-driver history carries.
-pub const SN_DJR_NOTE: &str = "translations derived from joint rotations by the joint-and-rhythm model written \
+pub(crate) const SN_DJR_NOTE: &str = "translations derived from joint rotations by the joint-and-rhythm model written \
 for surface nodes (SN-DJR; Jaradat 2022), with the default subject's joint-to-surface-node offsets";
 
 /// Constant offsets of one unit between its joint and its surface nodes (standing skeleton).

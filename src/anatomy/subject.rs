@@ -79,7 +79,7 @@ impl Subject {
     }
 
     /// Read a subject JSON file.
-    pub fn from_file(path: &Path) -> Result<Subject> {
+    pub(crate) fn from_file(path: &Path) -> Result<Subject> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Subject::from_json(&text, path)
     }
@@ -127,30 +127,30 @@ impl Subject {
     }
 
     /// Mass scale factor: subject mass / standard mass.
-    pub fn mass_scale(&self) -> f64 {
+    pub(crate) fn mass_scale(&self) -> f64 {
         self.mass_kg / self.standard_mass_kg
     }
     /// Length scale factor: subject height / standard height.
-    pub fn length_scale(&self) -> f64 {
+    pub(crate) fn length_scale(&self) -> f64 {
         self.height_m / self.standard_height_m
     }
     /// Eq. 2.17: depth and width factor of segments without a measured factor.
-    pub fn depth_width_scale(&self) -> f64 {
+    pub(crate) fn depth_width_scale(&self) -> f64 {
         (self.mass_scale() / self.length_scale()).sqrt()
     }
     /// Muscle strength factor (fe-anchors §4.4): (mass/length scale) × fat factor.
-    pub fn strength_factor(&self) -> f64 {
+    pub(crate) fn strength_factor(&self) -> f64 {
         let fat = (1.0 - 0.5 - self.fat_percent / 100.0) / (1.0 - 0.5 - self.standard_fat_percent / 100.0);
         self.mass_scale() / self.length_scale() * fat
     }
     /// Mass lumped on the thorax above T12 apart from the arms (kg): head + neck + upper + middle trunk.
     /// The lumbar slices inside the middle trunk are subtracted by the caller (they are modelled bodies).
-    pub fn head_trunk_mass(&self) -> f64 {
+    pub(crate) fn head_trunk_mass(&self) -> f64 {
         self.mass_kg * (self.head_neck_mass_percent + self.upper_trunk_mass_percent + self.middle_trunk_mass_percent)
             / 100.0
     }
     /// Mass of both arms (kg).
-    pub fn arms_mass(&self) -> f64 {
+    pub(crate) fn arms_mass(&self) -> f64 {
         self.mass_kg * 2.0 * self.arm_mass_percent / 100.0
     }
 }

@@ -62,7 +62,7 @@ impl Real for f64 {
 }
 
 /// Derivatives with respect to the six Green-Lagrange strain components (the hyperelastic energies).
-pub type Hd6 = Hd<6>;
+pub(crate) type Hd6 = Hd<6>;
 
 /// Value, gradient and (symmetric) Hessian with respect to N variables.
 

@@ -18,7 +18,7 @@ pub fn plane_gap(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Hd<12> {
 
 /// The master triangle (index into `master`) nearest to slave `s` among `tris` (the only one when there is one,
 /// as for the facet held through an increment).
-pub fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<usize> {
+pub(crate) fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<usize> {
     if let [t] = tris {
         return Some(*t);
     }
@@ -47,7 +47,7 @@ pub fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) 
 /// doubled the iterations per increment of the refine-1 disc deck.) The energy ½ k A g² uses the held
 /// facet's [`plane_gap`], whose Hessian enters the tangent: without it (the n ⊗ n tangent alone) Newton
 /// converged only linearly in the motion step.
-pub fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<([usize; 3], f64)> {
+pub(crate) fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<([usize; 3], f64)> {
     let p = &x[s];
     let t = nearest(x, s, master, tris)?;
     let [a, b, c] = master[t];

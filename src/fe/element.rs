@@ -13,7 +13,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 
 /// Natural coordinates of a hexahedron's eight corners in ABAQUS node order (C3D8, and the corners of C3D20).
-pub const HEX8_CORNERS: [[f64; 3]; 8] = [
+pub(crate) const HEX8_CORNERS: [[f64; 3]; 8] = [
     [-1., -1., -1.],
     [1., -1., -1.],
     [1., 1., -1.],
@@ -25,7 +25,7 @@ pub const HEX8_CORNERS: [[f64; 3]; 8] = [
 ];
 
 /// Most nodes an element can have (C3D8I: 8 corners and 3 internal nodes carrying its incompatible modes).
-pub const MAX_NODES: usize = 11;
+pub(crate) const MAX_NODES: usize = 11;
 
 /// Element topology.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -57,7 +57,7 @@ impl ElementKind {
     }
 
     /// Nodes that carry the geometry (the first ones of the element; C3D8I's internal nodes come after).
-    pub fn geometry_nodes(self) -> usize {
+    pub(crate) fn geometry_nodes(self) -> usize {
         match self {
             ElementKind::Hex8I => 8,
             k => k.nodes(),
@@ -65,7 +65,7 @@ impl ElementKind {
     }
 
     /// VTK cell type (VTK_HEXAHEDRON, VTK_TETRA, VTK_QUADRATIC_TETRA; node orders agree with Abaqus).
-    pub fn vtk_type(self) -> u8 {
+    pub(crate) fn vtk_type(self) -> u8 {
         match self {
             ElementKind::Hex8 | ElementKind::Hex8I => 12,
             ElementKind::Tet4 => 10,
@@ -162,7 +162,7 @@ impl ElementKind {
 }
 
 /// Corner pairs of the C3D10 mid-side nodes 5..10 (0-based corners).
-pub const TET10_EDGES: [(usize, usize); 6] = [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)];
+pub(crate) const TET10_EDGES: [(usize, usize); 6] = [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)];
 
 /// Reference-configuration data of one element: shape gradients and weights per Gauss point.
 #[derive(Clone, Debug)]
@@ -234,7 +234,7 @@ pub fn precompute(kind: ElementKind, x0: &[[f64; 3]]) -> Option<Precomputed> {
 }
 
 /// Determinant and inverse of a 3×3 matrix; `None` if singular.
-pub fn inverse3(m: &[[f64; 3]; 3]) -> Option<(f64, [[f64; 3]; 3])> {
+pub(crate) fn inverse3(m: &[[f64; 3]; 3]) -> Option<(f64, [[f64; 3]; 3])> {
     let c = |i: usize, j: usize| {
         let (i1, i2, j1, j2) = ((i + 1) % 3, (i + 2) % 3, (j + 1) % 3, (j + 2) % 3);
         m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]
@@ -325,7 +325,7 @@ pub fn respond(
 }
 
 /// [`respond`] into a caller-owned response (overwritten), so a hot loop reuses one buffer; `None` if inverted.
-pub fn respond_into(
+pub(crate) fn respond_into(
     pre: &Precomputed,
     x: &[[f64; 3]],
     mat: &Material,

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 /// Angles from `from_deg` to `to_deg` by |`step_deg`| (degrees), the end value always included; a zero or
 /// non-finite step or span gives `from_deg` alone. Rounded so 0 → −30 by 1 gives exactly 31 angles despite
 /// floating-point steps.
-pub fn sweep_angles(from_deg: f64, to_deg: f64, step_deg: f64) -> Vec<f64> {
+pub(crate) fn sweep_angles(from_deg: f64, to_deg: f64, step_deg: f64) -> Vec<f64> {
     let span = to_deg - from_deg;
     if !(step_deg.is_finite() && step_deg != 0.0 && span.is_finite() && span != 0.0) {
         return vec![from_deg];
@@ -33,11 +33,11 @@ pub const THETA_JPELVIS_APELVIS: f64 = 0.1161103;
 /// Sum of the z rhythm coefficients of table 2.1 (eq. 2.6); the x column has the same values and sum.
 pub const RHYTHM_SUM: f64 = 3.93863456;
 /// Sum of the y (axial rotation) rhythm coefficients of table 2.1.
-pub const RHYTHM_SUM_AXIAL: f64 = 3.4386346;
+pub(crate) const RHYTHM_SUM_AXIAL: f64 = 3.4386346;
 /// Coefficient of θ_T12L1 in the thoracolumbar-sacrum angle (eq. 2.18; table 2.1 sum without SacrumPelvis).
 pub const THORACOLUMBAR_SACRUM_SUM: f64 = 3.8675784;
 /// Factor of eq. 2.19 (≈ RHYTHM_SUM / THORACOLUMBAR_SACRUM_SUM).
-pub const TP_FROM_TLS_FACTOR: f64 = 1.01837;
+pub(crate) const TP_FROM_TLS_FACTOR: f64 = 1.01837;
 
 /// Table 2.1: rhythm coefficients (x lateral bending, y axial rotation, z flexion-extension) per unit.
 pub fn rhythm(unit: Unit) -> Vector3<f64> {
@@ -60,7 +60,7 @@ pub fn rhythm_c(unit: Unit) -> f64 {
 
 /// The unit's share of each component of a thorax-pelvis rotation vector: table 2.1 over its column sum
 /// (x and z over [`RHYTHM_SUM`], y over [`RHYTHM_SUM_AXIAL`]); the shares of all units sum to 1 per component.
-pub fn rhythm_share(unit: Unit) -> Vector3<f64> {
+pub(crate) fn rhythm_share(unit: Unit) -> Vector3<f64> {
     let r = rhythm(unit);
     Vector3::new(r.x / RHYTHM_SUM, r.y / RHYTHM_SUM_AXIAL, rhythm_c(unit))
 }
@@ -101,7 +101,7 @@ pub fn djr_joint_rotations(theta_tp: &[f64]) -> BTreeMap<Unit, Vec<Vector3<f64>>
 /// relative to standing): each component scaled by the unit's [`rhythm_share`] (table 2.1 applies per
 /// component). Exact in one plane; for combined motions the composed joints approximate `r_tp`, since
 /// rotation vectors do not add.
-pub fn djr_joint_rotations_3d(r_tp: &[Vector3<f64>]) -> BTreeMap<Unit, Vec<Vector3<f64>>> {
+pub(crate) fn djr_joint_rotations_3d(r_tp: &[Vector3<f64>]) -> BTreeMap<Unit, Vec<Vector3<f64>>> {
     Unit::ALL
         .iter()
         .map(|&u| {

@@ -7,11 +7,11 @@ use super::vks::{Pose, VksHistory};
 use crate::spine::Unit;
 
 /// A frame's step counts as a jump when it exceeds this many times the unit's median step …
-pub const JUMP_RATIO: f64 = 5.0;
+pub(crate) const JUMP_RATIO: f64 = 5.0;
 /// … and at least this translation (m) …
-pub const JUMP_MIN_TRANSLATION: f64 = 0.05e-3;
+pub(crate) const JUMP_MIN_TRANSLATION: f64 = 0.05e-3;
 /// … or this rotation (rad, 0.1°).
-pub const JUMP_MIN_ROTATION: f64 = 0.1 * std::f64::consts::PI / 180.0;
+pub(crate) const JUMP_MIN_ROTATION: f64 = 0.1 * std::f64::consts::PI / 180.0;
 /// Frames a history needs before its median step means anything.
 const MIN_FRAMES: usize = 5;
 
@@ -81,7 +81,7 @@ pub fn jumps(h: &VksHistory) -> Vec<Jump> {
 
 /// The sentence a history's notes carry about its jumps, if it has any: frames named by their thorax-pelvis
 /// angle when the history has one, else by time.
-pub fn jump_note(h: &VksHistory) -> Option<String> {
+pub(crate) fn jump_note(h: &VksHistory) -> Option<String> {
     let j = jumps(h);
     if j.is_empty() {
         return None;
@@ -110,10 +110,10 @@ pub fn jump_note(h: &VksHistory) -> Option<String> {
 }
 
 /// How a jump note begins (so a history is not noted twice).
-pub const JUMP_NOTE_PREFIX: &str = "kinematic jump between frames";
+pub(crate) const JUMP_NOTE_PREFIX: &str = "kinematic jump between frames";
 
 /// Add [`jump_note`] to the history's notes unless it has one.
-pub fn note_jumps(h: &mut VksHistory) {
+pub(crate) fn note_jumps(h: &mut VksHistory) {
     if h.notes.iter().any(|n| n.starts_with(JUMP_NOTE_PREFIX)) {
         return;
     }

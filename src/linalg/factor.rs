@@ -65,19 +65,19 @@ impl Ldlt {
     }
 
     /// Stored entries of the factor (its fill).
-    pub fn factor_len(&self) -> usize {
+    pub(crate) fn factor_len(&self) -> usize {
         self.l_values.len()
     }
 
     /// Keep a single-precision copy of the factor just computed for [`Ldlt::solve_single`].
-    pub fn round_single(&mut self) {
+    pub(crate) fn round_single(&mut self) {
         self.l_single.clear();
         self.l_single.extend(self.l_values.iter().map(|&v| v as f32));
     }
 
     /// v ← A⁻¹ v in single precision (a preconditioner application) if [`Ldlt::round_single`] was called after
     /// the last factorisation, else in double.
-    pub fn solve_single(&mut self, v: &mut [f64]) {
+    pub(crate) fn solve_single(&mut self, v: &mut [f64]) {
         if self.l_single.len() != self.l_values.len() {
             return self.solve_double(v);
         }

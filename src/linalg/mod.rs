@@ -27,7 +27,7 @@ use faer::sparse::SymbolicSparseColMatRef;
 
 /// A sparse direct solver on one sparsity pattern: the symbolic analysis once, then a numeric factorisation per
 /// matrix and any number of solves with the last one.
-pub trait LinearSolver: Sized {
+pub(crate) trait LinearSolver: Sized {
     /// What the analysis needs besides the pattern (candidate orderings, threads).
     type Analysis;
 
@@ -44,10 +44,10 @@ pub trait LinearSolver: Sized {
 
 /// Relative residual ‖A x − b‖ / ‖b‖ a direct solution is accepted at (a larger one means an unstable pivot of
 /// the unpivoted LDLᵀ; a Newton correction needs no more), and the tightest an iterative one is solved to.
-pub const DIRECT_TOL: f64 = 1e-6;
+pub(crate) const DIRECT_TOL: f64 = 1e-6;
 
 /// Loosest relative residual an iterative solution may be accepted at.
-pub const LOOSEST_TOL: f64 = 0.1;
+pub(crate) const LOOSEST_TOL: f64 = 0.1;
 
 /// How one solve may be done and how accurately.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,6 +81,6 @@ impl SolveParams {
 }
 
 /// Threads of faer's dense kernels outside a [`Pattern`] (the element tangents' products, the LU): 1 = sequential.
-pub fn set_global_threads(threads: usize) {
+pub(crate) fn set_global_threads(threads: usize) {
     faer::set_global_parallelism(factor::par(threads));
 }

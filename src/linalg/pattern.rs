@@ -204,7 +204,7 @@ impl Pattern {
     /// Order the K_ff unknowns by the fewest-fill one of the named candidate orders `perms` (new position → old
     /// index), AMD included as a candidate with `compare_amd` (or when `perms` is empty); Err (and AMD kept)
     /// unless each order is a permutation of all n_free displacement unknowns (the multipliers are not in K_ff).
-    pub fn set_orderings(
+    pub(crate) fn set_orderings(
         &mut self,
         perms: Vec<(&'static str, Vec<usize>)>,
         compare_amd: bool,
@@ -219,7 +219,7 @@ impl Pattern {
     /// Solve symmetric systems first by GMRES preconditioned with the last LDLᵀ factorisation (of an earlier
     /// tangent), to the residual each solve asks for, and factorise only when that does not converge within a
     /// budget of about one factorisation's time.
-    pub fn set_krylov(&mut self, on: bool) {
+    pub(crate) fn set_krylov(&mut self, on: bool) {
         self.krylov = on;
     }
 
@@ -231,19 +231,19 @@ impl Pattern {
 
     /// Use `threads` threads in the numeric factorisation (1 = sequential); takes effect at the next symbolic
     /// analysis.
-    pub fn set_threads(&mut self, threads: usize) {
+    pub(crate) fn set_threads(&mut self, threads: usize) {
         self.threads = threads.max(1);
     }
 
     /// Use `threads` threads in GMRES's single-precision back-substitutions (1 = faer's sequential solve); takes
     /// effect at the next symbolic analysis.
-    pub fn set_solve_threads(&mut self, threads: usize) {
+    pub(crate) fn set_solve_threads(&mut self, threads: usize) {
         self.solve_threads = threads.max(1);
     }
 
     /// Take over the symbolic factorisations of `old` if it has the same structure (a later step with the same
     /// constraints), so they are not recomputed.
-    pub fn adopt(&mut self, old: Pattern) {
+    pub(crate) fn adopt(&mut self, old: Pattern) {
         if old.a.n == self.a.n
             && old.factors.n_free == self.factors.n_free
             && old.a.col_ptr == self.a.col_ptr
@@ -264,12 +264,12 @@ impl Pattern {
     }
 
     /// Dimension.
-    pub fn dim(&self) -> usize {
+    pub(crate) fn dim(&self) -> usize {
         self.a.n
     }
 
     /// Position of entry (r, c) in the value array (the pattern always contains it by construction).
-    pub fn slot(&self, r: usize, c: usize) -> Option<usize> {
+    pub(crate) fn slot(&self, r: usize, c: usize) -> Option<usize> {
         let (a, b) = (*self.a.col_ptr.get(c)?, *self.a.col_ptr.get(c + 1)?);
         self.a.rows[a..b].binary_search(&r).ok().map(|k| a + k)
     }
@@ -327,12 +327,12 @@ impl Pattern {
     }
 
     /// Whether [`Pattern::resolve`] has a factorisation to reuse.
-    pub fn can_resolve(&self) -> bool {
+    pub(crate) fn can_resolve(&self) -> bool {
         self.last.is_some()
     }
 
     /// Drop the last factorisation so [`Pattern::resolve`] cannot reuse it (nor GMRES precondition with it).
-    pub fn forget(&mut self) {
+    pub(crate) fn forget(&mut self) {
         self.last = None;
         self.precond = false;
     }
@@ -363,7 +363,7 @@ impl Pattern {
     /// the guess `x0`: solves A d = rhs − A x0 to the same absolute residual and returns x0 + d in `rhs`; from
     /// zero when there is no guess (`x0` empty) or it does not lower the residual. A good guess saves GMRES
     /// iterations (an increment's predictor from the last increment's displacement change).
-    pub fn solve_from(
+    pub(crate) fn solve_from(
         &mut self,
         values: Option<&[f64]>,
         rhs: &mut [f64],

@@ -28,7 +28,7 @@ use super::LinalgError;
 
 /// The lower triangle of P A Pᵀ by columns of the factor order: row and position in the caller's value array of
 /// each entry, computed once per pattern.
-pub struct PermutedLower {
+pub(crate) struct PermutedLower {
     ptr: Vec<usize>,
     row: Vec<usize>,
     src: Vec<usize>,
@@ -78,7 +78,7 @@ fn finished<'b>(blocks: &'b [Option<&mut [f64]>], d: usize) -> &'b [f64] {
 
 impl TreeSolve {
     /// Work space the ancestors' dense LDLᵀ needs from the caller's stack in [`TreeSolve::factor`].
-    pub fn factor_req(&self, par: Par) -> StackReq {
+    pub(crate) fn factor_req(&self, par: Par) -> StackReq {
         cholesky_in_place_scratch::<f64>(self.widest(&self.top), par, Default::default())
     }
 

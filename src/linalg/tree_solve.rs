@@ -17,7 +17,7 @@ use faer::sparse::linalg::cholesky::{SymbolicCholesky, SymbolicCholeskyRaw};
 
 /// The supernodal structure of one factor and the split of its supernodes between threads, computed once per
 /// symbolic analysis.
-pub struct TreeSolve {
+pub(crate) struct TreeSolve {
     /// First column of each supernode (one past the last at the end).
     pub(super) begin: Vec<usize>,
     /// Off-diagonal row pattern of each supernode: `rows[row_ptr[s]..row_ptr[s + 1]]`.
@@ -126,7 +126,7 @@ impl TreeSolve {
     }
 
     /// Share of the factor entries each thread's subtrees hold, and the ancestors' share (done by one thread).
-    pub fn balance(&self) -> (Vec<f64>, f64) {
+    pub(crate) fn balance(&self) -> (Vec<f64>, f64) {
         let w = |s: &usize| (self.val_ptr[s + 1] - self.val_ptr[*s]) as f64;
         let total = *self.val_ptr.last().unwrap_or(&1) as f64;
         let parts = self.parts.iter().map(|p| p.iter().map(w).sum::<f64>() / total).collect();

@@ -15,11 +15,11 @@ use std::path::Path;
 
 pub use crate::anatomy::subject::{ARM_COM_DISTANCE, SHOULDER};
 /// Distance shoulder → hands along a straight arm (m).
-pub const HAND_DISTANCE: f64 = 0.62;
+pub(crate) const HAND_DISTANCE: f64 = 0.62;
 
 /// A point mass fixed on the thorax (position in the thorax standing frame, from the T12L1 upper node).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BodyPoint {
+pub(crate) struct BodyPoint {
     /// Mass (kg).
     pub mass_kg: f64,
     /// Position (m).
@@ -64,11 +64,11 @@ impl Frame {
         Frame { angle_deg, hand_load_kg: 0.0, hands_m: None, arms_com_m: None }
     }
     /// The hands' position (m, thorax frame).
-    pub fn hands(&self) -> Vector3<f64> {
+    pub(crate) fn hands(&self) -> Vector3<f64> {
         self.hands_m.map(Vector3::from).unwrap_or_else(|| hanging(self.angle_deg, HAND_DISTANCE))
     }
     /// The arms' centre of mass (m, thorax frame).
-    pub fn arms_com(&self) -> Vector3<f64> {
+    pub(crate) fn arms_com(&self) -> Vector3<f64> {
         self.arms_com_m.map(Vector3::from).unwrap_or_else(|| hanging(self.angle_deg, ARM_COM_DISTANCE))
     }
 }
@@ -104,7 +104,7 @@ impl Activity {
         Some(Activity { name: kind.into(), frames: vec![Frame::plain(0.0), posture] })
     }
     /// Read an activity JSON file (layout: this struct; see docs/esn.md) and check it.
-    pub fn from_file(path: &Path) -> Result<Activity> {
+    pub(crate) fn from_file(path: &Path) -> Result<Activity> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Activity::from_json(&text, path)
     }

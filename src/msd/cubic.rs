@@ -68,7 +68,7 @@ pub fn solve_cubic(
 
 /// As [`solve_cubic`] with free unknowns z of cost ½ zᵀΣz in the equalities, L a + K z = c: `quad` is
 /// Q = K Σ⁻¹ Kᵀ (the dual gains ½ μᵀQμ) and the caller recovers z = Σ⁻¹ Kᵀ μ from the multipliers.
-pub fn solve_cubic_free(
+pub(crate) fn solve_cubic_free(
     l: &DMatrix<f64>,
     quad: Option<&DMatrix<f64>>,
     c: &DVector<f64>,

@@ -25,13 +25,13 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 /// Movable segments, in equation order (6 equations each: force, moment about the segment's lower node).
-pub const BODIES: [Segment; 6] = [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
+pub(crate) const BODIES: [Segment; 6] = [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
 
 /// Gravitational acceleration (m/s²).
-pub const G: f64 = 9.81;
+pub(crate) const G: f64 = 9.81;
 
 /// Index of a segment in [`BODIES`], `None` for the ground (sacrum, pelvis).
-pub fn body_index(s: Segment) -> Option<usize> {
+pub(crate) fn body_index(s: Segment) -> Option<usize> {
     BODIES.iter().position(|&b| b == s)
 }
 
@@ -105,7 +105,7 @@ impl MsModel {
     }
 
     /// As [`MsModel::with_symmetry`], with the discs' zero-load state `zero_load`.
-    pub fn with_options(subject: &Subject, mirror: bool, zero_load: ZeroLoad) -> Result<MsModel> {
+    pub(crate) fn with_options(subject: &Subject, mirror: bool, zero_load: ZeroLoad) -> Result<MsModel> {
         let build = default_build()?;
         let mut fascicles = default_fascicles()?;
         if mirror {
@@ -175,7 +175,7 @@ impl MsModel {
     }
 
     /// Segment displacements for the VKS of the six disc units (caudal to cranial chain from the sacrum).
-    pub fn config_from_vks(&self, vks: &BTreeMap<Unit, Vks>) -> BTreeMap<Segment, Rigid> {
+    pub(crate) fn config_from_vks(&self, vks: &BTreeMap<Unit, Vks>) -> BTreeMap<Segment, Rigid> {
         let mut g = BTreeMap::new();
         g.insert(Segment::Sacrum, Rigid::identity());
         for u in Unit::DISCS {
@@ -189,12 +189,12 @@ impl MsModel {
     }
 
     /// A point given in the thorax's standing frame relative to the T12L1 upper node, in standing global.
-    pub fn thorax_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+    pub(crate) fn thorax_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.thorax_origin + self.thorax_standing_rot * p
     }
 
     /// Generalised load vector (36) of gravity and external point loads at configuration `g`.
-    pub fn external_loads(&self, g: &BTreeMap<Segment, Rigid>, loads: &[BodyPoint]) -> DVector<f64> {
+    pub(crate) fn external_loads(&self, g: &BTreeMap<Segment, Rigid>, loads: &[BodyPoint]) -> DVector<f64> {
         let mut w = DVector::zeros(36);
         for (s, (m, c)) in &self.masses {
             add_force(&mut w, g, &self.nodes, *s, &g[s].point(c), &(self.gravity_dir * (m * G)));
@@ -207,7 +207,7 @@ impl MsModel {
     }
 
     /// Muscle matrix (36 × muscles): generalised load per unit *activity* (column × strength).
-    pub fn muscle_matrix(&self, g: &BTreeMap<Segment, Rigid>) -> DMatrix<f64> {
+    pub(crate) fn muscle_matrix(&self, g: &BTreeMap<Segment, Rigid>) -> DMatrix<f64> {
         let mut a = DMatrix::zeros(36, self.muscles.len());
         for (i, m) in self.muscles.iter().enumerate() {
             let mut col = DVector::zeros(36);
@@ -225,7 +225,7 @@ impl MsModel {
 
     /// Generalised load of the muscles at activities `act`: `muscle_matrix(g) · act` without forming the matrix
     /// (inactive fascicles are skipped, which is what makes the finite-difference Jacobians cheap).
-    pub fn muscle_load(&self, g: &BTreeMap<Segment, Rigid>, act: &DVector<f64>) -> DVector<f64> {
+    pub(crate) fn muscle_load(&self, g: &BTreeMap<Segment, Rigid>, act: &DVector<f64>) -> DVector<f64> {
         let mut w = DVector::zeros(36);
         for (m, &a) in self.muscles.iter().zip(act.iter()) {
             if a == 0.0 {
@@ -243,7 +243,7 @@ impl MsModel {
     }
 
     /// Generalised load of a force pair: `f` on `upper` and −`f` on `lower`, both at `p` (global).
-    pub fn pair_force(
+    pub(crate) fn pair_force(
         &self,
         g: &BTreeMap<Segment, Rigid>,
         unit: Unit,
@@ -257,7 +257,7 @@ impl MsModel {
     }
 
     /// Generalised load of a moment pair: `m` on `upper`, −`m` on `lower`.
-    pub fn pair_moment(&self, unit: Unit, m: &Vector3<f64>) -> DVector<f64> {
+    pub(crate) fn pair_moment(&self, unit: Unit, m: &Vector3<f64>) -> DVector<f64> {
         let mut w = DVector::zeros(36);
         for (s, sign) in [(unit.upper(), 1.0), (unit.lower(), -1.0)] {
             if let Some(b) = body_index(s) {
@@ -289,7 +289,7 @@ fn add_force(
 }
 
 /// The moment reference point of a movable segment: its S_upper node of the unit below (current position).
-pub fn reference_point(g: &BTreeMap<Segment, Rigid>, nodes: &BTreeMap<Unit, NodePair>, s: Segment) -> Vector3<f64> {
+pub(crate) fn reference_point(g: &BTreeMap<Segment, Rigid>, nodes: &BTreeMap<Unit, NodePair>, s: Segment) -> Vector3<f64> {
     let u = match s {
         Segment::L5 => Unit::L5Sacrum,
         Segment::L4 => Unit::L4L5,

@@ -172,7 +172,7 @@ fn solve_once(
 /// Least-change correction making `M x = rhs` hold to rounding: min Σ δ_i²/w_i s.t. M (x + δ) = rhs.
 ///
 /// Weights w_i ≈ |x_i| (plus a floor) keep inactive muscles inactive; free unknowns get weight 1.
-pub fn polish(m: &DMatrix<f64>, x: &DVector<f64>, rhs: &DVector<f64>, w: &DVector<f64>) -> DVector<f64> {
+pub(crate) fn polish(m: &DMatrix<f64>, x: &DVector<f64>, rhs: &DVector<f64>, w: &DVector<f64>) -> DVector<f64> {
     let r = rhs - m * x;
     let mw = m * DMatrix::from_diagonal(w);
     let g = &mw * m.transpose();

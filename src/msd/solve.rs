@@ -30,7 +30,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use std::collections::BTreeMap;
 
 /// Nucleus load-sharing correction of eqs. 2.21 and 2.23.
-pub const LOAD_SHARING: f64 = 1.54;
+pub(crate) const LOAD_SHARING: f64 = 1.54;
 /// Sub-steps of the continuation when a frame does not converge from the previous one.
 const CONTINUATION_STEPS: usize = 4;
 const DOF_NAMES: [&str; 6] = ["Fx", "Fy", "Fz", "Mx", "My", "Mz"];

@@ -12,21 +12,21 @@
 use nalgebra::Vector3;
 
 /// Flexion branch (θz < 0), constant removed: N·m.
-pub fn m_flex(th_deg: f64) -> f64 {
+pub(crate) fn m_flex(th_deg: f64) -> f64 {
     -0.1876 * th_deg + 0.163 * th_deg * th_deg
 }
 /// Extension branch (θz > 0), constant removed: N·m.
-pub fn m_ext(th_deg: f64) -> f64 {
+pub(crate) fn m_ext(th_deg: f64) -> f64 {
     -0.9036 * th_deg - 0.229 * th_deg * th_deg
 }
 /// Slope of the flexion branch at θz = 0⁻ (N·m/°).
-pub const SLOPE_FLEX0: f64 = -0.1876;
+pub(crate) const SLOPE_FLEX0: f64 = -0.1876;
 /// Slope of the extension branch at θz = 0⁺ (N·m/°).
-pub const SLOPE_EXT0: f64 = -0.9036;
+pub(crate) const SLOPE_EXT0: f64 = -0.9036;
 /// Band around the kink (deg) within which a failing solve names a unit as sitting at it.
-pub const KINK_BAND_DEG: f64 = 0.25;
+pub(crate) const KINK_BAND_DEG: f64 = 0.25;
 /// Half-width of the blend between the posterior and anterior shear branches (m).
-pub const BLEND_SHEAR: f64 = 1e-4;
+pub(crate) const BLEND_SHEAR: f64 = 1e-4;
 
 /// C1 smoothstep weight of the positive branch: 0 below −δ, 1 above +δ.
 fn weight(x: f64, d: f64) -> f64 {
@@ -36,7 +36,7 @@ fn weight(x: f64, d: f64) -> f64 {
 
 /// Flexion-extension moment (N·m) at θz (deg): the flexion branch below 0, the extension branch from 0 (both
 /// vanish at 0, so the moment is continuous; its slope jumps there).
-pub fn m_fe(th_deg: f64) -> f64 {
+pub(crate) fn m_fe(th_deg: f64) -> f64 {
     if th_deg < 0.0 {
         m_flex(th_deg)
     } else {
@@ -45,43 +45,43 @@ pub fn m_fe(th_deg: f64) -> f64 {
 }
 
 /// Anterior-posterior secant stiffness (N/m) at T_x (m): posterior at |T_x|, anterior, blended over ±[`BLEND_SHEAR`].
-pub fn e_ap(tx: f64) -> f64 {
+pub(crate) fn e_ap(tx: f64) -> f64 {
     let w = weight(tx, BLEND_SHEAR);
     (1.0 - w) * e_post(tx.abs()) + w * e_ant(tx)
 }
 /// Axial rotation moment (N·m) at θy (deg).
-pub fn m_axial(th_deg: f64) -> f64 {
+pub(crate) fn m_axial(th_deg: f64) -> f64 {
     -2.5569 * th_deg - 0.02899 * th_deg.powi(3)
 }
 /// Lateral bending moment (N·m) at θx (deg).
-pub fn m_lat(th_deg: f64) -> f64 {
+pub(crate) fn m_lat(th_deg: f64) -> f64 {
     -0.76169 * th_deg - 0.024036 * th_deg.powi(3)
 }
 /// Compression secant stiffness (N/m) at the signed T_y − h0 (m).
-pub fn e_comp(ty: f64) -> f64 {
+pub(crate) fn e_comp(ty: f64) -> f64 {
     4.0e5 - 3.92e8 * ty + 2.455e12 * ty * ty
 }
 /// Anterior shear secant stiffness (N/m), T_x > 0 (m).
-pub fn e_ant(tx: f64) -> f64 {
+pub(crate) fn e_ant(tx: f64) -> f64 {
     3.45e5 + 2.005e8 * tx - 6.0942e9 * tx * tx
 }
 /// Posterior shear secant stiffness (N/m) evaluated at |T_x| (m).
-pub fn e_post(abs_tx: f64) -> f64 {
+pub(crate) fn e_post(abs_tx: f64) -> f64 {
     6.8e4 + 1.325e8 * abs_tx + 7.8125e9 * abs_tx * abs_tx
 }
 /// Lateral shear secant stiffness (N/m) evaluated at |T_z| (m).
-pub fn e_lat(abs_tz: f64) -> f64 {
+pub(crate) fn e_lat(abs_tz: f64) -> f64 {
     1.11e5 + 4.235e8 * abs_tz - 7.41e10 * abs_tz * abs_tz
 }
 
 /// Anterior shear polynomial stays positive below this T_x (m): root of 3.45e5 + 2.005e8 x − 6.0942e9 x².
-pub const ANT_LIMIT: f64 = 0.034_54;
+pub(crate) const ANT_LIMIT: f64 = 0.034_54;
 /// Lateral shear polynomial stays positive below this |T_z| (m).
-pub const LAT_LIMIT: f64 = 0.005_96;
+pub(crate) const LAT_LIMIT: f64 = 0.005_96;
 
 /// Elastic force (N) and moment (N·m) on the upper node, lower-node frame, for the VKS (t, r) of a unit
 /// with zero-load height `h0`; `Err` names the DOF whose polynomial left its positive range.
-pub fn elastic_wrench(
+pub(crate) fn elastic_wrench(
     t: &Vector3<f64>,
     r: &Vector3<f64>,
     h0: f64,

@@ -4,7 +4,7 @@ use super::svg::{line_chart, Series};
 use crate::msd::{EsnReport, UnitFrame};
 
 /// The names of [`figures`], in order (the `<stem>.<name>.svg` files `kdfem esn` writes).
-pub const FIGURE_NAMES: [&str; 6] = ["pressure", "compression", "shear", "rotation", "share", "muscles"];
+pub(crate) const FIGURE_NAMES: [&str; 6] = ["pressure", "compression", "shear", "rotation", "share", "muscles"];
 
 /// The standard figures of a report: (file suffix, SVG), named as [`FIGURE_NAMES`].
 pub fn figures(r: &EsnReport) -> Vec<(String, String)> {

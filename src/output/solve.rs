@@ -6,7 +6,7 @@ use crate::tissue::disc::nucleus::NucleusSource;
 use std::fmt::Write as _;
 
 /// The cavity CSV: `step,increment,time,cavity,pressure_mpa,volume_mm3`, one row per increment and cavity.
-pub fn cavity_csv(sol: &Solution) -> String {
+pub(crate) fn cavity_csv(sol: &Solution) -> String {
     let mut s = String::from("step,increment,time,cavity,pressure_mpa,volume_mm3\n");
     for r in &sol.increments {
         for c in &r.cavities {
@@ -22,7 +22,7 @@ pub fn cavity_csv(sol: &Solution) -> String {
 
 /// Per-increment CSV: step, increment, times, iterations, nucleus pressure, every cavity's pressure and
 /// volume, every rigid body's reaction (N, N·mm) and every set's max principal log strain.
-pub fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) -> String {
+pub(crate) fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) -> String {
     let mut s = String::from("step,increment,step_time,total_time,iterations,angle_deg,nucleus_pressure_mpa");
     let Some(first) = sol.increments.first() else {
         s.push('\n');
@@ -73,7 +73,7 @@ pub fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) ->
 }
 
 /// JSON of a solve: what was not modelled, the nucleus source, and per increment everything the CSV has.
-pub fn solve_json(
+pub(crate) fn solve_json(
     model: &FeModel,
     sol: &Solution,
     source: Option<&NucleusSource>,

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 /// One named series of (x, y) points.
-pub struct Series {
+pub(crate) struct Series {
     /// Legend label.
     pub label: String,
     /// Points.
@@ -16,7 +16,7 @@ pub struct Series {
 const COLOURS: [&str; 7] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"];
 
 /// A round tick step (1, 2 or 5 × 10^k) giving about `n` intervals over `span`.
-pub fn tick_step(span: f64, n: usize) -> f64 {
+pub(crate) fn tick_step(span: f64, n: usize) -> f64 {
     if !(span.is_finite() && span > 0.0) {
         return 1.0;
     }
@@ -41,13 +41,13 @@ fn decimals(step: f64) -> usize {
 }
 
 /// An SVG line chart with axes, tick labels and a legend.
-pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
+pub(crate) fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
     line_chart_with(title, x_label, y_label, series, &[])
 }
 
 /// [`line_chart`] with `markers`: series drawn as points only (measured values, e.g. in vivo data). The axes
 /// span round ticks (1, 2 or 5 × 10^k) around every point.
-pub fn line_chart_with(title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Series]) -> String {
+pub(crate) fn line_chart_with(title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Series]) -> String {
     let (w, h, l, r, t, b) = (640.0, 400.0, 70.0, 190.0, 40.0, 50.0);
     let pts = series.iter().chain(markers).flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);

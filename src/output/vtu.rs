@@ -17,7 +17,7 @@ pub fn vtu(model: &FeModel, u: &[[f64; 3]]) -> String {
 
 /// ParaView VTU (ASCII unstructured grid) of the reference mesh with point data `U` (displacement; ParaView's
 /// "Warp By Vector" shows the deformed shape) and, when given, the cell data `max_principal_log_strain`.
-pub fn vtu_with_strain(model: &FeModel, u: &[[f64; 3]], strain: Option<&[f64]>) -> String {
+pub(crate) fn vtu_with_strain(model: &FeModel, u: &[[f64; 3]], strain: Option<&[f64]>) -> String {
     let mut s = String::new();
     let ne = model.elements.len();
     let _ = write!(

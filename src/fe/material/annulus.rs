@@ -10,7 +10,7 @@ use super::yeoh::FibreLaw;
 use crate::fe::ad::Real;
 
 /// Isochoric annulus energy from the isochoric invariants Ī1 and Ī4 of each fibre family.
-pub fn yeoh_fibre_energy<T: Real>(i1bar: T, i4bar: &[T], c: &[f64; 3], fibre: Option<&FibreLaw>) -> T {
+pub(crate) fn yeoh_fibre_energy<T: Real>(i1bar: T, i4bar: &[T], c: &[f64; 3], fibre: Option<&FibreLaw>) -> T {
     let x = i1bar.shift(-3.0);
     // Horner: C10 x + C20 x² + C30 x³.
     let mut w = ((x.scale(c[2]).shift(c[1])) * x).shift(c[0]) * x;

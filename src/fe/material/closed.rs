@@ -50,7 +50,7 @@ fn isochoric(i: f64, i3: f64, p: f64) -> (f64, f64, f64, f64, f64) {
 }
 
 /// Yeoh (`c` = [C10, C20, C30]; neo-Hooke is [μ/2, 0, 0]) plus the fibre term along `dirs` (tension only).
-pub fn yeoh_fibre(cv: &[f64; 6], c: &[f64; 3], fibre: Option<&FibreLaw>, dirs: &[[f64; 3]]) -> IsoResponse {
+pub(crate) fn yeoh_fibre(cv: &[f64; 6], c: &[f64; 3], fibre: Option<&FibreLaw>, dirs: &[[f64; 3]]) -> IsoResponse {
     let (i3, g3, h3) = i3_derivatives(cv);
     let p = i3.powf(-1.0 / 3.0);
     let i1 = cv[0] + cv[1] + cv[2];

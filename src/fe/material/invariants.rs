@@ -8,7 +8,7 @@ pub fn i1<T: Real>(c: &[T; 6]) -> T {
 }
 
 /// I3 = det C = J².
-pub fn i3<T: Real>(c: &[T; 6]) -> T {
+pub(crate) fn i3<T: Real>(c: &[T; 6]) -> T {
     let [c11, c22, c33, c12, c23, c13] = *c;
     c11 * c22 * c33 + (c12 * c23 * c13).scale(2.0) - c11 * c23 * c23 - c22 * c13 * c13 - c33 * c12 * c12
 }

@@ -53,14 +53,14 @@ fn voigt_of(eig: &SymmetricEigen<f64, nalgebra::U3>, coef: &[f64; 3]) -> [f64; 6
 }
 
 /// Second Piola-Kirchhoff stress (Voigt [S11,S22,S33,S12,S23,S13]) of the isochoric Ogden energy and W itself.
-pub fn ogden_iso_stress(c: &[f64; 6], mu: &[f64], alpha: &[f64]) -> (f64, [f64; 6]) {
+pub(crate) fn ogden_iso_stress(c: &[f64; 6], mu: &[f64], alpha: &[f64]) -> (f64, [f64; 6]) {
     let sp = spectral(c, mu, alpha);
     let s: [f64; 3] = std::array::from_fn(|a| 2.0 * sp.w1[a] / sp.eig.eigenvalues[a]);
     (sp.w, voigt_of(&sp.eig, &s))
 }
 
 /// Energy, stress and tangent ℂ = 2 ∂S/∂C (Voigt, engineering shears) of the isochoric Ogden energy.
-pub fn ogden_iso(c: &[f64; 6], mu: &[f64], alpha: &[f64]) -> (f64, [f64; 6], [[f64; 6]; 6]) {
+pub(crate) fn ogden_iso(c: &[f64; 6], mu: &[f64], alpha: &[f64]) -> (f64, [f64; 6], [[f64; 6]; 6]) {
     let sp = spectral(c, mu, alpha);
     let lam = sp.eig.eigenvalues;
     let s: [f64; 3] = std::array::from_fn(|a| 2.0 * sp.w1[a] / lam[a]);

@@ -18,7 +18,7 @@ pub struct FibreLaw {
 ///
 /// Uses the isochoric invariants Ī1 = J^(−2/3) I1 and Ī4 = J^(−2/3) I4 so that the volumetric response comes
 /// only from the separate (1/D1)(J − 1)² term (needed by the mean-dilatation hexahedron).
-pub fn yeoh_fibre_iso<T: Real>(cg: &[T; 6], c: &[f64; 3], fibre: Option<&FibreLaw>, dirs: &[[f64; 3]]) -> T {
+pub(crate) fn yeoh_fibre_iso<T: Real>(cg: &[T; 6], c: &[f64; 3], fibre: Option<&FibreLaw>, dirs: &[[f64; 3]]) -> T {
     let jm23 = i3(cg).powf(-1.0 / 3.0);
     let i1bar = i1(cg) * jm23;
     let n = if fibre.is_some() { dirs.len() } else { 0 };
@@ -36,6 +36,6 @@ pub fn yeoh_fibre_iso<T: Real>(cg: &[T; 6], c: &[f64; 3], fibre: Option<&FibreLa
 }
 
 /// Isochoric compressible neo-Hooke energy μ/2 (Ī1 − 3).
-pub fn neo_hooke_iso<T: Real>(cg: &[T; 6], mu: f64) -> T {
+pub(crate) fn neo_hooke_iso<T: Real>(cg: &[T; 6], mu: f64) -> T {
     (i1(cg) * i3(cg).powf(-1.0 / 3.0)).shift(-3.0).scale(0.5 * mu)
 }

@@ -410,7 +410,7 @@ pub fn solve_with(
 }
 
 /// Nodal thermal strains α(T − T₀) of element `e` into `out`; returns how many were written (0: no expansion).
-pub fn thermal_strains(m: &FeModel, e: &Element, temp: &[f64], out: &mut [f64; MAX_NODES]) -> usize {
+pub(crate) fn thermal_strains(m: &FeModel, e: &Element, temp: &[f64], out: &mut [f64; MAX_NODES]) -> usize {
     let alpha = m.expansion.get(e.material).copied().unwrap_or(0.0);
     if alpha == 0.0 || temp.len() != m.nodes.len() {
         return 0;
@@ -429,7 +429,7 @@ pub fn max_log_strain(c: &[f64; 6]) -> f64 {
 
 /// Largest principal logarithmic strain ½ ln(λ²_max) and largest absolute one max_i |½ ln λ²_i| of a (mean)
 /// right Cauchy-Green tensor, from one eigen-decomposition.
-pub fn log_strain_extremes(c: &[f64; 6]) -> (f64, f64) {
+pub(crate) fn log_strain_extremes(c: &[f64; 6]) -> (f64, f64) {
     let m = nalgebra::Matrix3::new(c[0], c[3], c[5], c[3], c[1], c[4], c[5], c[4], c[2]);
     let e = m.symmetric_eigenvalues();
     let eps = |l: f64| 0.5 * l.max(1e-300).ln();

@@ -77,7 +77,7 @@ impl<'a> Coupler<'a> {
     }
 
     /// The equations node DOF `g` moves with, appended to `out`.
-    pub fn targets_of(&self, g: usize, out: &mut Vec<usize>) {
+    pub(crate) fn targets_of(&self, g: usize, out: &mut Vec<usize>) {
         super::targets_of(self.eq, self.rig_map, g, |e, _| out.push(e));
     }
 
