@@ -12,6 +12,7 @@ pub mod hyper;
 
 pub mod mesh;
 pub mod model_rules;
+pub mod registry;
 pub mod replay;
 pub mod report;
 pub mod summary;

@@ -333,17 +333,9 @@ pub(crate) fn solve_to_files(
     })
 }
 
-/// The rule tables of docs/check.md (the one list of the rules), as `kdfem check --list-rules` prints them.
+/// The rule registry as `kdfem check --list-rules` prints it.
 fn rule_list() -> String {
-    const DOC: &str = include_str!("../../docs/check.md");
-    let mut out = String::from("code      severity  rule (docs/check.md)\n");
-    for line in DOC.lines() {
-        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
-        if cells.len() >= 4 && cells[1].starts_with("KD-") {
-            out.push_str(&format!("{:<9} {:<9} {}\n", cells[1], cells[2], cells[3..cells.len() - 1].join(" | ")));
-        }
-    }
-    out.trim_end().to_string()
+    check::registry::listing()
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

@@ -47,7 +47,12 @@ pub(crate) fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[u
 /// doubled the iterations per increment of the refine-1 disc deck.) The energy ½ k A g² uses the held
 /// facet's [`plane_gap`], whose Hessian enters the tangent: without it (the n ⊗ n tangent alone) Newton
 /// converged only linearly in the motion step.
-pub(crate) fn contact_point(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<([usize; 3], f64)> {
+pub(crate) fn contact_point(
+    x: &[[f64; 3]],
+    s: usize,
+    master: &[[usize; 3]],
+    tris: &[usize],
+) -> Option<([usize; 3], f64)> {
     let p = &x[s];
     let t = nearest(x, s, master, tris)?;
     let [a, b, c] = master[t];

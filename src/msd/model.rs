@@ -25,7 +25,8 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use std::collections::BTreeMap;
 
 /// Movable segments, in equation order (6 equations each: force, moment about the segment's lower node).
-pub(crate) const BODIES: [Segment; 6] = [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
+pub(crate) const BODIES: [Segment; 6] =
+    [Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
 
 /// Gravitational acceleration (m/s²).
 pub(crate) const G: f64 = 9.81;
@@ -289,7 +290,11 @@ fn add_force(
 }
 
 /// The moment reference point of a movable segment: its S_upper node of the unit below (current position).
-pub(crate) fn reference_point(g: &BTreeMap<Segment, Rigid>, nodes: &BTreeMap<Unit, NodePair>, s: Segment) -> Vector3<f64> {
+pub(crate) fn reference_point(
+    g: &BTreeMap<Segment, Rigid>,
+    nodes: &BTreeMap<Unit, NodePair>,
+    s: Segment,
+) -> Vector3<f64> {
     let u = match s {
         Segment::L5 => Unit::L5Sacrum,
         Segment::L4 => Unit::L4L5,

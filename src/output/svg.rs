@@ -47,7 +47,13 @@ pub(crate) fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Se
 
 /// [`line_chart`] with `markers`: series drawn as points only (measured values, e.g. in vivo data). The axes
 /// span round ticks (1, 2 or 5 × 10^k) around every point.
-pub(crate) fn line_chart_with(title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Series]) -> String {
+pub(crate) fn line_chart_with(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    markers: &[Series],
+) -> String {
     let (w, h, l, r, t, b) = (640.0, 400.0, 70.0, 190.0, 40.0, 50.0);
     let pts = series.iter().chain(markers).flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
