@@ -3,13 +3,13 @@
 //! For each disc mesh refine level, the flexion history 0° → −30° in 1° frames (30 motion increments) is
 //! translated to the calculix-dialect deck (as `tests/it/fe/ccx_crosscheck.rs` builds it) and to the abaqus-dialect
 //! deck (as `tests/it/fe_adapter/deck_disc.rs`); our solver runs each through `fe::model_from_input` + `solve`, ccx runs
-//! the calculix deck. What each solver models is printed (the adapter's `unmodelled` list): see docs/fe.md
+//! the calculix deck. What each solver models is printed (the adapter's `unmodelled` list): see docs/dev/benchmarking.md
 //! "Disc benchmark".
 //!
-//! `cargo bench --bench fe_disc` runs the benchmark docs/fe.md reports: refine 1-4 (516 to 10,752 elements), the
+//! `cargo bench --bench fe_disc` runs the benchmark docs/dev/benchmarking.md reports: refine 1-4 (516 to 10,752 elements), the
 //! calculix deck, the motion step in fixed one-frame increments (10 swelling + 30 motion increments), our solver
 //! with the C3D8I solved as mean-dilatation C3D8 (with the modes the refine-4 swelling wanders and the motion
-//! stops at -27°: docs/fe.md "C3D8I under large compression"), ccx with its own C3D8I. Env: FE_DISC_REFINE="1,2,3,4"
+//! stops at -27°: docs/dev/benchmarking.md "C3D8I under large compression"), ccx with its own C3D8I. Env: FE_DISC_REFINE="1,2,3,4"
 //! refine levels, FE_DISC_STEP_DEG=1 frame spacing, FE_DISC_DECKS="calculix" which decks our solver runs
 //! ("calculix,abaqus" adds the full model), FE_DISC_CCX=0 to skip ccx, FE_DISC_CCX_THREADS=2,
 //! FE_DISC_CCX_TIMEOUT=900 seconds, FE_DISC_ORDERING=auto|amd|nd|metis, FE_DISC_REUSE=1 (modified Newton),

@@ -149,7 +149,7 @@ struct MsdReadCli {
     #[arg(long, value_enum, value_name = "m|mm")]
     lengths: Option<LengthArg>,
     /// JSON object giving roles to columns the readers do not recognise, e.g. `{"L4-5 flex": "L4L5.FE"}`
-    /// (roles and format: docs/msd-inputs.md); default: none, columns are recognised by name.
+    /// (roles and format: docs/reference/msd-inputs.md); default: none, columns are recognised by name.
     #[arg(long, value_name = "MAP.json")]
     columns: Option<PathBuf>,
 }
@@ -232,7 +232,7 @@ struct EsnCli {
     model: ModelArg,
     /// Activity: flexion (θ_TP from --from to --to by --step), standing (one frame), chest (standing, then 20 kg
     /// held at the chest), extended (standing, then 20 kg in arms stretched forward), squat (standing, then 20 kg
-    /// in hanging arms at θ_TP = --to), or an activity JSON file (docs/esn.md).
+    /// in hanging arms at θ_TP = --to), or an activity JSON file (docs/guide/esn.md).
     #[arg(long, default_value = "flexion", value_parser = esn_activity)]
     activity: String,
     /// First thorax-pelvis angle θ_TP (degrees; flexion negative, extension positive).
@@ -541,7 +541,7 @@ Exit codes:
     /// recruited by the chosen criterion; `--model djr` solves the comparison model (spherical joints, spinal
     /// rhythm). For every frame of the activity it writes the vertebral kinematics (VKS), disc forces (N), moments
     /// (N·m) and pressure (Pa) in the AnyBody layout `translate` reads, plus `<stem>.report.json` and SVG figures
-    /// beside it (docs/esn.md). Terms: see the README, section "Terms".
+    /// beside it (docs/guide/esn.md). Terms: see the README, section "Terms".
     #[command(after_help = "Examples:
   kdfem esn -o out/msd_flexion.txt                          # ESN flexion 0° → −30°, cubic
   kdfem esn --activity squat --to -30 -o out/msd_squat.txt  # squat with 20 kg at θ_TP = −30°
@@ -556,7 +556,7 @@ Exit codes:
     /// Validate a deck (and with --solve, run the reduced FE solver).
     ///
     /// Every rule runs in one pass and prints `file:line:column: severity CODE: message`; `--list-rules` lists
-    /// the codes (docs/check.md) and `--allow CODE` silences one. `--dialect calculix` adds the traps of CalculiX
+    /// the codes (docs/reference/check-codes.md) and `--allow CODE` silences one. `--dialect calculix` adds the traps of CalculiX
     /// 2.20. With `--vks` the deck's reference-point (RP) motions are replayed and compared with the MSD output
     /// file they came from. `--solve` runs the reduced nonlinear FE solve (deformable solids, fluid-cavity
     /// nucleus, rigid vertebrae driven by their amplitudes) and writes the nucleus pressure per increment.

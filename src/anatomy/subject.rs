@@ -1,6 +1,6 @@
 //! The subject (SPEC §5): anthropometrics from a JSON file, scaling factors (eq. 2.17), strength factor.
 //!
-//! Scaling used by the solver (all [choice]s, documented in docs/esn.md):
+//! Scaling used by the solver (all [choice]s, documented in docs/theory/esn.md):
 //! - mass scale = mass / standard mass; length scale = height / standard height (table 2.4's landmarks are
 //!   not separately modelled: the MyoTorso skeleton keeps its own lengths, node positions are not scaled);
 //! - eq. 2.17 depth/width factor sqrt(mass scale / length scale) for the sacrum's muscle attachments; the lumbar

@@ -1,5 +1,5 @@
 //! `kdfem check`: deck validation rules with stable codes, a summary of what the deck holds,
-//! kinematics replay, hyperelastic stability and a JSON report (see docs/check.md).
+//! kinematics replay, hyperelastic stability and a JSON report (see docs/reference/check-codes.md).
 //!
 //! Rules read the parsed [`Deck`] (card level: names, numbers, dialect traps) and, when the
 //! deck resolves, the [`Model`] (sections, rigid bodies, steps, mesh, materials). Every rule is
@@ -49,7 +49,7 @@ impl Severity {
 /// One finding: stable code, severity, where, and what to do about it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostic {
-    /// Stable code (`KD-E020`); docs/check.md lists them all.
+    /// Stable code (`KD-E020`); docs/reference/check-codes.md lists them all.
     pub code: &'static str,
     /// Severity.
     pub severity: Severity,

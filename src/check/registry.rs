@@ -1,11 +1,11 @@
 //! The rule registry: every code the checker reports, its severity and what it finds, in one table.
 //!
-//! `kdfem check --list-rules` prints it, and docs/check.md's two rule tables are this table (a test compares
+//! `kdfem check --list-rules` prints it, and docs/reference/check-codes.md's two rule tables are this table (a test compares
 //! them row by row, and every code a check module emits must be here with the severity it is emitted with).
 
 use super::Severity;
 
-/// Which table of docs/check.md a rule belongs to.
+/// Which table of docs/reference/check-codes.md a rule belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Table {
     /// Rules of both dialects.
@@ -14,7 +14,7 @@ pub enum Table {
     Calculix,
 }
 
-/// One rule: its stable code, its severity and what it finds (markdown, as docs/check.md shows it).
+/// One rule: its stable code, its severity and what it finds (markdown, as docs/reference/check-codes.md shows it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rule {
     /// Stable code, `KD-` then E (error), W (warning), I (info) or C (CalculiX trap) and three digits.
@@ -23,7 +23,7 @@ pub struct Rule {
     pub severity: Severity,
     /// What the rule finds.
     pub finds: &'static str,
-    /// Where docs/check.md lists it.
+    /// Where docs/reference/check-codes.md lists it.
     pub table: Table,
 }
 
@@ -35,7 +35,7 @@ const fn rule(code: &'static str, severity: Severity, finds: &'static str, table
 use Severity::{Error as E, Info as I, Warning as W};
 use Table::{Calculix as C, Rules as R};
 
-/// Every rule, in the order docs/check.md lists them.
+/// Every rule, in the order docs/reference/check-codes.md lists them.
 pub const RULES: &[Rule] = &[
     rule("KD-E000", E, "the deck cannot be parsed (syntax error, unreadable file, NUL bytes: UTF-16 without a byte-order mark or a binary file; UTF-8, UTF-16 with its mark and Latin-1 are read)", R),
     rule("KD-E001", E, "the deck does not resolve, for a reason no other rule names", R),
@@ -108,7 +108,7 @@ pub const RULES: &[Rule] = &[
     rule("KD-C114", E, "`*ANISOTROPIC HYPERELASTIC`: not interpreted, fatal", C),
     rule("KD-C115", E, "REF/ROT NODE given as a set name: fatal in ccx 2.20", C),
     rule("KD-C116", W, "nearly incompressible (K/μ0 > 100) hyperelastic on fully integrated C3D8/C3D4: volumetric locking", C),
-    rule("KD-C117", W, "predicted `umat_elastic_fiber` stop: with an `ELASTIC_FIBER` material, a thermally swelling step (`*TEMPERATURE`) with increments above 0.1 of the step, or a motion step whose increments exceed a twentieth of a frame across a jump of the prescribed kinematics (replayed reference-point motions, `kinematics::jumps`). ccx aborts without a cutback when an iterate reaches k2(J̄4 − 1)² > 227 (the message gives the fibre stretch for the deck's k2); both limits are where ccx stopped and ran on the default disc (docs/disc.md)", C),
+    rule("KD-C117", W, "predicted `umat_elastic_fiber` stop: with an `ELASTIC_FIBER` material, a thermally swelling step (`*TEMPERATURE`) with increments above 0.1 of the step, or a motion step whose increments exceed a twentieth of a frame across a jump of the prescribed kinematics (replayed reference-point motions, `kinematics::jumps`). ccx aborts without a cutback when an iterate reaches k2(J̄4 − 1)² > 227 (the message gives the fibre stretch for the deck's k2); both limits are where ccx stopped and ran on the default disc (docs/theory/disc.md)", C),
     rule("KD-C118", E, "a number field wider than 20 characters: ccx reads the first 20 (`100000000000000000000e-20` becomes 1e19)", C),
     rule("KD-C119", E, "an `INPUT=` path with backslashes (`.\\file.inp`): ccx on Linux takes them as part of the name and cannot open the file", C),
     rule("KD-C120", E, "plane or axisymmetric elements (CPS, CPE, CAX) with nodes off z = 0: ccx expands them from that plane", C),
@@ -122,7 +122,7 @@ pub fn rule_of(code: &str) -> Option<&'static Rule> {
 
 /// The `--list-rules` listing: code, severity and what each rule finds, one line per rule.
 pub fn listing() -> String {
-    let mut out = String::from("code      severity  rule (docs/check.md)\n");
+    let mut out = String::from("code      severity  rule (docs/reference/check-codes.md)\n");
     for r in RULES {
         out.push_str(&format!("{:<9} {:<9} {}\n", r.code, r.severity.name(), r.finds));
     }

@@ -1,4 +1,4 @@
-//! The check report: human text (summary first) and JSON (schema in docs/check.md).
+//! The check report: human text (summary first) and JSON (schema in docs/reference/check-codes.md).
 
 use super::hyper::{MaterialStability, STRAIN_RANGE};
 use super::mesh::Cavity;
@@ -177,7 +177,7 @@ impl CheckReport {
         s
     }
 
-    /// The JSON report (docs/check.md describes the schema).
+    /// The JSON report (docs/reference/check-codes.md describes the schema).
     pub fn to_json(&self) -> Value {
         let summary = self.summary.as_ref().map(|m| {
             json!({

@@ -1,5 +1,5 @@
 //! `kdfem check`: deck validation, kinematics replay, material stability (issue 5), and with `--solve` the
-//! reduced nonlinear FE solve of the deck (issue 6, docs/fe.md).
+//! reduced nonlinear FE solve of the deck (issue 6, docs/reference/fe-solve.md).
 //!
 //! Exit codes: 0 clean (and solved); 1 the deck cannot be turned into a solver model; 3 the check found
 //! errors, or the solve diverged (the message names the step, increment, residual and worst node/element).

@@ -13,7 +13,7 @@ pub struct EsnArgs {
     pub subject: Option<PathBuf>,
     /// Musculoskeletal model.
     pub model: Model,
-    /// Activity: one of [`ACTIVITIES`] or an activity JSON file (docs/esn.md).
+    /// Activity: one of [`ACTIVITIES`] or an activity JSON file (docs/guide/esn.md).
     pub activity: String,
     /// First thorax-pelvis angle θ_TP (degrees; flexion negative, extension positive).
     pub from: f64,

@@ -65,7 +65,7 @@ pub struct MsdReadArgs {
     pub angles: Option<msd_io::AngleUnit>,
     /// Unit of the surface-node translations `<Unit>.T[i]` (`None`: metres, as AnyBody, OpenSim and kdfem write).
     pub lengths: Option<msd_io::LengthUnit>,
-    /// JSON file giving roles to columns the readers do not recognise (docs/msd-inputs.md).
+    /// JSON file giving roles to columns the readers do not recognise (docs/reference/msd-inputs.md).
     pub columns: Option<PathBuf>,
 }
 

@@ -66,7 +66,7 @@ pub const POSTURE_ANGLES_DEG: [(&str, f64); 4] =
 /// Where the kinematics come from, said in the summary.
 pub const KINEMATICS_NOTE: &str = "kinematics: the ESN musculoskeletal model (elastic surface nodes, Jaradat 2022): \
 force-dependent kinematics of the six discs (210 muscle fascicles, cubic recruitment, 20 kg in the hands for \
-chest/extended/squat; docs/esn.md)";
+chest/extended/squat; docs/guide/esn.md)";
 
 /// The ESN VKS history of an activity for `subject`: flexion 0° → −30° in 1° frames; standing as one frame (the
 /// translator ramps the zero-load state → standing over 60 s); a load posture as two frames, ESN standing then

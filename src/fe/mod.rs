@@ -5,7 +5,7 @@
 //! materials; prescribed displacements; rigid bodies driven by reference-point motions (rotation vectors);
 //! penalty ties; frictionless penalty contact; follower pressure loads; thermal expansion (multiplicative, or
 //! CalculiX's rule); fluid cavities with the pressure as a Lagrange
-//! multiplier. Linear systems are solved by [`crate::linalg`]. See docs/fe.md.
+//! multiplier. Linear systems are solved by [`crate::linalg`]. See docs/theory/fe.md.
 
 // Tensor algebra reads best with explicit component indices.
 #![allow(clippy::needless_range_loop)]

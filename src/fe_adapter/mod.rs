@@ -8,7 +8,7 @@
 //! *TRANSFORM on driven nodes; *TIE (node-on-surface projection; slaves on a rigid surface join the body);
 //! *FLUID CAVITY (pressure prescribed on the cavity's DOF 8, fluid mass held once the prescription is
 //! removed); hydrostatic `*INITIAL CONDITIONS, TYPE=STRESS` (as a constant pressure on the region's
-//! boundary, see docs/fe.md); temperatures (`*INITIAL CONDITIONS, TYPE=TEMPERATURE`, *TEMPERATURE, *BOUNDARY
+//! boundary, see docs/reference/fe-solve.md); temperatures (`*INITIAL CONDITIONS, TYPE=TEMPERATURE`, *TEMPERATURE, *BOUNDARY
 //! on DOF 11); frictionless NODE TO SURFACE contact pairs with a LINEAR pressure-overclosure (penalty);
 //! *STATIC steps; *BOUNDARY with amplitudes and OP=NEW.
 
@@ -44,7 +44,7 @@ pub struct DeckOptions {
     pub thermal: ThermalRule,
     /// Solve C3D8I with its incompatible modes (ccx's and ABAQUS's element); false solves them as
     /// mean-dilatation C3D8, which stays stable where the modes' known large-strain compression instability
-    /// stalls Newton (docs/fe.md, Elements).
+    /// stalls Newton (docs/reference/fe-solve.md, Elements).
     pub incompatible_modes: bool,
 }
 

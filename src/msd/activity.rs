@@ -1,7 +1,7 @@
 //! Activities (SPEC §4): per frame the thorax-pelvis angle, the load held in the hands and the arms' pose.
 //!
 //! Positions are in the thorax's standing frame (x anterior, y superior, z right; trunk upright at θ_TP = 0)
-//! relative to the T12L1 upper surface node. Defaults ([choice]s, docs/esn.md): shoulders at (0, 0.25, 0) m
+//! relative to the T12L1 upper surface node. Defaults ([choice]s, docs/guide/esn.md): shoulders at (0, 0.25, 0) m
 //! (de Leva 1996 male upper trunk 0.17 m + the suprasternale–T12 offset); hanging arms along gravity with the
 //! arms' centre of mass 0.30 m and the hands 0.62 m from the shoulder (de Leva segment lengths and CM ratios:
 //! (2.71·0.163 + 1.62·0.405 + 0.61·0.619)/4.94 = 0.299 m); 20 kg at the chest at (0.35, 0.15, 0) with the arms'
@@ -103,7 +103,7 @@ impl Activity {
         };
         Some(Activity { name: kind.into(), frames: vec![Frame::plain(0.0), posture] })
     }
-    /// Read an activity JSON file (layout: this struct; see docs/esn.md) and check it.
+    /// Read an activity JSON file (layout: this struct; see docs/guide/esn.md) and check it.
     pub(crate) fn from_file(path: &Path) -> Result<Activity> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Activity::from_json(&text, path)

@@ -1,7 +1,7 @@
 //! ESN and DJR musculoskeletal solvers (SPEC §2-§4): muscles, recruitment (clarabel), joint reactions,
 //! disc stiffness, force-dependent kinematics, IVD pressure; output as a [`VksHistory`] plus a report.
 //!
-//! See docs/esn.md for the model, every [choice], and what the reduced model leaves out.
+//! See docs/guide/esn.md for the model, every [choice], and what the reduced model leaves out.
 
 pub mod activity;
 pub mod cubic;

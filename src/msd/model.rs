@@ -1,7 +1,7 @@
 //! The reduced lumbar musculoskeletal model at the standing posture (global upright frame, metres):
 //! segments with masses, surface nodes, joints, muscle paths; configurations and the equilibrium equations.
 //!
-//! [choice]s (docs/esn.md):
+//! [choice]s (docs/theory/esn.md):
 //! - **ESN surface nodes** ([`ZeroLoad`]). By default both nodes are the geometric endplate nodes of the
 //!   standing skeleton, so R = 0 means parallel endplates (SPEC §3.1) and every disc starts pre-bent by its
 //!   wedge; T_y is measured from h0 and the standing skeleton's height difference relaxes in the solve. With

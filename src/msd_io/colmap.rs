@@ -1,5 +1,5 @@
 //! The user's column map (`--columns MAP.json`): a flat JSON object from a file's column name to a kdfem
-//! role, for layouts the readers do not recognise (format in docs/msd-inputs.md).
+//! role, for layouts the readers do not recognise (format in docs/reference/msd-inputs.md).
 
 use super::columns::{level_unit, Axis, Class, JointComp, Qty};
 use super::text::shown;

@@ -19,7 +19,7 @@ pub(crate) const EXPECTED_PATTERNS: &str = "surface-node columns ending in `<Uni
 `_FE`/`_Flex_Ext`/`_extension`/`_flexion`, `_LB`/`_Lat_Bending`/`_lateral_bending`, `_AR`/`_axial_rotation`/\
 `_Axial_Rot` (any case) or `flex_extension`/`lat_bending`/`axial_rotation` (L5-S1), the lumped OpenSim lumbar \
 joint `lumbar_extension`/`lumbar_bending`/`lumbar_rotation`, or a `…ThoraxPelvis` angle (degrees); <Unit> one of \
-SacrumPelvis, L5Sacrum, L4L5, L3L4, L2L3, L1L2, T12L1; any other layout: `--columns MAP.json` (docs/msd-inputs.md)";
+SacrumPelvis, L5Sacrum, L4L5, L3L4, L2L3, L1L2, T12L1; any other layout: `--columns MAP.json` (docs/reference/msd-inputs.md)";
 
 /// Surface-node quantities per unit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -6,7 +6,7 @@
 //!   `.ME[0..2]` (N·m), `.Pressure` (Pa), and the thorax-pelvis angle `…ThoraxPelvis` (degrees);
 //! - joint angles (no translations): AnyBody `…<Unit>[0..2]` (AnyMocap `JointAngleOutputs`),
 //!   `…<Unit>Jnt.Pos[0..2]` / `…<Unit>.Pos[0..2]`, scalar `…<Unit>Jnt.Pos`; OpenSim
-//!   per-level coordinates `L5_S1_…` … `T12_L1_…`/`L1_T12_…` with the suffixes of docs/msd-inputs.md
+//!   per-level coordinates `L5_S1_…` … `T12_L1_…`/`L1_T12_…` with the suffixes of docs/reference/msd-inputs.md
 //!   (`_FE`, `_Flex_Ext`, `_LB`, `_Lat_Bending`, `_AR`, `_axial_rotation`, …, any case),
 //!   `flex_extension`/`lat_bending`/`axial_rotation` (the L5-S1 coordinates);
 //! - the lumped OpenSim lumbar joint `lumbar_extension`/`_bending`/`_rotation`: θ_TP, split over the
@@ -14,7 +14,7 @@
 //! - any other column through a user [`ColumnMap`] (`--columns MAP.json`).
 //!
 //! Every used column is checked against physiological bounds ([`MAX_LEVEL_ROTATION`] …, sources in
-//! docs/msd-inputs.md) so a file in the wrong units or with a corrupt sample is refused with its cause;
+//! docs/reference/msd-inputs.md) so a file in the wrong units or with a corrupt sample is refused with its cause;
 //! [`ReadOptions`] overrides the file's angle and length units.
 //!
 //! The time column is the first column whatever its name. Our CSV ([`write_csv`]) is a header line

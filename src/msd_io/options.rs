@@ -1,5 +1,5 @@
 //! Reading options (unit overrides, a user column map) and the physiological bounds every read value
-//! is checked against (docs/msd-inputs.md gives the sources of each bound).
+//! is checked against (docs/reference/msd-inputs.md gives the sources of each bound).
 
 use super::colmap::ColumnMap;
 use super::text::{shown, Table};
@@ -123,7 +123,7 @@ pub(crate) fn check_column(t: &Table, file: &Path, i: usize, scale: f64, b: &Bou
     if let Some(k) = vals.iter().position(|v| out(*v)) {
         let v = vals[k];
         let head = format!(
-            "column `{name}`, frame {} of {n}: {} is beyond ±{limit}, the largest {} (docs/msd-inputs.md)",
+            "column `{name}`, frame {} of {n}: {} is beyond ±{limit}, the largest {} (docs/reference/msd-inputs.md)",
             k + 1,
             show_value(v, b.angle),
             b.what
@@ -177,7 +177,7 @@ pub(crate) fn check_column(t: &Table, file: &Path, i: usize, scale: f64, b: &Bou
             at(k),
             format!(
                 "column `{name}` changes by {} from frame {k} (line {}) to frame {} of {n}, more than {step}, the \
-                 largest change of {} between two frames (docs/msd-inputs.md): {cause}",
+                 largest change of {} between two frames (docs/reference/msd-inputs.md): {cause}",
                 show_value(d, b.angle),
                 t.rows[k - 1].line,
                 k + 1,

@@ -4,7 +4,7 @@
 //!
 //! W = C10 x + C20 x² + C30 x³ + Σ_f (k1/k2)(exp(k2 e_f²) − 1), x = Ī1 − 3, e_f = Ī4f − 1, fibres in tension
 //! only. The fibre prefactor follows SPEC §6.2 (a3/b3, so k1 = a3, k2 = b3), not the a/(2b) of the HGO form
-//! quoted in fe-anchors §1.8; ccx's ELASTIC_FIBER (k/(2k2)) maps onto it with k1 = k/2 (docs/fe.md).
+//! quoted in fe-anchors §1.8; ccx's ELASTIC_FIBER (k/(2k2)) maps onto it with k1 = k/2 (docs/theory/fe.md).
 
 use super::yeoh::FibreLaw;
 use crate::fe::ad::Real;

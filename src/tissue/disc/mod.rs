@@ -31,7 +31,7 @@ pub const MIN_HEIGHT_MM: f64 = 4.0;
 /// Largest centre height of a disc the builder accepts (mm).
 pub const MAX_HEIGHT_MM: f64 = 16.0;
 
-/// Refuse a disc whose centre height or wedge lies outside adult lumbar discs (docs/msd-inputs.md): a
+/// Refuse a disc whose centre height or wedge lies outside adult lumbar discs (docs/reference/msd-inputs.md): a
 /// shape like that comes from kinematics read in the wrong units, not from a spine. The wedge is signed
 /// by the sagittal component of the standing (initial) L4L5 rotation (lordotic positive, SPEC §1).
 pub fn check_shape(d: &DiscModel, h: &VksHistory, source: &std::path::Path) -> crate::error::Result<()> {
@@ -54,7 +54,7 @@ pub fn check_shape(d: &DiscModel, h: &VksHistory, source: &std::path::Path) -> c
             "the L4L5 disc built on the input's standing L4-L5 geometry (its initial surface-node poses, \
              `L4L5.Upper/Lower.r0` and `.Axes0`) would have {what}, outside adult lumbar discs \
              (wedge {MIN_WEDGE_DEG}°…{MAX_WEDGE_DEG}°, centre height {MIN_HEIGHT_MM}…{MAX_HEIGHT_MM} mm; \
-             docs/msd-inputs.md): expected the endplate nodes of a standing adult (positions in m, axes as rotation \
+             docs/reference/msd-inputs.md): expected the endplate nodes of a standing adult (positions in m, axes as rotation \
              matrices)"
         ),
     ))

@@ -2,7 +2,7 @@
 //! strain, the default disc's measured curve, and a measurement of that curve on any calculix disc deck.
 //!
 //! ccx ignores initial stress on hyperelastic solids, so the calculix deck pressurises its nucleus by a
-//! thermal swelling over step 1 (docs/disc.md). The strain that gives a pressure p0 depends on how the
+//! thermal swelling over step 1 (docs/theory/disc.md). The strain that gives a pressure p0 depends on how the
 //! annulus and endplates between the held vertebrae confine the nucleus, so on the disc's shape and mesh:
 //! the shipped curve holds for the default subject's disc at refine 1, and [`calibrate_with_ccx`] measures
 //! the curve of the deck at hand.

@@ -1,4 +1,4 @@
-//! The rule registry is the one list of the checker's codes: docs/check.md shows exactly it, every code the
+//! The rule registry is the one list of the checker's codes: docs/reference/check-codes.md shows exactly it, every code the
 //! check modules emit is in it, every code in it is emitted somewhere, and each finding carries the
 //! registry's severity.
 
@@ -12,9 +12,9 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The rows of docs/check.md's rule tables: (code, severity, what it finds, table).
+/// The rows of docs/reference/check-codes.md's rule tables: (code, severity, what it finds, table).
 fn doc_rows() -> Vec<(String, String, String, Table)> {
-    let doc = std::fs::read_to_string(root().join("docs/check.md")).unwrap();
+    let doc = std::fs::read_to_string(root().join("docs/reference/check-codes.md")).unwrap();
     let mut table = None;
     let mut rows = Vec::new();
     for line in doc.lines() {
@@ -39,9 +39,15 @@ fn docs_show_the_registry_row_by_row() {
         .map(|r| (r.code.to_string(), r.severity.name().to_string(), r.finds.to_string(), r.table))
         .collect();
     for (i, (d, r)) in rows.iter().zip(&reg).enumerate() {
-        assert_eq!(d, r, "row {i} of docs/check.md differs from the registry");
+        assert_eq!(d, r, "row {i} of docs/reference/check-codes.md differs from the registry");
     }
-    assert_eq!(rows.len(), reg.len(), "docs/check.md has {} rule rows, the registry {}", rows.len(), reg.len());
+    assert_eq!(
+        rows.len(),
+        reg.len(),
+        "docs/reference/check-codes.md has {} rule rows, the registry {}",
+        rows.len(),
+        reg.len()
+    );
     let codes: BTreeSet<_> = RULES.iter().map(|r| r.code).collect();
     assert_eq!(codes.len(), RULES.len(), "a code is registered twice");
     for r in RULES {

@@ -3,7 +3,7 @@
 //! model (ccx's neo-Hooke + ELASTIC_FIBER annulus, solid nearly incompressible nucleus pressurised in step 1
 //! by the deck's thermal swelling with ccx's thermal kinematics `ThermalRule::Ccx`, the frictionless LINEAR
 //! penalty contact pairs, C3D8I as ccx builds it). The nucleus mean pressure histories must agree within 10 %
-//! at every increment, the bound (docs/fe.md "Cross-check against CalculiX" has the numbers: 2.6 % at
+//! at every increment, the bound (docs/dev/verification.md "Cross-check against CalculiX" has the numbers: 2.6 % at
 //! worst).
 
 use crate::common::ccx_or_skip;
@@ -28,7 +28,7 @@ fn at(samples: &[(f64, f64)], t: f64) -> f64 {
 fn nucleus_pressure_history_matches_ccx_within_10_percent() {
     let Some(ccx) = ccx_or_skip() else { return };
     let h = djr_flexion_history(0.0, -30.0, 5.0);
-    // KDFEM_XC_REFINE runs the same comparison on a finer disc mesh (mesh-convergence study, docs/fe.md).
+    // KDFEM_XC_REFINE runs the same comparison on a finer disc mesh (mesh-convergence study, docs/dev/verification.md).
     let refine = std::env::var("KDFEM_XC_REFINE").ok().and_then(|s| s.parse().ok()).unwrap_or(1);
     compare_with_ccx(&ccx, &h, refine, "crosscheck");
 }
@@ -41,7 +41,7 @@ fn compare_with_ccx(ccx: &std::path::Path, h: &kdfem::kinematics::VksHistory, re
     let opts = TranslateOptions { dialect: Dialect::Calculix, ..Default::default() };
     let disc = DiscOptions { mesh: MeshOptions { refine, ..Default::default() }, ..Default::default() };
     let (mut deck, _) = translate_with_tissue(h, &opts, &Tissue::L4L5Disc(disc)).unwrap();
-    // The deck caps ccx's motion increments at a twentieth of a frame (docs/disc.md: the pipeline's ESN
+    // The deck caps ccx's motion increments at a twentieth of a frame (docs/theory/disc.md: the pipeline's ESN
     // flexion needs it); on this DJR deck ccx also runs to the end with a quarter, where our solver takes a
     // tenth of the increments, so the solver comparison keeps the quarter.
     let step2 = deck.cards.iter().rposition(|c| c.keyword == "STATIC").unwrap();

@@ -3,7 +3,7 @@
 
 use kdfem::commands::harness::{run_case, table_value, DofCase};
 
-/// The ESN's standing L4L5 nucleus pressure on the default subject (docs/esn.md), MPa.
+/// The ESN's standing L4L5 nucleus pressure on the default subject (docs/guide/esn.md), MPa.
 const P0: f64 = 1.05;
 
 #[test]
