@@ -16,7 +16,6 @@ pub mod kinematics;
 pub mod linalg;
 pub mod msd;
 pub mod msd_io;
-pub mod numfmt;
 pub mod output;
 pub mod spine;
 pub mod stl;

@@ -11,7 +11,7 @@ const CCX_MISSING_TYPES: &[&str] =
     &["C3D8H", "R3D3", "R3D4", "SFM3D3", "C3D20H", "C3D4H", "C3D10H", "C3D8RH", "C3D20RH", "C3D6H", "C3D20P"];
 /// Characters of a number field ccx reads; the rest of a longer field is dropped (measured: a coordinate
 /// `100000000000000000000e-20` is read as 1e19).
-const CCX_FIELD_WIDTH: usize = 20;
+const CCX_FIELD_WIDTH: usize = crate::inp::writer::MAX_FIELD;
 /// Plane and axisymmetric element families ccx 2.20 expands into 3-D elements from the z = 0 plane.
 const PLANE_PREFIXES: &[&str] = &["CPS", "CPE", "CAX"];
 

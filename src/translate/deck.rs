@@ -9,7 +9,7 @@ use crate::anatomy::{Segment, Unit};
 use crate::error::Result;
 use crate::inp::{Card, Deck, Dialect};
 use crate::kinematics::{matrix_to_rotvec, Pose, VksHistory};
-use crate::numfmt::num;
+use crate::inp::writer::num;
 use crate::tissue::disc::cards::{disc_cards, DiscCards, Master, Masters};
 use crate::tissue::disc::{self, DiscModel, DiscOptions};
 use nalgebra::{Matrix3, Vector3};

@@ -234,9 +234,9 @@ pub fn move_nodes(m: &mut PrelimMesh, motions: &BTreeMap<Segment, (nalgebra::Mat
                     let q = rot * nalgebra::Vector3::new(p[0], p[1], p[2]) + shift * super::MM_PER_M;
                     let mut out: Vec<String> = vec![
                         f[0].to_string(),
-                        crate::numfmt::num(q.x),
-                        crate::numfmt::num(q.y),
-                        crate::numfmt::num(q.z),
+                        crate::inp::writer::num(q.x),
+                        crate::inp::writer::num(q.y),
+                        crate::inp::writer::num(q.z),
                     ];
                     out.extend(f[4..].iter().map(|s| s.to_string()));
                     data.push(out, l.line());
@@ -263,9 +263,9 @@ pub fn from_stl(meshes: &[(Segment, crate::stl::TriMesh)], scale: f64, dialect: 
             let p = v * scale;
             nodes.push_line([
                 next_node.to_string(),
-                crate::numfmt::num(p.x),
-                crate::numfmt::num(p.y),
-                crate::numfmt::num(p.z),
+                crate::inp::writer::num(p.x),
+                crate::inp::writer::num(p.y),
+                crate::inp::writer::num(p.z),
             ]);
             m.nodes.entry(*seg).or_default().insert(next_node);
             next_node += 1;

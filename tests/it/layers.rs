@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 /// Layers from the bottom; a module may import only from layers below its own.
 const LAYERS: &[&[&str]] = &[
-    &["error", "numfmt", "spine"],
+    &["error", "spine"],
     &["fsio", "ccx", "stl", "inp", "linalg"],
     &["kinematics"],
     &["anatomy"],

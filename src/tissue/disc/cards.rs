@@ -6,7 +6,7 @@ use super::mesh::{DiscMesh, Face, Part};
 use super::DiscModel;
 use crate::anatomy::Segment;
 use crate::inp::{Card, Dialect};
-use crate::numfmt::num;
+use crate::inp::writer::num;
 use nalgebra::Vector3;
 use std::collections::BTreeSet;
 

@@ -10,7 +10,7 @@
 use crate::ccx::CcxRun;
 use crate::error::{Error, Result};
 use crate::inp::{Card, Deck, Dialect};
-use crate::numfmt::num;
+use crate::inp::writer::num;
 use crate::Location;
 use std::path::Path;
 

@@ -1,11 +1,11 @@
-//! Number formatting for deck data lines, readable by ccx and ABAQUS.
+//! Number formatting for deck data lines, readable by ccx and ABAQUS: the field-width rule of the dialects.
 //!
 //! ccx reads every data field with a 20-character Fortran format: a longer number stops the run
 //! ("ERROR reading *AMPLITUDE. Card image: …", measured with ccx 2.20). So a field never exceeds 20
 //! characters: the shortest round-trip text when it fits, otherwise the most digits that fit
 //! (≥ 13 significant digits, relative error < 1e-12).
 
-/// Widest field ccx reads.
+/// Widest field ccx reads (the checker's KD-C118 flags longer numbers).
 pub const MAX_FIELD: usize = 20;
 
 /// Format `x` for a data line: exact when the shortest round-trip text fits in [`MAX_FIELD`].

@@ -2,7 +2,12 @@
 //!
 //! Keyword lines are never continued (ccx misreads continuations, probe c8c); list cards are
 //! re-flowed to the documented per-line limits; `*ELEMENT` lines longer than 16 entries use the
-//! trailing-comma continuation the parser merges back.
+//! trailing-comma continuation the parser merges back. [`num`] formats the numbers of generated data lines
+//! within the dialect's field width.
+
+pub mod numbers;
+
+pub use numbers::{num, MAX_FIELD};
 
 use super::model::{canonical, trim_blanks, Card, Deck, Dialect};
 use crate::error::{Error, Result};
