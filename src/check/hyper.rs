@@ -9,7 +9,9 @@
 //! of Ŵ with respect to (e1, e2) is positive definite at the deformed state.
 
 use super::{Ctx, Severity};
-use crate::inp::{real, Card, Dialect, Model};
+use crate::inp::semantic::materials::law;
+use crate::inp::semantic::{HyperForm, Hyperelastic, LawKind};
+use crate::inp::{Card, Deck, Dialect, Model};
 use std::collections::BTreeSet;
 
 /// A hyperelastic strain-energy form the checker evaluates.
@@ -202,48 +204,41 @@ pub fn evaluate(name: &str, h: &Hyper) -> MaterialStability {
     MaterialStability { material: name.to_string(), form: h.form.clone(), modes }
 }
 
-/// Parse a `*HYPERELASTIC` card; `None` for forms given by test data or not evaluated here.
+/// The energy of a `*HYPERELASTIC` card; `None` for forms given by test data or not evaluated here.
 pub fn parse_hyper(c: &Card) -> Option<Hyper> {
-    if c.has("TEST DATA INPUT") || c.has("USER") {
+    if !c.is("HYPERELASTIC") {
         return None;
     }
-    let v: Vec<f64> = c.data.flow().map(real).collect::<Option<Vec<f64>>>()?;
-    let n = c.get("N").and_then(|n| n.parse::<usize>().ok()).unwrap_or(1).clamp(1, 6);
-    let get = |i: usize| v.get(i).copied().unwrap_or(0.0);
-    let flag = |f: &str| c.has(f);
-    let (form, energy, d) = if flag("NEO HOOKE") {
-        ("NEO HOOKE".to_string(), Energy::Polynomial(vec![(1, 0, get(0))]), vec![get(1)])
-    } else if flag("MOONEY-RIVLIN") {
-        ("MOONEY-RIVLIN".to_string(), Energy::Polynomial(vec![(1, 0, get(0)), (0, 1, get(1))]), vec![get(2)])
-    } else if flag("YEOH") {
-        (
-            "YEOH".to_string(),
-            Energy::Polynomial(vec![(1, 0, get(0)), (2, 0, get(1)), (3, 0, get(2))]),
-            vec![get(3), get(4), get(5)],
-        )
-    } else if flag("OGDEN") {
-        let t = (0..n).map(|k| (get(2 * k), get(2 * k + 1))).collect();
-        (format!("OGDEN N={n}"), Energy::Ogden(t), (0..n).map(|k| get(2 * n + k)).collect())
-    } else if flag("REDUCED POLYNOMIAL") {
-        let t = (0..n).map(|k| (k as i32 + 1, 0, get(k))).collect();
-        (format!("REDUCED POLYNOMIAL N={n}"), Energy::Polynomial(t), (0..n).map(|k| get(n + k)).collect())
-    } else if flag("ARRUDA-BOYCE") || flag("VAN DER WAALS") || flag("MARLOW") {
+    match law(&Deck::default(), c) {
+        LawKind::Hyperelastic(h) => hyper_of(&h),
+        _ => None,
+    }
+}
+
+/// The energy the checker evaluates of a read `*HYPERELASTIC`; `None` for forms given by test data or not
+/// evaluated here.
+pub fn hyper_of(h: &Hyperelastic) -> Option<Hyper> {
+    if h.test_data || h.user || h.given == 0 {
         return None;
-    } else {
-        // POLYNOMIAL (the default): C10, C01, C20, C11, C02, … then D1…DN.
-        let mut t = Vec::new();
-        let mut k = 0;
-        for order in 1..=n as i32 {
-            for j in 0..=order {
-                t.push((order - j, j, get(k)));
-                k += 1;
-            }
+    }
+    let form = h.form.name();
+    let (energy, d) = match &h.form {
+        HyperForm::NeoHooke { c10, d1 } => (Energy::Polynomial(vec![(1, 0, *c10)]), vec![*d1]),
+        HyperForm::MooneyRivlin { c10, c01, d1 } => {
+            (Energy::Polynomial(vec![(1, 0, *c10), (0, 1, *c01)]), vec![*d1])
         }
-        (format!("POLYNOMIAL N={n}"), Energy::Polynomial(t), (0..n).map(|i| get(k + i)).collect())
+        HyperForm::Yeoh { c10, c20, c30, d } => {
+            (Energy::Polynomial(vec![(1, 0, *c10), (2, 0, *c20), (3, 0, *c30)]), d.to_vec())
+        }
+        HyperForm::Ogden { mu, alpha, d, .. } => {
+            (Energy::Ogden(mu.iter().copied().zip(alpha.iter().copied()).collect()), d.clone())
+        }
+        HyperForm::ReducedPolynomial { c, d } => {
+            (Energy::Polynomial(c.iter().enumerate().map(|(k, &x)| (k as i32 + 1, 0, x)).collect()), d.clone())
+        }
+        HyperForm::Polynomial { c, d } => (Energy::Polynomial(c.clone()), d.clone()),
+        HyperForm::Unevaluated(_) => return None,
     };
-    if v.is_empty() {
-        return None;
-    }
     Some(Hyper { form, energy, d })
 }
 
@@ -276,20 +271,20 @@ pub fn run(ctx: &mut Ctx<'_>) -> Vec<MaterialStability> {
     let Some(m) = ctx.model else { return Vec::new() };
     let mut out = Vec::new();
     for mat in m.materials.iter() {
-        for c in &mat.options {
-            if c.is("ELASTIC") && c.get("TYPE").is_none_or(|t| t.eq_ignore_ascii_case("ISOTROPIC")) {
-                let e = c.data.get(0).and_then(|l| l.get(0)).and_then(real);
-                let nu = c.data.get(0).and_then(|l| l.get(1)).and_then(real);
-                if let (Some(e), Some(nu)) = (e, nu) {
-                    if e <= 0.0 || nu <= -1.0 || nu >= 0.5 {
+        for law in &mat.laws {
+            let Some(c) = mat.options.get(law.option) else { continue };
+            let h = match &law.kind {
+                LawKind::Elastic(el) => {
+                    let (Some(e), Some(nu)) = (el.e, el.nu) else { continue };
+                    if el.isotropic() && (e <= 0.0 || nu <= -1.0 || nu >= 0.5) {
                         ctx.push("KD-E092", Severity::Error, ctx.at_field(c, 0, 0), format!("*ELASTIC of {}: E = {e}, ν = {nu} is not a stable isotropic material (needs E > 0 and −1 < ν < 0.5)", mat.name));
                     }
+                    continue;
                 }
-            }
-            if !c.is("HYPERELASTIC") {
-                continue;
-            }
-            let Some(h) = parse_hyper(c) else { continue };
+                LawKind::Hyperelastic(h) => h,
+                _ => continue,
+            };
+            let Some(h) = hyper_of(h) else { continue };
             let st = evaluate(&mat.name, &h);
             let unstable: Vec<&ModeRange> =
                 st.modes.iter().filter(|r| !r.stable_at_zero || r.lower.is_some() || r.upper.is_some()).collect();

@@ -26,6 +26,7 @@ use crate::fe::model::{
 };
 use crate::fe_adapter::geometry::{orientation_directions, orientation_frame, to_global};
 use crate::inp::resolve::rectangular_axes;
+use crate::inp::semantic::{HyperForm, LawKind};
 use crate::inp::{self, Card, Deck, Span};
 use links::Links;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -127,59 +128,58 @@ fn material_of(
         ));
         d
     };
-    for c in &m.options {
-        let v = card_reals(c);
-        let need = |n: usize| {
-            if v.len() >= n {
+    for law in &m.laws {
+        let keyword = m.options.get(law.option).map(|c| c.keyword.as_str()).unwrap_or("");
+        let need = |given: usize, n: usize| {
+            if given >= n {
                 Ok(())
             } else {
-                Err(format!("*{} of {} needs {n} constants", c.keyword, m.name))
+                Err(format!("*{keyword} of {} needs {n} constants", m.name))
             }
         };
-        match c.keyword.as_str() {
-            "ELASTIC" => {
-                need(2)?;
-                out = Some(Material::linear_elastic(v[0], v[1]));
+        match &law.kind {
+            LawKind::Elastic(e) => {
+                let (Some(young), Some(nu)) = (e.e, e.nu) else {
+                    return Err(format!("*{keyword} of {} needs 2 constants", m.name));
+                };
+                out = Some(Material::linear_elastic(young, nu));
             }
-            "HYPERELASTIC" => {
-                let has = |p: &str| c.params.iter().any(|q| q.name == p);
-                if has("NEO HOOKE") {
-                    need(1)?;
-                    let d1 = v.get(1).copied().unwrap_or(0.0);
-                    let d1 = if d1 > 0.0 { d1 } else { incompressible("*HYPERELASTIC, NEO HOOKE", 2.0 * v[0]) };
-                    out = Some(Material::NeoHooke { mu: 2.0 * v[0], kappa: 2.0 / d1 });
-                } else if has("YEOH") {
-                    need(3)?;
-                    let d1 = v.get(3).copied().unwrap_or(0.0);
-                    let d1 = if d1 > 0.0 { d1 } else { incompressible("*HYPERELASTIC, YEOH", 2.0 * v[0]) };
-                    out = Some(Material::Yeoh { c: [v[0], v[1], v[2]], d1, fibre: None });
-                } else if has("OGDEN") {
-                    let n: usize = c.get("N").and_then(|s| s.trim().parse().ok()).unwrap_or(1);
+            LawKind::Hyperelastic(h) => match &h.form {
+                HyperForm::NeoHooke { c10, d1 } => {
+                    need(h.given, 1)?;
+                    let d1 = if *d1 > 0.0 { *d1 } else { incompressible("*HYPERELASTIC, NEO HOOKE", 2.0 * c10) };
+                    out = Some(Material::NeoHooke { mu: 2.0 * c10, kappa: 2.0 / d1 });
+                }
+                HyperForm::Yeoh { c10, c20, c30, d } => {
+                    need(h.given, 3)?;
+                    let d1 = if d[0] > 0.0 { d[0] } else { incompressible("*HYPERELASTIC, YEOH", 2.0 * c10) };
+                    out = Some(Material::Yeoh { c: [*c10, *c20, *c30], d1, fibre: None });
+                }
+                HyperForm::Ogden { n, mu, alpha: alpha_i, d } => {
+                    let n = *n;
                     if n == 0 || n > 3 {
                         return Err(format!("*HYPERELASTIC, OGDEN N={n} of {}: only N ≤ 3", m.name));
                     }
-                    need(2 * n)?;
-                    let mu: Vec<f64> = (0..n).map(|i| v[2 * i]).collect();
-                    let alpha_i: Vec<f64> = (0..n).map(|i| v[2 * i + 1]).collect();
-                    let mut d: Vec<f64> = (0..n).map(|i| v.get(2 * n + i).copied().unwrap_or(0.0)).collect();
+                    need(h.given, 2 * n)?;
+                    let (mu, alpha_i, mut d) = (mu[..n].to_vec(), alpha_i[..n].to_vec(), d[..n].to_vec());
                     if d.iter().all(|&x| x <= 0.0) {
                         let mu0 = 0.5 * mu.iter().zip(&alpha_i).map(|(a, b)| a * b).sum::<f64>();
                         d[0] = incompressible("*HYPERELASTIC, OGDEN", mu0);
                     }
                     out = Some(Material::Ogden { mu, alpha: alpha_i, d });
-                } else {
-                    return Err(format!("*HYPERELASTIC form of {} not modelled", m.name));
                 }
-            }
-            "ANISOTROPIC HYPERELASTIC" => {
+                _ => return Err(format!("*HYPERELASTIC form of {} not modelled", m.name)),
+            },
+            LawKind::AnisotropicHyperelastic(a) => {
                 // The annulus law of SPEC §6.2 as the disc module writes it for UANISOHYPER_INV:
                 // PROPERTIES = C10, C20, C30, a3, b3, D1; fibre term (a3/b3)(exp(b3(Ī4−1)²) − 1) per family.
-                if !c.has("USER") {
+                if !a.user {
                     return Err(format!("*ANISOTROPIC HYPERELASTIC of {} without USER not modelled", m.name));
                 }
-                need(5)?;
+                let v = &a.constants;
+                need(v.len(), 5)?;
                 let d1 = v.get(5).copied().unwrap_or(0.0);
-                let d1 = if d1 > 0.0 && !c.get("TYPE").is_some_and(|t| t.eq_ignore_ascii_case("INCOMPRESSIBLE")) {
+                let d1 = if d1 > 0.0 && !a.incompressible {
                     d1
                 } else {
                     incompressible("*ANISOTROPIC HYPERELASTIC (annulus)", 2.0 * v[0])
@@ -187,13 +187,13 @@ fn material_of(
                 out = Some(Material::Yeoh { c: [v[0], v[1], v[2]], d1, fibre: Some(FibreLaw { k1: v[3], k2: v[4] }) });
                 dirs_from_orientation = true;
             }
-            "USER MATERIAL" => {
+            LawKind::UserMaterial { constants: v } => {
                 // ccx's built-in ELASTIC_FIBER: C10, D1, then per fibre (n1, n2, k1, k2), n3 = +√(1 − n1² − n2²);
                 // energy Σ k1/(2 k2)[exp(k2⟨J̄4 − 1⟩²) − 1] (reference/calculix-dialect.md), so k1_fe = k1/2.
                 if !m.name.to_ascii_uppercase().starts_with("ELASTIC_FIBER") {
                     return Err(format!("*USER MATERIAL {} not modelled (only ccx's ELASTIC_FIBER)", m.name));
                 }
-                need(6)?;
+                need(v.len(), 6)?;
                 let mut fibre = None;
                 for f in v[2..].chunks_exact(4) {
                     let n3 = (1.0 - f[0] * f[0] - f[1] * f[1]).max(0.0).sqrt();
@@ -208,14 +208,15 @@ fn material_of(
                 let d1 = if v[1] > 0.0 { v[1] } else { incompressible("ELASTIC_FIBER", 2.0 * v[0]) };
                 out = Some(Material::Yeoh { c: [v[0], 0.0, 0.0], d1, fibre });
             }
-            "EXPANSION" => {
+            LawKind::Expansion(x) => {
                 // With a constant α the thermal strain α(T − T₀) does not depend on ZERO (ABAQUS and ccx
                 // write α(T)(T − Z) − α(T₀)(T₀ − Z)); a temperature table is read at its first line.
-                alpha = v.first().copied().unwrap_or(0.0);
-                expansion_table |= c.data.len() > 1 || c.has("TYPE");
+                alpha = x.alpha;
+                expansion_table |= x.table;
             }
-            "DENSITY" | "DEPVAR" => {}
-            other => return Err(format!("*{other} in material {} not modelled", m.name)),
+            LawKind::Density(_) | LawKind::Depvar => {}
+            LawKind::Invalid(e) => return Err(format!("material {}: {e}", m.name)),
+            LawKind::Other(other) => return Err(format!("*{other} in material {} not modelled", m.name)),
         }
     }
     if expansion_table {

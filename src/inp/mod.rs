@@ -9,7 +9,8 @@
 //!   re-flowed (≤ 16 set entries, ≤ 4 amplitude pairs per line), `*ELEMENT` lines continued
 //!   after 16 entries. The calculix dialect writes [`Deck::flattened`] when the deck has parts.
 //!   `parse(write(d)) == d` (card equality ignores spans and, for list cards, line breaks).
-//! - [`resolve()`](fn@resolve): the model; instance names are `INSTANCE.NAME`; `Deck::flattened` uses
+//! - [`resolve()`](fn@resolve): the model, its materials, boundary conditions, loads and steps read by
+//!   [`semantic`] (laws with coefficients, each with its span); instance names are `INSTANCE.NAME`; `Deck::flattened` uses
 //!   `INSTANCE_NAME` because a flat deck has no instances to qualify names with.
 
 mod flatten;
@@ -18,6 +19,7 @@ pub mod keywords;
 pub mod model;
 pub mod parse;
 pub mod resolve;
+pub mod semantic;
 pub mod writer;
 
 pub use model::{canonical, trim_blanks, Card, Data, DataLine, Deck, Dialect, Param, Span};

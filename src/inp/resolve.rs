@@ -10,6 +10,7 @@ use super::ids::IdMap;
 pub use super::keywords::{is_material_option, is_procedure};
 use super::model::{canonical, Card, Data, Deck, Param, Span};
 use super::parse::real;
+use super::semantic::{self, Law};
 use crate::error::{Error, Result};
 use crate::Location;
 use std::collections::HashMap;
@@ -136,6 +137,8 @@ pub struct Material {
     pub name: String,
     /// The option cards that follow `*MATERIAL`, with their data.
     pub options: Vec<Card>,
+    /// The option cards read, one law per card in the same order.
+    pub laws: Vec<Law>,
     /// The `*MATERIAL` card.
     pub span: Span,
 }
@@ -402,7 +405,8 @@ impl Resolver<'_> {
                         options.push(o.clone());
                         i += 1;
                     }
-                    self.m.materials.insert(&name, Material { name: name.clone(), options, span: c.span });
+                    let laws = semantic::materials::laws(deck, &options);
+                    self.m.materials.insert(&name, Material { name: name.clone(), options, laws, span: c.span });
                 }
                 kw if kw.ends_with(" SECTION") && kw != "PRE-TENSION SECTION" => {
                     let elset = keep!(self.required(c, "ELSET"));
