@@ -224,9 +224,7 @@ pub fn hyper_of(h: &Hyperelastic) -> Option<Hyper> {
     let form = h.form.name();
     let (energy, d) = match &h.form {
         HyperForm::NeoHooke { c10, d1 } => (Energy::Polynomial(vec![(1, 0, *c10)]), vec![*d1]),
-        HyperForm::MooneyRivlin { c10, c01, d1 } => {
-            (Energy::Polynomial(vec![(1, 0, *c10), (0, 1, *c01)]), vec![*d1])
-        }
+        HyperForm::MooneyRivlin { c10, c01, d1 } => (Energy::Polynomial(vec![(1, 0, *c10), (0, 1, *c01)]), vec![*d1]),
         HyperForm::Yeoh { c10, c20, c30, d } => {
             (Energy::Polynomial(vec![(1, 0, *c10), (2, 0, *c20), (3, 0, *c30)]), d.to_vec())
         }

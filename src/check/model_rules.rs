@@ -2,6 +2,8 @@
 //! local systems, steps and output requests.
 
 use super::{Ctx, Severity};
+use crate::inp::semantic::loads::boundary;
+use crate::inp::semantic::{DofSpec, Procedure};
 use crate::inp::{real, Card, Model, Step};
 use std::collections::{HashMap, HashSet};
 
@@ -192,21 +194,7 @@ fn amplitudes(ctx: &mut Ctx<'_>, m: &Model) {
 
 /// Time period of a step from its procedure's data line (1.0 when not given).
 pub fn step_period(s: &Step) -> Option<f64> {
-    let p = s.procedure.as_ref()?;
-    if !matches!(
-        p.keyword.as_str(),
-        "STATIC"
-            | "DYNAMIC"
-            | "VISCO"
-            | "HEAT TRANSFER"
-            | "COUPLED TEMPERATURE-DISPLACEMENT"
-            | "UNCOUPLED TEMPERATURE-DISPLACEMENT"
-            | "SOILS"
-    ) {
-        return None;
-    }
-    let f = p.data.get(0).and_then(|l| l.get(1)).filter(|f| !f.is_empty());
-    Some(f.and_then(real).unwrap_or(1.0))
+    s.procedure.as_ref().map(Procedure::read)?.period()
 }
 
 fn steps(ctx: &mut Ctx<'_>, m: &Model) {
@@ -750,33 +738,21 @@ fn boundaries(ctx: &mut Ctx<'_>, m: &Model) {
         if !c.is("BOUNDARY") || c.get("TYPE").is_some_and(|t| !t.eq_ignore_ascii_case("DISPLACEMENT")) {
             continue;
         }
-        for (li, l) in c.data.iter().enumerate() {
-            let target = l.get(0).unwrap_or("");
-            let f1 = l.get(1).unwrap_or("");
-            if f1.is_empty() {
-                continue;
-            }
-            let (a, b) = match f1.parse::<i64>() {
-                Ok(a) => {
-                    let b = l.get(2).filter(|f| !f.is_empty()).map(|f| f.parse::<i64>().ok()).unwrap_or(Some(a));
-                    match b {
-                        Some(b) => (a, b),
-                        None => {
-                            ctx.push(
-                                "KD-E050",
-                                Severity::Error,
-                                ctx.at_field(c, li, 2),
-                                format!("*BOUNDARY: last DOF `{}` is not an integer", l.get(2).unwrap_or("")),
-                            );
-                            continue;
-                        }
-                    }
+        for l in boundary(deck, c).lines {
+            let li = l.index;
+            let target = l.target.as_str();
+            let (a, b) = match l.dofs {
+                Ok(DofSpec::Blank) => continue,
+                Ok(DofSpec::Range { first, last }) => (first, last),
+                Err(e) => {
+                    ctx.push("KD-E050", Severity::Error, ctx.at_field(c, li, 2), e.message);
+                    continue;
                 }
-                Err(_) => {
-                    let t = f1.to_ascii_uppercase();
+                Ok(DofSpec::Named(t)) => {
                     let ok = ["ENCASTRE", "PINNED", "XSYMM", "YSYMM", "ZSYMM", "XASYMM", "YASYMM", "ZASYMM"]
                         .contains(&t.as_str());
                     if !ok {
+                        let f1 = c.data.get(li).and_then(|d| d.get(1)).unwrap_or("");
                         ctx.push(
                             "KD-E050",
                             Severity::Error,

@@ -26,7 +26,8 @@ use crate::fe::model::{
 };
 use crate::fe_adapter::geometry::{orientation_directions, orientation_frame, to_global};
 use crate::inp::resolve::rectangular_axes;
-use crate::inp::semantic::{HyperForm, LawKind};
+use crate::inp::semantic::loads::boundary;
+use crate::inp::semantic::{DofSpec, HyperForm, LawKind, Procedure};
 use crate::inp::{self, Card, Deck, Span};
 use links::Links;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -83,14 +84,6 @@ fn kind_of(kind: &str, modes: bool) -> Option<ElementKind> {
     } else {
         None
     }
-}
-
-fn card_reals(card: &Card) -> Vec<f64> {
-    card.data
-        .iter()
-        .flat_map(|l| l.fields().filter(|f| !f.is_empty()).map(inp::real).collect::<Vec<_>>())
-        .flatten()
-        .collect()
 }
 
 /// A deck material as the solver sees it.
@@ -398,8 +391,10 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
     };
     let frames = transforms(deck, &node_ix, &mut fe.unmodelled);
     let rigid_nodes: HashSet<usize> = fe.rigid_bodies.iter().flat_map(|b| b.nodes.iter().copied()).collect();
+    let no_files = Deck::default();
     let ctx = StepCtx {
         deck,
+        files: src.unwrap_or(&no_files),
         node_ix: &node_ix,
         rp_body: &rp_body,
         rot_body: &rot_body,
@@ -498,6 +493,8 @@ fn node_or_set(deck: &inp::Model, node_ix: &HashMap<u64, usize>, r: &str) -> Opt
 /// Everything a step needs to read its *BOUNDARY and *CLOAD cards.
 pub(crate) struct StepCtx<'a> {
     pub(crate) deck: &'a inp::Model,
+    /// The deck the model came from, naming the files in errors (empty for a bare model).
+    pub(crate) files: &'a Deck,
     pub(crate) node_ix: &'a HashMap<u64, usize>,
     /// Solver node of a REF NODE → its rigid body.
     pub(crate) rp_body: &'a HashMap<usize, usize>,
@@ -543,14 +540,14 @@ fn step_of(
 ) -> Result<Step> {
     let name = s.name.clone().unwrap_or_else(|| format!("Step-{}", si + 1));
     let mut st = Step::new(&name, 10);
-    match &s.procedure {
+    match s.procedure.as_ref().map(Procedure::read) {
         Some(p) if p.keyword == "STATIC" => {
-            let v = card_reals(p);
-            let period = v.get(1).copied().filter(|&x| x > 0.0).unwrap_or(1.0);
+            let positive = |k: usize| p.increments[k].filter(|&x| x > 0.0);
+            let period = positive(1).unwrap_or(1.0);
             st.duration = period;
-            st.initial_increment = v.first().copied().filter(|&x| x > 0.0).unwrap_or(period).min(period);
-            st.min_increment = v.get(2).copied().filter(|&x| x > 0.0).unwrap_or(st.initial_increment * 1e-5);
-            st.max_increment = v.get(3).copied().filter(|&x| x > 0.0).unwrap_or(period);
+            st.initial_increment = positive(0).unwrap_or(period).min(period);
+            st.min_increment = positive(2).unwrap_or(st.initial_increment * 1e-5);
+            st.max_increment = positive(3).unwrap_or(period);
         }
         Some(p) => notes.push(format!("step {name}: *{} solved as static", p.keyword)),
         None => notes.push(format!("step {name}: no procedure card, solved as static")),
@@ -579,10 +576,9 @@ fn step_of(
                 }
                 first_boundary = false;
                 let amp = amplitude_of(ctx.deck, c)?;
-                for line in c.data.iter() {
-                    let f: Vec<&str> = line.fields().collect();
-                    let loc = at_line(c, line.line() as usize);
-                    let target = f.first().copied().unwrap_or("");
+                for line in &boundary(ctx.files, c).lines {
+                    let loc = at_line(c, line.line as usize);
+                    let target = line.target.as_str();
                     let nodes: Vec<usize> = match target.parse::<u64>() {
                         Ok(id) => vec![*ctx.node_ix.get(&id).ok_or_else(|| {
                             Error::invalid(loc.clone(), format!("*BOUNDARY: node {id} is not defined"))
@@ -602,27 +598,25 @@ fn step_of(
                             .filter_map(|id| ctx.node_ix.get(id).copied())
                             .collect(),
                     };
-                    let num = |k: usize| f.get(k).filter(|s| !s.is_empty()).map(|s| inp::real(s));
-                    let (first, last, value) = match num(1) {
-                        Some(Some(v)) => {
-                            let first = v as usize;
-                            (
-                                first,
-                                num(2).flatten().map(|v| v as usize).unwrap_or(first),
-                                num(3).flatten().unwrap_or(0.0),
-                            )
+                    let dof = |d: i64| usize::try_from(d).unwrap_or(0);
+                    let (first, last, value) = match &line.dofs {
+                        Ok(DofSpec::Range { first, last }) => {
+                            (dof(*first), dof(*last), line.magnitude.clone().unwrap_or(0.0))
                         }
-                        _ => match f.get(1).map(|s| s.trim().to_ascii_uppercase()).as_deref() {
-                            Some("ENCASTRE") => (1, 6, 0.0),
-                            Some("PINNED") => (1, 3, 0.0),
-                            other => {
-                                notes.push(format!(
-                                    "step {name}: *BOUNDARY type '{}' not modelled",
-                                    other.unwrap_or("")
-                                ));
-                                continue;
-                            }
-                        },
+                        Ok(DofSpec::Named(t)) if t == "ENCASTRE" => (1, 6, 0.0),
+                        Ok(DofSpec::Named(t)) if t == "PINNED" => (1, 3, 0.0),
+                        Ok(DofSpec::Named(t)) => {
+                            notes.push(format!("step {name}: *BOUNDARY type '{t}' not modelled"));
+                            continue;
+                        }
+                        Ok(DofSpec::Blank) => {
+                            notes.push(format!("step {name}: *BOUNDARY type '' not modelled"));
+                            continue;
+                        }
+                        Err(e) => {
+                            notes.push(format!("step {name}: {e}; the line is not modelled"));
+                            continue;
+                        }
                     };
                     if (first..=last).contains(&11) {
                         for &n in &nodes {

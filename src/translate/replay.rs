@@ -9,6 +9,8 @@ use super::chain::VertebraPose;
 use super::MM_PER_M;
 use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Result};
+use crate::inp::semantic::loads::boundary;
+use crate::inp::semantic::DofSpec;
 use crate::inp::{Card, Deck};
 use crate::kinematics::{rotvec_to_matrix, Pose, Vks};
 use nalgebra::{Matrix3, Vector3};
@@ -134,15 +136,25 @@ pub fn replay(deck: &Deck) -> Result<ReplayedMotion> {
             }
             "STEP" => last_step_bcs.clear(),
             "BOUNDARY" => {
-                if let Some(a) = card.get("AMPLITUDE") {
-                    for l in card.data.iter() {
-                        let f: Vec<&str> = l.fields().collect();
-                        if f.len() >= 4 {
-                            let node = parse_id(f[0], deck, card)?;
-                            let d1 = parse_id(f[1], deck, card)? as usize;
-                            let scale = parse_f(f[3], deck, card)?;
-                            last_step_bcs.push((node, d1, a.to_ascii_uppercase(), scale));
-                        }
+                let b = boundary(deck, card);
+                if let Some(a) = &b.amplitude {
+                    for l in b.lines.iter().filter(|l| l.fields >= 4) {
+                        let node = parse_id(&l.target, deck, card)?;
+                        let d1 = match l.dofs {
+                            Ok(DofSpec::Range { first, .. }) if first >= 0 => first as usize,
+                            _ => {
+                                let f1 = card.data.get(l.index).and_then(|d| d.get(1)).unwrap_or("");
+                                parse_id(f1, deck, card)? as usize
+                            }
+                        };
+                        let scale = match &l.magnitude {
+                            Ok(v) => *v,
+                            Err(_) => {
+                                let f3 = card.data.get(l.index).and_then(|d| d.get(3)).unwrap_or("");
+                                parse_f(f3, deck, card)?
+                            }
+                        };
+                        last_step_bcs.push((node, d1, a.to_ascii_uppercase(), scale));
                     }
                 }
             }

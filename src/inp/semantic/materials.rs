@@ -1,8 +1,8 @@
 //! Material option cards as laws with their coefficients (ABAQUS Keywords Reference order of constants).
 
 use super::{constants, SemanticError};
-use crate::inp::parse::real;
 use crate::inp::model::{canonical, Card, Deck, Span};
+use crate::inp::parse::real;
 
 /// One option card of a `*MATERIAL`, read.
 #[derive(Debug, Clone, PartialEq)]

@@ -6,8 +6,10 @@
 //! expected) instead of failing the deck, so the checker can still report every card in one pass and the
 //! adapter can say which card it left out.
 
+pub mod loads;
 pub mod materials;
 
+pub use loads::{Boundary, BoundaryLine, DofSpec, Procedure};
 pub use materials::{AnisotropicHyperelastic, Elastic, Expansion, HyperForm, Hyperelastic, Law, LawKind};
 
 use super::model::{Card, Deck};

@@ -5,8 +5,8 @@ use super::energy::AfParams;
 use super::mesh::{DiscMesh, Face, Part};
 use super::DiscModel;
 use crate::anatomy::Segment;
-use crate::inp::{Card, Dialect};
 use crate::inp::writer::num;
+use crate::inp::{Card, Dialect};
 use nalgebra::Vector3;
 use std::collections::BTreeSet;
 

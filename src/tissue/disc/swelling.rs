@@ -9,8 +9,8 @@
 
 use crate::ccx::CcxRun;
 use crate::error::{Error, Result};
-use crate::inp::{Card, Deck, Dialect};
 use crate::inp::writer::num;
+use crate::inp::{Card, Deck, Dialect};
 use crate::Location;
 use std::path::Path;
 
