@@ -26,6 +26,8 @@ use crate::fe::model::{
 };
 use crate::fe_adapter::geometry::{orientation_directions, orientation_frame, to_global};
 use crate::inp::resolve::rectangular_axes;
+use crate::inp::semantic::loads::boundary;
+use crate::inp::semantic::{DofSpec, HyperForm, LawKind, Procedure};
 use crate::inp::{self, Card, Deck, Span};
 use links::Links;
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -84,14 +86,6 @@ fn kind_of(kind: &str, modes: bool) -> Option<ElementKind> {
     }
 }
 
-fn card_reals(card: &Card) -> Vec<f64> {
-    card.data
-        .iter()
-        .flat_map(|l| l.fields().filter(|f| !f.is_empty()).map(inp::real).collect::<Vec<_>>())
-        .flatten()
-        .collect()
-}
-
 /// A deck material as the solver sees it.
 struct MaterialOf {
     material: Material,
@@ -127,59 +121,58 @@ fn material_of(
         ));
         d
     };
-    for c in &m.options {
-        let v = card_reals(c);
-        let need = |n: usize| {
-            if v.len() >= n {
+    for law in &m.laws {
+        let keyword = m.options.get(law.option).map(|c| c.keyword.as_str()).unwrap_or("");
+        let need = |given: usize, n: usize| {
+            if given >= n {
                 Ok(())
             } else {
-                Err(format!("*{} of {} needs {n} constants", c.keyword, m.name))
+                Err(format!("*{keyword} of {} needs {n} constants", m.name))
             }
         };
-        match c.keyword.as_str() {
-            "ELASTIC" => {
-                need(2)?;
-                out = Some(Material::linear_elastic(v[0], v[1]));
+        match &law.kind {
+            LawKind::Elastic(e) => {
+                let (Some(young), Some(nu)) = (e.e, e.nu) else {
+                    return Err(format!("*{keyword} of {} needs 2 constants", m.name));
+                };
+                out = Some(Material::linear_elastic(young, nu));
             }
-            "HYPERELASTIC" => {
-                let has = |p: &str| c.params.iter().any(|q| q.name == p);
-                if has("NEO HOOKE") {
-                    need(1)?;
-                    let d1 = v.get(1).copied().unwrap_or(0.0);
-                    let d1 = if d1 > 0.0 { d1 } else { incompressible("*HYPERELASTIC, NEO HOOKE", 2.0 * v[0]) };
-                    out = Some(Material::NeoHooke { mu: 2.0 * v[0], kappa: 2.0 / d1 });
-                } else if has("YEOH") {
-                    need(3)?;
-                    let d1 = v.get(3).copied().unwrap_or(0.0);
-                    let d1 = if d1 > 0.0 { d1 } else { incompressible("*HYPERELASTIC, YEOH", 2.0 * v[0]) };
-                    out = Some(Material::Yeoh { c: [v[0], v[1], v[2]], d1, fibre: None });
-                } else if has("OGDEN") {
-                    let n: usize = c.get("N").and_then(|s| s.trim().parse().ok()).unwrap_or(1);
+            LawKind::Hyperelastic(h) => match &h.form {
+                HyperForm::NeoHooke { c10, d1 } => {
+                    need(h.given, 1)?;
+                    let d1 = if *d1 > 0.0 { *d1 } else { incompressible("*HYPERELASTIC, NEO HOOKE", 2.0 * c10) };
+                    out = Some(Material::NeoHooke { mu: 2.0 * c10, kappa: 2.0 / d1 });
+                }
+                HyperForm::Yeoh { c10, c20, c30, d } => {
+                    need(h.given, 3)?;
+                    let d1 = if d[0] > 0.0 { d[0] } else { incompressible("*HYPERELASTIC, YEOH", 2.0 * c10) };
+                    out = Some(Material::Yeoh { c: [*c10, *c20, *c30], d1, fibre: None });
+                }
+                HyperForm::Ogden { n, mu, alpha: alpha_i, d } => {
+                    let n = *n;
                     if n == 0 || n > 3 {
                         return Err(format!("*HYPERELASTIC, OGDEN N={n} of {}: only N ≤ 3", m.name));
                     }
-                    need(2 * n)?;
-                    let mu: Vec<f64> = (0..n).map(|i| v[2 * i]).collect();
-                    let alpha_i: Vec<f64> = (0..n).map(|i| v[2 * i + 1]).collect();
-                    let mut d: Vec<f64> = (0..n).map(|i| v.get(2 * n + i).copied().unwrap_or(0.0)).collect();
+                    need(h.given, 2 * n)?;
+                    let (mu, alpha_i, mut d) = (mu[..n].to_vec(), alpha_i[..n].to_vec(), d[..n].to_vec());
                     if d.iter().all(|&x| x <= 0.0) {
                         let mu0 = 0.5 * mu.iter().zip(&alpha_i).map(|(a, b)| a * b).sum::<f64>();
                         d[0] = incompressible("*HYPERELASTIC, OGDEN", mu0);
                     }
                     out = Some(Material::Ogden { mu, alpha: alpha_i, d });
-                } else {
-                    return Err(format!("*HYPERELASTIC form of {} not modelled", m.name));
                 }
-            }
-            "ANISOTROPIC HYPERELASTIC" => {
+                _ => return Err(format!("*HYPERELASTIC form of {} not modelled", m.name)),
+            },
+            LawKind::AnisotropicHyperelastic(a) => {
                 // The annulus law of SPEC §6.2 as the disc module writes it for UANISOHYPER_INV:
                 // PROPERTIES = C10, C20, C30, a3, b3, D1; fibre term (a3/b3)(exp(b3(Ī4−1)²) − 1) per family.
-                if !c.has("USER") {
+                if !a.user {
                     return Err(format!("*ANISOTROPIC HYPERELASTIC of {} without USER not modelled", m.name));
                 }
-                need(5)?;
+                let v = &a.constants;
+                need(v.len(), 5)?;
                 let d1 = v.get(5).copied().unwrap_or(0.0);
-                let d1 = if d1 > 0.0 && !c.get("TYPE").is_some_and(|t| t.eq_ignore_ascii_case("INCOMPRESSIBLE")) {
+                let d1 = if d1 > 0.0 && !a.incompressible {
                     d1
                 } else {
                     incompressible("*ANISOTROPIC HYPERELASTIC (annulus)", 2.0 * v[0])
@@ -187,13 +180,13 @@ fn material_of(
                 out = Some(Material::Yeoh { c: [v[0], v[1], v[2]], d1, fibre: Some(FibreLaw { k1: v[3], k2: v[4] }) });
                 dirs_from_orientation = true;
             }
-            "USER MATERIAL" => {
+            LawKind::UserMaterial { constants: v } => {
                 // ccx's built-in ELASTIC_FIBER: C10, D1, then per fibre (n1, n2, k1, k2), n3 = +√(1 − n1² − n2²);
                 // energy Σ k1/(2 k2)[exp(k2⟨J̄4 − 1⟩²) − 1] (reference/calculix-dialect.md), so k1_fe = k1/2.
                 if !m.name.to_ascii_uppercase().starts_with("ELASTIC_FIBER") {
                     return Err(format!("*USER MATERIAL {} not modelled (only ccx's ELASTIC_FIBER)", m.name));
                 }
-                need(6)?;
+                need(v.len(), 6)?;
                 let mut fibre = None;
                 for f in v[2..].chunks_exact(4) {
                     let n3 = (1.0 - f[0] * f[0] - f[1] * f[1]).max(0.0).sqrt();
@@ -208,14 +201,15 @@ fn material_of(
                 let d1 = if v[1] > 0.0 { v[1] } else { incompressible("ELASTIC_FIBER", 2.0 * v[0]) };
                 out = Some(Material::Yeoh { c: [v[0], 0.0, 0.0], d1, fibre });
             }
-            "EXPANSION" => {
+            LawKind::Expansion(x) => {
                 // With a constant α the thermal strain α(T − T₀) does not depend on ZERO (ABAQUS and ccx
                 // write α(T)(T − Z) − α(T₀)(T₀ − Z)); a temperature table is read at its first line.
-                alpha = v.first().copied().unwrap_or(0.0);
-                expansion_table |= c.data.len() > 1 || c.has("TYPE");
+                alpha = x.alpha;
+                expansion_table |= x.table;
             }
-            "DENSITY" | "DEPVAR" => {}
-            other => return Err(format!("*{other} in material {} not modelled", m.name)),
+            LawKind::Density(_) | LawKind::Depvar => {}
+            LawKind::Invalid(e) => return Err(format!("material {}: {e}", m.name)),
+            LawKind::Other(other) => return Err(format!("*{other} in material {} not modelled", m.name)),
         }
     }
     if expansion_table {
@@ -397,8 +391,10 @@ fn build(deck: &inp::Model, model_cards: &[Card], opts: &DeckOptions, src: Optio
     };
     let frames = transforms(deck, &node_ix, &mut fe.unmodelled);
     let rigid_nodes: HashSet<usize> = fe.rigid_bodies.iter().flat_map(|b| b.nodes.iter().copied()).collect();
+    let no_files = Deck::default();
     let ctx = StepCtx {
         deck,
+        files: src.unwrap_or(&no_files),
         node_ix: &node_ix,
         rp_body: &rp_body,
         rot_body: &rot_body,
@@ -497,6 +493,8 @@ fn node_or_set(deck: &inp::Model, node_ix: &HashMap<u64, usize>, r: &str) -> Opt
 /// Everything a step needs to read its *BOUNDARY and *CLOAD cards.
 pub(crate) struct StepCtx<'a> {
     pub(crate) deck: &'a inp::Model,
+    /// The deck the model came from, naming the files in errors (empty for a bare model).
+    pub(crate) files: &'a Deck,
     pub(crate) node_ix: &'a HashMap<u64, usize>,
     /// Solver node of a REF NODE → its rigid body.
     pub(crate) rp_body: &'a HashMap<usize, usize>,
@@ -542,14 +540,14 @@ fn step_of(
 ) -> Result<Step> {
     let name = s.name.clone().unwrap_or_else(|| format!("Step-{}", si + 1));
     let mut st = Step::new(&name, 10);
-    match &s.procedure {
+    match s.procedure.as_ref().map(Procedure::read) {
         Some(p) if p.keyword == "STATIC" => {
-            let v = card_reals(p);
-            let period = v.get(1).copied().filter(|&x| x > 0.0).unwrap_or(1.0);
+            let positive = |k: usize| p.increments[k].filter(|&x| x > 0.0);
+            let period = positive(1).unwrap_or(1.0);
             st.duration = period;
-            st.initial_increment = v.first().copied().filter(|&x| x > 0.0).unwrap_or(period).min(period);
-            st.min_increment = v.get(2).copied().filter(|&x| x > 0.0).unwrap_or(st.initial_increment * 1e-5);
-            st.max_increment = v.get(3).copied().filter(|&x| x > 0.0).unwrap_or(period);
+            st.initial_increment = positive(0).unwrap_or(period).min(period);
+            st.min_increment = positive(2).unwrap_or(st.initial_increment * 1e-5);
+            st.max_increment = positive(3).unwrap_or(period);
         }
         Some(p) => notes.push(format!("step {name}: *{} solved as static", p.keyword)),
         None => notes.push(format!("step {name}: no procedure card, solved as static")),
@@ -578,10 +576,9 @@ fn step_of(
                 }
                 first_boundary = false;
                 let amp = amplitude_of(ctx.deck, c)?;
-                for line in c.data.iter() {
-                    let f: Vec<&str> = line.fields().collect();
-                    let loc = at_line(c, line.line() as usize);
-                    let target = f.first().copied().unwrap_or("");
+                for line in &boundary(ctx.files, c).lines {
+                    let loc = at_line(c, line.line as usize);
+                    let target = line.target.as_str();
                     let nodes: Vec<usize> = match target.parse::<u64>() {
                         Ok(id) => vec![*ctx.node_ix.get(&id).ok_or_else(|| {
                             Error::invalid(loc.clone(), format!("*BOUNDARY: node {id} is not defined"))
@@ -601,27 +598,25 @@ fn step_of(
                             .filter_map(|id| ctx.node_ix.get(id).copied())
                             .collect(),
                     };
-                    let num = |k: usize| f.get(k).filter(|s| !s.is_empty()).map(|s| inp::real(s));
-                    let (first, last, value) = match num(1) {
-                        Some(Some(v)) => {
-                            let first = v as usize;
-                            (
-                                first,
-                                num(2).flatten().map(|v| v as usize).unwrap_or(first),
-                                num(3).flatten().unwrap_or(0.0),
-                            )
+                    let dof = |d: i64| usize::try_from(d).unwrap_or(0);
+                    let (first, last, value) = match &line.dofs {
+                        Ok(DofSpec::Range { first, last }) => {
+                            (dof(*first), dof(*last), line.magnitude.clone().unwrap_or(0.0))
                         }
-                        _ => match f.get(1).map(|s| s.trim().to_ascii_uppercase()).as_deref() {
-                            Some("ENCASTRE") => (1, 6, 0.0),
-                            Some("PINNED") => (1, 3, 0.0),
-                            other => {
-                                notes.push(format!(
-                                    "step {name}: *BOUNDARY type '{}' not modelled",
-                                    other.unwrap_or("")
-                                ));
-                                continue;
-                            }
-                        },
+                        Ok(DofSpec::Named(t)) if t == "ENCASTRE" => (1, 6, 0.0),
+                        Ok(DofSpec::Named(t)) if t == "PINNED" => (1, 3, 0.0),
+                        Ok(DofSpec::Named(t)) => {
+                            notes.push(format!("step {name}: *BOUNDARY type '{t}' not modelled"));
+                            continue;
+                        }
+                        Ok(DofSpec::Blank) => {
+                            notes.push(format!("step {name}: *BOUNDARY type '' not modelled"));
+                            continue;
+                        }
+                        Err(e) => {
+                            notes.push(format!("step {name}: {e}; the line is not modelled"));
+                            continue;
+                        }
                     };
                     if (first..=last).contains(&11) {
                         for &n in &nodes {
