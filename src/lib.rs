@@ -1,6 +1,6 @@
 //! kdfem: musculoskeletal kinematics of the lumbar spine turned into ABAQUS / CalculiX decks.
 //!
-//! Data flows one way (see DESIGN.md): MSD readers → [`kinematics::VksHistory`] →
+//! Data flows one way (docs/dev/architecture.md): MSD readers → [`kinematics::VksHistory`] →
 //! [`translate`] → [`inp::Deck`] → [`inp::write`]; the checker reads decks back.
 
 pub mod anatomy;

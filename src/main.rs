@@ -1,6 +1,6 @@
 //! The `kdfem` command line: argument parsing, calls into the library, printing, exit codes.
 //!
-//! Exit codes (DESIGN.md): 0 success; 1 the input is wrong; 2 usage error; 3 a check failed.
+//! Exit codes (README): 0 success; 1 the input is wrong; 2 usage error; 3 a check failed.
 
 use clap::{Parser, Subcommand, ValueEnum};
 use kdfem::commands::{self as cli, Report};
@@ -221,7 +221,7 @@ fn esn_activity(s: &str) -> Result<String, String> {
     }
 }
 
-/// Arguments of `kdfem esn` (DESIGN.md command-line contract).
+/// Arguments of `kdfem esn` (the README's command-line contract).
 #[derive(Debug, Clone, clap::Args)]
 struct EsnCli {
     /// Subject JSON file (height, mass, …; fixtures/subject/); default: the embedded default subject.
@@ -300,7 +300,7 @@ fn relative_tolerance(s: &str) -> Result<f64, String> {
     }
 }
 
-/// Arguments of `kdfem check` (DESIGN.md command-line contract).
+/// Arguments of `kdfem check` (the README's command-line contract).
 #[derive(Debug, Clone, clap::Args)]
 struct CheckCli {
     /// The deck to check.
@@ -380,7 +380,7 @@ fn pipeline_activities() -> clap::builder::PossibleValuesParser {
     )
 }
 
-/// Arguments of `kdfem pipeline` (DESIGN.md command-line contract).
+/// Arguments of `kdfem pipeline` (the README's command-line contract).
 #[derive(Debug, Clone, clap::Args)]
 struct PipelineCli {
     /// Subject JSON file (height, mass, …; fixtures/subject/); default: the embedded default subject.

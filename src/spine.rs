@@ -1,4 +1,4 @@
-//! The spine's named levels: spinal units (discs or joints) and rigid segments (SPEC §1).
+//! The spine's named levels: spinal units (discs or joints) and rigid segments (docs/theory/esn.md, frames and names).
 
 use std::fmt;
 use std::str::FromStr;

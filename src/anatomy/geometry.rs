@@ -1,6 +1,6 @@
 //! The default subject's skeleton geometry at the standing posture (θ_TP = 0), computed at run time
 //! from the embedded MyoTorso body chain and vertebra meshes (`fixtures/subject/`, Apache-2.0), re-posed to
-//! published standing alignment (SPEC §5.1).
+//! published standing alignment (docs/theory/esn.md, standing alignment).
 //!
 //! Method (deterministic, no fitting randomness):
 //! 1. **Reference frames.** The reference configuration is MyoTorso's neutral, expressed in the MyoTorso
@@ -30,7 +30,7 @@
 //!    origin (the pelvis is not modelled; the sacrum is fixed).
 //! 6. **Shapes.** Endplate width (extent along the node z) and depth (along the node x) of the body
 //!    vertices within 4 mm of each endplate plane, mean of superior and inferior endplates, then scaled by
-//!    the subject factors of SPEC §5 (width × 1.00636, depth × 1.06475). Node positions are **not** scaled.
+//!    the subject factors of docs/theory/esn.md, subject (width × 1.00636, depth × 1.06475). Node positions are **not** scaled.
 //!    Sacrum: the coarse mesh merges the S1 endplate with the alae, so S1 takes L5's inferior outline.
 //!
 //! [`SubjectBuild::alignment`] reports what was built (printed by `kdfem esn --activity standing` and the
@@ -67,15 +67,15 @@ pub struct SubjectGeometry {
     pub shapes: BTreeMap<Segment, VertebraShape>,
 }
 
-/// Lumbar depth scale factor of the default subject (SPEC §5), applied to `shapes` depths.
+/// Lumbar depth scale factor of the default subject (docs/theory/esn.md, subject), applied to `shapes` depths.
 pub(crate) const DEPTH_SCALE: f64 = 1.06475;
-/// Lumbar width scale factor of the default subject (SPEC §5), applied to `shapes` widths.
+/// Lumbar width scale factor of the default subject (docs/theory/esn.md, subject), applied to `shapes` widths.
 pub(crate) const WIDTH_SCALE: f64 = 1.00636;
 
-/// Zero-load disc height h0 of SPEC table 2.2 (m); `None` for SacrumPelvis (no disc).
+/// Zero-load disc height h0 of Jaradat 2022, table 2.2 (m); `None` for SacrumPelvis (no disc).
 ///
 /// The ESN measures T_y from it; the standing skeleton's anatomical heights ([`SubjectBuild::alignment`])
-/// differ, and the difference relaxes in the ESN solve (SPEC §3.1).
+/// differ, and the difference relaxes in the ESN solve (docs/theory/esn.md, ESN).
 pub fn zero_load_height(unit: Unit) -> Option<f64> {
     match unit {
         Unit::SacrumPelvis => None,
@@ -88,7 +88,7 @@ pub fn zero_load_height(unit: Unit) -> Option<f64> {
     }
 }
 
-/// The default subject's geometry (SPEC §5) at standing; the embedded data are checked by the tests.
+/// The default subject's geometry (docs/theory/esn.md, subject) at standing; the embedded data are checked by the tests.
 pub fn default_geometry() -> SubjectGeometry {
     // The inputs are compiled in, so a failure here is a packaging bug caught by the test suite.
     try_default_geometry().expect("embedded default-subject data (fixtures/subject) is valid")
@@ -194,7 +194,7 @@ pub struct SubjectBuild {
     pub alignment: StandingAlignment,
 }
 
-/// One disc of the standing skeleton (SPEC §5.1).
+/// One disc of the standing skeleton (docs/theory/esn.md, standing alignment).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct DiscAlignment {
     /// Wedge between the two endplates (degrees, lordotic = extension = positive).
@@ -250,7 +250,7 @@ impl StandingAlignment {
     }
 }
 
-/// Published standing alignment the default skeleton is built to (SPEC §5.1; sources in
+/// Published standing alignment the default skeleton is built to (docs/theory/esn.md, standing alignment; sources in
 /// fixtures/subject/SOURCE.md).
 pub mod standing_targets {
     /// Lordosis T12-S1 of 627 asymptomatic standing adults, mean (deg).
@@ -263,7 +263,7 @@ pub mod standing_targets {
     pub(crate) const L4L5_HEIGHTS_M: (f64, f64) = (0.0122, 0.0069);
     /// Table 3.1: L4 and L5 endplate depths (m).
     pub(crate) const L4L5_DEPTHS_M: (f64, f64) = (0.0345, 0.0330);
-    /// Age of the default subject (SPEC §5), for the disc-height regressions.
+    /// Age of the default subject (docs/theory/esn.md, subject), for the disc-height regressions.
     pub(crate) const AGE_YEARS: f64 = 45.0;
     /// Hip joint centre in the pelvis frame of the OpenSim lower-limb model (m): Delp et al. 1990.
     pub(crate) const HIP_IN_PELVIS_M: [f64; 3] = [-0.0707, -0.0661, 0.0];
@@ -276,7 +276,7 @@ fn l4l5_depth() -> f64 {
     0.5 * (standing_targets::L4L5_DEPTHS_M.0 + standing_targets::L4L5_DEPTHS_M.1)
 }
 
-/// Male disc height against age (Shao regression, cm = a + b·age), fe-anchors §5.1; `None` above L1L2.
+/// Male disc height against age (Shao regression, cm = a + b·age), (Shao et al. regression on male disc height); `None` above L1L2.
 fn shao_height(unit: Unit, age: f64) -> Option<f64> {
     let (a, b) = match unit {
         Unit::L1L2 => (0.680, 0.006201),
@@ -509,7 +509,7 @@ pub fn build_subject() -> Result<SubjectBuild> {
             sacrum_mesh = Some(mesh);
         }
     }
-    // S1: the plate under L5's inferior endplate (SPEC §5.1), in the sacrum frame (= reference global).
+    // S1: the plate under L5's inferior endplate (docs/theory/esn.md, standing alignment), in the sacrum frame (= reference global).
     let l5_inf = global_ep.get(&Segment::L5).and_then(|e| e.0);
     let l5_fit = endplates.get(&Segment::L5).and_then(|e| e.0);
     if let (Some(mesh), Some(above), Some(l5f)) = (sacrum_mesh.as_ref(), l5_inf, l5_fit) {

@@ -1,4 +1,4 @@
-//! SN-DJR relations (SPEC §3.3): joint rotations → surface-node VKS with the subject's offsets.
+//! SN-DJR relations (docs/theory/esn.md, ESN): joint rotations → surface-node VKS with the subject's offsets.
 //!
 //! For a disc unit with joint J (J_upper's standing frame), lower node S_l and upper node S_u, all on
 //! the standing skeleton, the constants measured once are the pose of J in S_l's frame

@@ -1,4 +1,4 @@
-//! The subject (SPEC §5): anthropometrics from a JSON file, scaling factors (eq. 2.17), strength factor.
+//! The subject (docs/theory/esn.md, subject): anthropometrics from a JSON file, scaling factors (eq. 2.17), strength factor.
 //!
 //! Scaling used by the solver (all [choice]s, documented in docs/theory/esn.md):
 //! - mass scale = mass / standard mass; length scale = height / standard height (table 2.4's landmarks are
@@ -6,7 +6,7 @@
 //! - eq. 2.17 depth/width factor sqrt(mass scale / length scale) for the sacrum's muscle attachments; the lumbar
 //!   vertebrae and the thorax use the radiograph factors `lumbar_depth_scale` / `lumbar_width_scale`;
 //! - muscle strength × (mass scale / length scale) · (1 − 0.5 − fat)/(1 − 0.5 − standard fat)
-//!   (AnyBody's length-mass-fat law, reference/fe-anchors.md §4.4).
+//!   (AnyBody's length-mass-fat law, Frankenfield 2001 as AnyBody uses it).
 
 use crate::error::{Error, Location, Result};
 use serde::{Deserialize, Serialize};
@@ -71,7 +71,7 @@ fn locate(text: &str, key: &str) -> (usize, usize) {
 }
 
 impl Subject {
-    /// The embedded default subject (SPEC §5).
+    /// The embedded default subject (docs/theory/esn.md, subject).
     pub fn default_subject() -> Subject {
         // Compiled-in data, checked by the tests: a failure is a packaging bug.
         Subject::from_json(DEFAULT_SUBJECT_JSON, Path::new("fixtures/subject/default_subject.json"))
@@ -138,7 +138,7 @@ impl Subject {
     pub(crate) fn depth_width_scale(&self) -> f64 {
         (self.mass_scale() / self.length_scale()).sqrt()
     }
-    /// Muscle strength factor (fe-anchors §4.4): (mass/length scale) × fat factor.
+    /// Muscle strength factor (AnyBody's ScalingLengthMassFat law with Frankenfield et al. 2001 fat): (mass/length scale) × fat factor.
     pub(crate) fn strength_factor(&self) -> f64 {
         let fat = (1.0 - 0.5 - self.fat_percent / 100.0) / (1.0 - 0.5 - self.standard_fat_percent / 100.0);
         self.mass_scale() / self.length_scale() * fat

@@ -19,7 +19,7 @@ use crate::{fsio, Location};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Arguments of `kdfem check` (DESIGN.md command-line contract); `main.rs` fills them from the command line.
+/// Arguments of `kdfem check` (the README's command-line contract); `main.rs` fills them from the command line.
 #[derive(Debug, Clone)]
 pub struct CheckArgs {
     /// The deck to check (required unless `list_rules`).

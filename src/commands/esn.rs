@@ -6,7 +6,7 @@ use crate::msd::{solve, Activity, Criterion, Model, SolveOptions, ZeroLoad};
 
 use std::path::{Path, PathBuf};
 
-/// Arguments of `kdfem esn` (DESIGN.md command-line contract); `main.rs` fills them from the command line.
+/// Arguments of `kdfem esn` (the README's command-line contract); `main.rs` fills them from the command line.
 #[derive(Debug, Clone)]
 pub struct EsnArgs {
     /// Subject JSON file (height, mass, …; fixtures/subject/); `None`: the embedded default subject.

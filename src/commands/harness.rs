@@ -1,6 +1,6 @@
 //! The single-DOF harness of the FE disc: from the standing pose, L4L5 is driven in one VKS component at a
 //! time (the other five held at standing), the abaqus deck with the disc is solved by our FE solver, and the
-//! change of L4's reaction and of the nucleus pressure is set beside SPEC table 2.2's value for the same
+//! change of L4's reaction and of the nucleus pressure is set beside Jaradat 2022, table 2.2's value for the same
 //! displacement (the ESN's stiffness functions, evaluated from zero load).
 
 use crate::anatomy::sn_djr::djr_flexion_history;

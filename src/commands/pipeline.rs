@@ -20,7 +20,7 @@ use crate::{fsio, Location};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-/// Arguments of `kdfem pipeline` (DESIGN.md command-line contract); `main.rs` fills them from the command line.
+/// Arguments of `kdfem pipeline` (the README's command-line contract); `main.rs` fills them from the command line.
 #[derive(Debug, Clone)]
 pub struct PipelineArgs {
     /// Subject JSON file (height, mass, …; fixtures/subject/); `None`: the embedded default subject.
@@ -59,7 +59,7 @@ pub const ACTIVITIES: [(&str, &str); 5] = [
 ];
 
 /// Thorax-pelvis angles (deg) of the postures as the ESN activities define them (src/msd/activity.rs): chest and
-/// extended hold 20 kg upright, the squat holds 20 kg at SPEC §4's −30°; standing carries no load.
+/// extended hold 20 kg upright, the squat holds 20 kg at docs/guide/esn.md, activities's −30°; standing carries no load.
 pub const POSTURE_ANGLES_DEG: [(&str, f64); 4] =
     [("standing", 0.0), ("chest", 0.0), ("extended", 0.0), ("squat", -30.0)];
 
@@ -313,7 +313,7 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let summary = dir.join("pipeline_summary.txt");
     let _ = write!(s, "  report: {} (summary: {})", report.display(), summary.display());
     fsio::write_atomic(&summary, s.as_bytes())?;
-    // A deck the checker finds errors in is a failed pipeline (exit 3, DESIGN.md).
+    // A deck the checker finds errors in is a failed pipeline (exit 3, README).
     Ok(Report { text: s, exit: if checked_errors > 0 || solve_failed { 3 } else { 0 } })
 }
 
@@ -361,7 +361,7 @@ pub struct Comparison {
     pub source: String,
 }
 
-/// The run's figures at standing (0°) and at −30° beside the dissertation's (ESN L4L5 compression, SPEC §3.2)
+/// The run's figures at standing (0°) and at −30° beside the dissertation's (ESN L4L5 compression, docs/theory/esn.md, ESN)
 /// and Wilke's in vivo nucleus pressures; empty for a history without those angles.
 pub fn comparisons(h: &VksHistory, ours: &[(f64, f64)], ccx: &[(f64, f64)]) -> Vec<Comparison> {
     let mut out = Vec::new();

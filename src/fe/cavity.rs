@@ -1,4 +1,4 @@
-//! Enclosed volume of a triangulated surface and its first and second derivatives (fe-anchors §2.5).
+//! Enclosed volume of a triangulated surface and its first and second derivatives (V = Σ x_a·(x_b × x_c)/6 over the closed surface).
 //!
 //! V = Σ_t (1/6) x_a·(x_b × x_c). For a closed surface it does not depend on the origin; an open surface whose
 //! missing faces lie on planes through the origin (symmetry planes) gives the exact volume too, because those

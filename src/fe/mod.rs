@@ -1,4 +1,4 @@
-//! The reduced nonlinear FE solver behind `kdfem check --solve` (DESIGN.md "The reduced FE checker").
+//! The reduced nonlinear FE solver behind `kdfem check --solve` (docs/reference/fe-solve.md).
 //!
 //! A static implicit, total-Lagrangian Newton solver on its own [`FeModel`]: C3D8 (mean dilatation), C3D4 and C3D10
 //! solids; neo-Hooke (the NLGEOM stand-in for linear elasticity), Yeoh + two-family fibres and Ogden N=3

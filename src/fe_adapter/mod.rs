@@ -164,7 +164,7 @@ fn material_of(
                 _ => return Err(format!("*HYPERELASTIC form of {} not modelled", m.name)),
             },
             LawKind::AnisotropicHyperelastic(a) => {
-                // The annulus law of SPEC §6.2 as the disc module writes it for UANISOHYPER_INV:
+                // The annulus law of docs/theory/disc.md as the disc module writes it for UANISOHYPER_INV:
                 // PROPERTIES = C10, C20, C30, a3, b3, D1; fibre term (a3/b3)(exp(b3(Ī4−1)²) − 1) per family.
                 if !a.user {
                     return Err(format!("*ANISOTROPIC HYPERELASTIC of {} without USER not modelled", m.name));
@@ -182,7 +182,7 @@ fn material_of(
             }
             LawKind::UserMaterial { constants: v } => {
                 // ccx's built-in ELASTIC_FIBER: C10, D1, then per fibre (n1, n2, k1, k2), n3 = +√(1 − n1² − n2²);
-                // energy Σ k1/(2 k2)[exp(k2⟨J̄4 − 1⟩²) − 1] (reference/calculix-dialect.md), so k1_fe = k1/2.
+                // energy Σ k1/(2 k2)[exp(k2⟨J̄4 − 1⟩²) − 1] (docs/reference/check-codes.md, CalculiX traps), so k1_fe = k1/2.
                 if !m.name.to_ascii_uppercase().starts_with("ELASTIC_FIBER") {
                     return Err(format!("*USER MATERIAL {} not modelled (only ccx's ELASTIC_FIBER)", m.name));
                 }

@@ -1,4 +1,4 @@
-//! DJR spinal rhythm and continuity (SPEC §2.1-§2.2, eqs. 2.6-2.9, 2.18-2.19).
+//! DJR spinal rhythm and continuity (Jaradat 2022, table 2.1-§2.2, eqs. 2.6-2.9, 2.18-2.19).
 //!
 //! Convention used by [`djr_joint_rotations`] and consumed by
 //! [`crate::anatomy::sn_djr::joint_angles_to_vks`]: a unit's joint rotation vector is the rotation

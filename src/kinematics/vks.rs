@@ -1,5 +1,5 @@
 //! [`VksHistory`]: per spinal unit the time series of (T, R) of the upper surface node in the lower
-//! node's frame (SPEC §1), with the initial global pose of every surface node.
+//! node's frame (docs/theory/esn.md, frames and names), with the initial global pose of every surface node.
 
 use super::rotation::{matrix_to_rotvec, rotvec_to_matrix};
 use crate::spine::Unit;
@@ -126,7 +126,7 @@ pub struct VksHistory {
     pub initial: BTreeMap<Unit, NodePair>,
     /// Free-form provenance (subject, model, criterion, source format…), written as constants.
     pub meta: BTreeMap<String, String>,
-    /// Statements a user must read (e.g. "translations derived from joint angles via SPEC §3.3").
+    /// Statements a user must read (e.g. "translations derived from joint angles via docs/theory/esn.md, ESN").
     pub notes: Vec<String>,
 }
 
@@ -144,7 +144,7 @@ impl VksHistory {
         self.units.get(&unit).and_then(|s| s.vks.get(frame))
     }
     /// Index of the standing frame: the `standing_frame` meta entry when it names a frame, else the first frame
-    /// whose thorax-pelvis angle is 0 (θ_TP = 0 is standing, SPEC §2.2).
+    /// whose thorax-pelvis angle is 0 (θ_TP = 0 is standing, docs/theory/esn.md, DJR).
     pub fn standing_frame(&self) -> Option<usize> {
         let named = self.meta.get(STANDING_FRAME_KEY).and_then(|v| v.trim().parse::<usize>().ok());
         let by_angle = || self.input_angle_deg.as_ref().and_then(|a| a.iter().position(|x| x.abs() < 1e-9));
@@ -163,7 +163,7 @@ impl VksHistory {
         }
     }
     /// The VKS an FE deck prescribes for `unit` at `frame`: the frame's change from the standing VKS, applied
-    /// to the initial (anatomical) geometry, A ∘ S⁻¹ ∘ V (SPEC §5.1: the FE disc is the anatomical disc,
+    /// to the initial (anatomical) geometry, A ∘ S⁻¹ ∘ V (docs/theory/esn.md, standing alignment: the FE disc is the anatomical disc,
     /// loaded by what the MSD model moved). It is the frame's own VKS when the standing VKS is the initial one.
     pub fn deck_vks(&self, unit: Unit, frame: usize) -> Option<Vks> {
         let v = *self.vks(unit, frame)?;

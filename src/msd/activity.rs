@@ -1,4 +1,4 @@
-//! Activities (SPEC §4): per frame the thorax-pelvis angle, the load held in the hands and the arms' pose.
+//! Activities (docs/guide/esn.md, activities): per frame the thorax-pelvis angle, the load held in the hands and the arms' pose.
 //!
 //! Positions are in the thorax's standing frame (x anterior, y superior, z right; trunk upright at θ_TP = 0)
 //! relative to the T12L1 upper surface node. Defaults ([choice]s, docs/guide/esn.md): shoulders at (0, 0.25, 0) m

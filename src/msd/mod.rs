@@ -1,4 +1,4 @@
-//! ESN and DJR musculoskeletal solvers (SPEC §2-§4): muscles, recruitment (clarabel), joint reactions,
+//! ESN and DJR musculoskeletal solvers (docs/theory/esn.md, DJR-§4): muscles, recruitment (clarabel), joint reactions,
 //! disc stiffness, force-dependent kinematics, IVD pressure; output as a [`VksHistory`] plus a report.
 //!
 //! See docs/guide/esn.md for the model, every [choice], and what the reduced model leaves out.
@@ -25,9 +25,9 @@ use std::str::FromStr;
 /// Which musculoskeletal model to solve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Model {
-    /// Elastic surface nodes: all 6 DOFs of the six discs from force-dependent kinematics (SPEC §3).
+    /// Elastic surface nodes: all 6 DOFs of the six discs from force-dependent kinematics (docs/theory/esn.md, ESN).
     Esn,
-    /// Default joints and rhythm: spherical joints, prescribed rotations (SPEC §2).
+    /// Default joints and rhythm: spherical joints, prescribed rotations (docs/theory/esn.md, DJR).
     Djr,
 }
 
@@ -43,7 +43,7 @@ impl FromStr for Model {
     }
 }
 
-/// Muscle recruitment criterion (SPEC §3.4).
+/// Muscle recruitment criterion (docs/theory/esn.md, ESN).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Criterion {
     /// Σ (f/N)³ (AnyBody's default polynomial criterion).
@@ -67,7 +67,7 @@ impl FromStr for Criterion {
     }
 }
 
-/// Where the ESN discs carry no load (SPEC §3.1).
+/// Where the ESN discs carry no load (docs/theory/esn.md, ESN).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 pub enum ZeroLoad {
     /// Parallel endplates at height h0 (the dissertation's model): both surface nodes at the endplate

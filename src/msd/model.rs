@@ -3,7 +3,7 @@
 //!
 //! [choice]s (docs/theory/esn.md):
 //! - **ESN surface nodes** ([`ZeroLoad`]). By default both nodes are the geometric endplate nodes of the
-//!   standing skeleton, so R = 0 means parallel endplates (SPEC §3.1) and every disc starts pre-bent by its
+//!   standing skeleton, so R = 0 means parallel endplates (docs/theory/esn.md, ESN) and every disc starts pre-bent by its
 //!   wedge; T_y is measured from h0 and the standing skeleton's height difference relaxes in the solve. With
 //!   `ZeroLoad::StandingSkeleton` the upper node is placed h0 above the lower node with its axes (no load at
 //!   the standing skeleton; not the dissertation's model). The geometric endplate frames are kept for the

@@ -1,4 +1,4 @@
-//! Muscle recruitment with clarabel (SPEC §3.4): minimise the criterion over the activities a = f/N ≥ 0
+//! Muscle recruitment with clarabel (docs/theory/esn.md, ESN): minimise the criterion over the activities a = f/N ≥ 0
 //! subject to linear equalities `A_a a + A_z z = b`, where z are free unknowns (joint reactions, FDK steps).
 //!
 //! Cubic: Σ t_i with (t_i, 1, a_i) in the power cone K_pow(1/3), i.e. t_i ≥ a_i³. Quadratic: ½·2Σ a_i² (QP).

@@ -1,4 +1,4 @@
-//! DJR inverse dynamics and the ESN force-dependent kinematics (SPEC §2.3, §3.5).
+//! DJR inverse dynamics and the ESN force-dependent kinematics (docs/theory/esn.md, DJR, §3.5).
 //!
 //! Unknowns per frame: muscle activities a ≥ 0 and, for DJR, the 18 joint reaction forces; for ESN the 36 VKS
 //! components q of the six discs. Equations: the 6 × 6 equilibrium equations of L5 … thorax (force, moment about

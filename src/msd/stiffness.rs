@@ -1,4 +1,4 @@
-//! Disc stiffness functions (SPEC table 2.2 with the §3.2 [choice] readings) and the elastic wrench (eqs. 2.4-2.5).
+//! Disc stiffness functions (Jaradat 2022, table 2.2 with the §3.2 [choice] readings) and the elastic wrench (eqs. 2.4-2.5).
 //!
 //! Rotations in degrees, moments in N·m (resisting sign built in); translations in m, secant stiffnesses in N/m.
 //! **[choice] blend at θz = 0:** the constant terms of the flexion (0.1885) and extension (0.0296) branches are
@@ -115,7 +115,7 @@ mod tests {
         // θy = 1°: −2.5569 − 0.02899 = −2.58589; θx = −2°: 1.52338 + 0.192288 = 1.715668.
         assert!((m_axial(1.0) + 2.58589).abs() < 1e-12);
         assert!((m_lat(-2.0) - 1.715_668).abs() < 1e-12);
-        // SPEC §3.2: E_comp·|T_y| = 855 N at −0.585 mm and 1305 N at −0.698 mm (to ≈1 %).
+        // docs/theory/esn.md, ESN: E_comp·|T_y| = 855 N at −0.585 mm and 1305 N at −0.698 mm (to ≈1 %).
         let f585 = e_comp(-0.585e-3) * 0.585e-3;
         let f698 = e_comp(-0.698e-3) * 0.698e-3;
         assert!((f585 - 855.0).abs() < 10.0, "{f585}");

@@ -1,4 +1,4 @@
-//! AnyBody `AnyOutputFile` text (reference/msd-output-formats.md §1.1, variants A, B, C) and our
+//! AnyBody `AnyOutputFile` text (docs/reference/msd-inputs.md, AnyBody, variants A, B, C) and our
 //! MSD output text, which uses the same layout.
 
 use super::columns::{assemble, AngleUnits};

@@ -31,7 +31,7 @@ pub(crate) enum Qty {
     Pressure,
 }
 
-/// Rotation axis of an OpenSim coordinate (SPEC §1: x anterior, y superior, z lateral).
+/// Rotation axis of an OpenSim coordinate (docs/theory/esn.md, frames and names: x anterior, y superior, z lateral).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Axis {
     X,

@@ -10,7 +10,7 @@
 //!   (`_FE`, `_Flex_Ext`, `_LB`, `_Lat_Bending`, `_AR`, `_axial_rotation`, …, any case),
 //!   `flex_extension`/`lat_bending`/`axial_rotation` (the L5-S1 coordinates);
 //! - the lumped OpenSim lumbar joint `lumbar_extension`/`_bending`/`_rotation`: θ_TP, split over the
-//!   levels by the rhythm of SPEC §2.1 ([`crate::kinematics::djr::djr_joint_rotations_3d`]);
+//!   levels by the rhythm of Jaradat 2022, table 2.1 ([`crate::kinematics::djr::djr_joint_rotations_3d`]);
 //! - any other column through a user [`ColumnMap`] (`--columns MAP.json`).
 //!
 //! Every used column is checked against physiological bounds ([`MAX_LEVEL_ROTATION`] …, sources in
@@ -29,17 +29,17 @@
 //! **Joint-angle interpretation (a \[choice\]).** AnyBody `Pos[0..2]` of a lumbar spherical joint and the
 //! AnyMocap `<Unit>[0..2]` columns are read as rotation-vector components (x, y, z) in rad, in the
 //! order they have in the file: the AnyMocap "rotvec-trunk" files are rotation vectors by
-//! construction (reference/msd-output-formats.md §1.1, variant C), and the AMMR lumbar rhythm drives
+//! construction (docs/reference/msd-inputs.md, AnyBody, variant C), and the AMMR lumbar rhythm drives
 //! flexion through measure index 2 = z of every joint (`MeasureOrganizer = {2, 5, 8, …}`, §1.3),
-//! consistent with x, y, z order and SPEC §1 (flexion about z). (The FDK example in §1.1 names
+//! consistent with x, y, z order and docs/theory/esn.md, frames and names (flexion about z). (The FDK example in §1.1 names
 //! `Pos[0]` flexion; a file following that convention must be reordered by the user.) A scalar
 //! `…Jnt.Pos` is a single rotation about z. OpenSim coordinates (models of reference §2.2) are
-//! taken as sequential body-fixed rotations FE about z, then LB about x, then AR about y (SPEC §1
+//! taken as sequential body-fixed rotations FE about z, then LB about x, then AR about y (docs/theory/esn.md, frames and names
 //! axes; the reference gives no axis order, so we use the order of the coordinate names), composed
 //! and converted to a rotation vector; `inDegrees=yes` is honoured. `L5_S1_Flex_Ext`-style names
 //! (a public mapping quoted in §2.2) are read as `_FE`.
 //! Joint rotations are mapped to surface-node VKS by
-//! [`crate::anatomy::sn_djr::joint_angles_to_vks`] (SPEC §3.3) with the default subject's
+//! [`crate::anatomy::sn_djr::joint_angles_to_vks`] (docs/theory/esn.md, ESN) with the default subject's
 //! offsets, and a note in [`VksHistory::notes`] says so.
 
 mod anybody;
@@ -117,7 +117,7 @@ pub struct JointAngles {
 pub enum Kinematics {
     /// Surface-node VKS, ready to use.
     SurfaceNodes(VksHistory),
-    /// Joint rotations, to be mapped through SPEC §3.3.
+    /// Joint rotations, to be mapped through docs/theory/esn.md, ESN.
     JointAngles(JointAngles),
 }
 
@@ -176,7 +176,7 @@ pub fn read_joint_angles(text: &str, name: &Path, format: Format) -> Result<Join
     }
 }
 
-/// Read MSD output text into a [`VksHistory`]; joint-angle inputs go through SPEC §3.3.
+/// Read MSD output text into a [`VksHistory`]; joint-angle inputs go through docs/theory/esn.md, ESN.
 pub fn read_str(text: &str, name: &Path, format: Format) -> Result<VksHistory> {
     read_str_with(text, name, format, &ReadOptions::default())
 }

@@ -1,4 +1,4 @@
-//! OpenSim storage files `.sto`/`.mot` (reference/msd-output-formats.md §2.1): legacy `Storage`
+//! OpenSim storage files `.sto`/`.mot` (docs/reference/msd-inputs.md, OpenSim): legacy `Storage`
 //! headers (`version=1`, `nRows`, `nColumns`, `inDegrees`) and OpenSim 4 `TimeSeriesTable` headers
 //! (`DataType`, `version=2|3`), tab or whitespace separated.
 

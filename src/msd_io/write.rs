@@ -1,4 +1,4 @@
-//! Writers: our MSD output text (AnyBody `AnyOutputFile` layout, DESIGN.md "File formats") and our CSV.
+//! Writers: our MSD output text (AnyBody `AnyOutputFile` layout, docs/reference/msd-inputs.md) and our CSV.
 
 use crate::error::{Error, Location, Result};
 use crate::kinematics::VksHistory;
@@ -116,7 +116,7 @@ pub fn write_anybody(h: &VksHistory) -> String {
     let _ = writeln!(o, "Study: {STUDY}");
     let _ = writeln!(o, "Operation: {STUDY}.kdfem");
     let _ = writeln!(o, "{DASHES}");
-    // Trailing space as AnyBody writes it (reference/msd-output-formats.md §1.1).
+    // Trailing space as AnyBody writes it (docs/reference/msd-inputs.md, AnyBody).
     let _ = writeln!(o, "Constants (Name = Value): ");
     let _ = writeln!(o, "{STUDY}.Output.SepSign = \",\"");
     let _ = writeln!(o, "{STUDY}.Output.NumberFormat.FormatStr = \"%.16e\"");

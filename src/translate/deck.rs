@@ -19,10 +19,10 @@ use std::path::PathBuf;
 /// Duration of the quasi-static step that ramps standing → posture for single-posture inputs (s).
 pub const QUASI_STATIC_PERIOD: f64 = 60.0;
 
-/// Default endplate outline (width, depth) in m for the parametric bodies: SPEC table 3.1 (L4/L5).
+/// Default endplate outline (width, depth) in m for the parametric bodies: Jaradat 2022, table 3.1 (L4/L5).
 pub const DEFAULT_ENDPLATE: (f64, f64) = (0.045, 0.034);
 
-/// Bone of the parametric bodies (SPEC table 4.1); rigid in the deck, but ccx wants a material.
+/// Bone of the parametric bodies (Jaradat 2022, table 4.1); rigid in the deck, but ccx wants a material.
 const BONE_E_MPA: f64 = 350.0;
 const BONE_NU: f64 = 0.25;
 
@@ -146,7 +146,7 @@ pub enum Tissue {
     /// Rigid vertebrae only.
     #[default]
     None,
-    /// The L4L5 disc of SPEC §6.2.
+    /// The L4L5 disc of docs/theory/disc.md.
     L4L5Disc(DiscOptions),
 }
 
@@ -263,7 +263,7 @@ struct AxialLoad {
 }
 
 impl AxialLoad {
-    /// The abaqus dialect loads local DOF 2 of L4's *TRANSFORM, its standing superior axis (SPEC §1). ccx 2.20 fails
+    /// The abaqus dialect loads local DOF 2 of L4's *TRANSFORM, its standing superior axis (docs/theory/esn.md, frames and names). ccx 2.20 fails
     /// at the first iterate with a *TRANSFORM on a rigid body's REF NODE in the disc deck (fibre over-stretch, measured),
     /// so the calculix dialect loads the global axis nearest to L4's superior axis.
     fn new(force: Vec<f64>, axis: &Vector3<f64>, local: bool) -> Self {
@@ -277,7 +277,7 @@ impl AxialLoad {
 }
 
 /// The L4L5 compression force (N) at each amplitude time, for `--axial force`: the y component of the unit's
-/// elastic force F_E (SPEC eq. 2.4, positive in compression); the ramp from standing carries frame 1's force.
+/// elastic force F_E (Jaradat 2022, eq. 2.4, positive in compression); the ramp from standing carries frame 1's force.
 fn axial_force_series(h: &VksHistory, opts: &TranslateOptions, tissue: &Tissue, ramp: bool) -> Result<Vec<f64>> {
     let at = || crate::Location::new(&opts.source, 0, 0);
     if !matches!(tissue, Tissue::L4L5Disc(_)) {
@@ -614,7 +614,7 @@ fn geometry(
         if has_sup {
             deck.push(Card::new("NSET").param("NSET", format!("SN_{lbl}_SUP")).line([ids.sup(v.segment)]));
         }
-        // Local systems of the surface nodes (the RP's is its node's frame, SPEC §6.1 item 2).
+        // Local systems of the surface nodes (the RP's is its node's frame, docs/guide/translate.md item 2).
         let r = pose.reference();
         let which = if pose.inferior.is_some() { "INF" } else { "SUP" };
         deck.push(

@@ -1,10 +1,10 @@
-//! The annulus strain energy of SPEC §6.2 in invariant form, written once for every caller: the solver's
+//! The annulus strain energy of docs/theory/disc.md in invariant form, written once for every caller: the solver's
 //! Yeoh + fibre material ([`super::yeoh::yeoh_fibre_iso`]) and the `UANISOHYPER_INV` template check
 //! (`tissue::disc::energy::af_energy`, which differentiates it with [`crate::fe::ad::Hd6`]).
 //!
 //! W = C10 x + C20 x² + C30 x³ + Σ_f (k1/k2)(exp(k2 e_f²) − 1), x = Ī1 − 3, e_f = Ī4f − 1, fibres in tension
-//! only. The fibre prefactor follows SPEC §6.2 (a3/b3, so k1 = a3, k2 = b3), not the a/(2b) of the HGO form
-//! quoted in fe-anchors §1.8; ccx's ELASTIC_FIBER (k/(2k2)) maps onto it with k1 = k/2 (docs/theory/fe.md).
+//! only. The fibre prefactor follows docs/theory/disc.md (a3/b3, so k1 = a3, k2 = b3), not the a/(2b) of the HGO form
+//! quoted by the thick-sphere anchor of docs/dev/verification.md; ccx's ELASTIC_FIBER (k/(2k2)) maps onto it with k1 = k/2 (docs/theory/fe.md).
 
 use super::yeoh::FibreLaw;
 use crate::fe::ad::Real;

@@ -1,4 +1,4 @@
-//! Yeoh matrix plus the two-family exponential fibre term (tension only), the annulus material of SPEC §6.2.
+//! Yeoh matrix plus the two-family exponential fibre term (tension only), the annulus material of docs/theory/disc.md.
 //!
 //! The energy itself is written once, in [`super::annulus`], shared with the UANISOHYPER template check.
 

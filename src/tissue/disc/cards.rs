@@ -12,7 +12,7 @@ use std::collections::BTreeSet;
 
 pub use super::swelling::{swelling_strain, CCX_SWELLING_CALIBRATION};
 
-/// Endplates (SPEC table 3.2): E (MPa), ν.
+/// Endplates (Jaradat 2022, table 3.2): E (MPa), ν.
 pub const ENDPLATE_E_NU: (f64, f64) = (23.8, 0.4);
 /// ALL, Ogden N=3: μ1, α1, μ2, α2, μ3, α3, D1, D2, D3.
 pub const ALL_OGDEN: [f64; 9] = [0.177, -3.080, 0.627, -13.86, -0.357, -6.8, 1.0, 1.0, 1.0];
@@ -95,11 +95,11 @@ fn part_name(p: Part) -> &'static str {
 
 fn element_type(p: Part, dialect: Dialect) -> &'static str {
     match (dialect, p) {
-        // The swelling nucleus: reduced integration does not lock (calculix-dialect.md, sphere test
+        // The swelling nucleus: reduced integration does not lock (measured with ccx 2.20, sphere test
         // 1.2956 against 1.3), and C3D8I's incompatible modes over-stretched the annulus fibres in the
         // first iterations of the swelling (`umat_elastic_fiber` abort, measured with 0.1 and 0.01 s).
         (Dialect::Calculix, Part::Nucleus) => "C3D8R",
-        // ccx's C3D8 locks volumetrically (calculix-dialect.md): incompatible modes elsewhere.
+        // ccx's C3D8 locks volumetrically (measured with ccx 2.20, KD-C116): incompatible modes elsewhere.
         (Dialect::Calculix, _) => "C3D8I",
         // TYPE=INCOMPRESSIBLE needs hybrid elements.
         (Dialect::Abaqus, Part::Annulus) => "C3D8H",

@@ -1,10 +1,10 @@
-//! The annulus strain energy of SPEC table 3.2 in the ABAQUS `UANISOHYPER_INV` invariant form.
+//! The annulus strain energy of Jaradat 2022, table 3.2 in the ABAQUS `UANISOHYPER_INV` invariant form.
 //!
 //! W = C10(Ī1−3) + C20(Ī1−3)² + C30(Ī1−3)³ + Σ_f (a3/b3)(exp(b3(Ī4f−1)²) − 1) + (J−1)²/D1,
 //! the fibre terms only in tension (Ī4f > 1) and the volumetric term only when D1 > 0 (with
 //! `TYPE=INCOMPRESSIBLE` ABAQUS ignores every J derivative, so the deck writes D1 = 0).
 //!
-//! Invariant order (reference/abaqus-keywords.md §4, two fibre families, nInv = 9):
+//! Invariant order (the ABAQUS manual, UANISOHYPER_INV, two fibre families, nInv = 9):
 //! `[Ī1, Ī2, J, Ī4(11), Ī5(11), Ī4(12), Ī5(12), Ī4(22), Ī5(22)]`, so the dissertation's I4 is
 //! index 3 (Fortran 4) and its I6 index 7 (Fortran 8). Second derivatives use ABAQUS's packed
 //! upper-triangle storage `indx(i, j) = min + max(max−1)/2` (1-based).
@@ -40,7 +40,7 @@ pub struct AfParams {
 }
 
 impl Default for AfParams {
-    /// SPEC table 3.2.
+    /// Jaradat 2022, table 3.2.
     fn default() -> Self {
         AfParams { c10: 0.0146, c20: -0.0189, c30: 0.041, a3: 0.03, b3: 120.0, d1: 0.0 }
     }

@@ -39,7 +39,7 @@ pub struct MeshOptions {
     pub refine: usize,
     /// Extension of the ligaments onto each vertebral body (mm).
     pub ligament_overlap: f64,
-    /// Ligament thickness (mm), SPEC §6.2.
+    /// Ligament thickness (mm), docs/theory/disc.md.
     pub ligament_thickness: f64,
 }
 

@@ -1,4 +1,4 @@
-//! The parametric L4L5 disc of SPEC §6.2 (dissertation chapter 3): endplates, annulus (AF),
+//! The parametric L4L5 disc of docs/theory/disc.md (dissertation chapter 3): endplates, annulus (AF),
 //! nucleus (NP), ALL and PLL between the L4 and L5 surface nodes, with its deck cards.
 //!
 //! - [`geometry`]: table 3.1 outline and thickness; [`mesh`]: the structured hexahedral mesh;
@@ -33,7 +33,7 @@ pub const MAX_HEIGHT_MM: f64 = 16.0;
 
 /// Refuse a disc whose centre height or wedge lies outside adult lumbar discs (docs/reference/msd-inputs.md): a
 /// shape like that comes from kinematics read in the wrong units, not from a spine. The wedge is signed
-/// by the sagittal component of the standing (initial) L4L5 rotation (lordotic positive, SPEC §1).
+/// by the sagittal component of the standing (initial) L4L5 rotation (lordotic positive, docs/theory/esn.md, frames and names).
 pub fn check_shape(d: &DiscModel, h: &VksHistory, source: &std::path::Path) -> crate::error::Result<()> {
     let (height, wedge) = d.height_wedge;
     let kyphotic = h.initial_vks(Unit::L4L5).is_some_and(|v| v.r.z < 0.0);

@@ -1,4 +1,4 @@
-//! DJR rhythm and continuity (SPEC §2.1-§2.2), checked against hand-computed values.
+//! DJR rhythm and continuity (Jaradat 2022, table 2.1-§2.2), checked against hand-computed values.
 
 use kdfem::anatomy::Unit;
 use kdfem::kinematics::djr::*;

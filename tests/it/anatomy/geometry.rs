@@ -123,7 +123,7 @@ fn disc_heights_are_physical_and_shapes_present() {
 fn standing_alignment_is_within_published_adult_ranges() {
     // Ranges typed from the sources of fixtures/subject/SOURCE.md: T12-S1 49.8 ± 11.2°, L4-S1 34.2 ± 8.3°
     // (PMC6680033, standing); sacral slope 41 ± 8.4°, pelvic tilt 12 ± 6.5°, incidence 53 ± 10° (Vialle 2005);
-    // L1-S1 45-55° (SPEC §5.1); table 3.1's L4L5 disc 12.2 / 6.9 mm; the centre of mass within ±2 cm of the hips.
+    // L1-S1 45-55° (docs/theory/esn.md, standing alignment); table 3.1's L4L5 disc 12.2 / 6.9 mm; the centre of mass within ±2 cm of the hips.
     let a = build_subject().unwrap().alignment;
     let within = |v: f64, mean: f64, sd: f64| (v - mean).abs() <= sd;
     assert!(within(a.t12_s1_deg, 49.8, 11.2), "T12-S1 {}", a.t12_s1_deg);

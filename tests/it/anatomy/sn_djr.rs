@@ -1,4 +1,4 @@
-//! SN-DJR driver (SPEC §3.3): zero rotation = standing pose; pure z joint rotations; flexion sweep.
+//! SN-DJR driver (docs/theory/esn.md, ESN): zero rotation = standing pose; pure z joint rotations; flexion sweep.
 
 use kdfem::anatomy::geometry::{default_geometry, joint_upper_standing};
 use kdfem::anatomy::sn_djr::{djr_flexion_history, joint_angles_to_vks, SnDjrOffsets};

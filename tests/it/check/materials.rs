@@ -1,4 +1,4 @@
-//! Drucker stability of the Ogden sets of SPEC table 3.2 (ALL, PLL), evaluated independently:
+//! Drucker stability of the Ogden sets of Jaradat 2022, table 3.2 (ALL, PLL), evaluated independently:
 //! for the incompressible Ogden energy in principal log strains e1, e2 (e3 = −e1 − e2),
 //!   Ŵ = Σ 2μk/αk² (exp(αk e1) + exp(αk e2) + exp(−αk (e1+e2)) − 3),
 //! the analytic Hessian is H11 = Σ 2μk (exp(αk e1) + exp(−αk s)), H22 = Σ 2μk (exp(αk e2) + exp(−αk s)),

@@ -38,7 +38,7 @@ fn yeoh_uniaxial_and_equibiaxial_match_closed_form() {
 
 #[test]
 fn ogden_uniaxial_and_equibiaxial_match_closed_form() {
-    // SPEC §6.2 ALL constants.
+    // docs/theory/disc.md ALL constants.
     let mu = [0.177, 0.627, -0.357];
     let al = [-3.080, -13.86, -6.8];
     let m = Material::Ogden { mu: mu.to_vec(), alpha: al.to_vec(), d: vec![1.0; 3] };

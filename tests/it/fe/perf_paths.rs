@@ -52,7 +52,7 @@ fn closed_form_tangents_equal_automatic_differentiation() {
 
 #[test]
 fn ogden_spectral_tangent_matches_central_differences_including_repeated_stretches() {
-    // SPEC table 3.2 ALL and PLL sets; the central difference of the spectral stress (`iso_ad`) is the reference.
+    // Jaradat 2022, table 3.2 ALL and PLL sets; the central difference of the spectral stress (`iso_ad`) is the reference.
     let mats = [
         Material::Ogden { mu: vec![0.177, 0.627, -0.357], alpha: vec![-3.08, -13.86, -6.8], d: vec![1.0; 3] },
         Material::Ogden { mu: vec![0.159, 0.770, -0.390], alpha: vec![-1.126, -18.54, -9.6], d: vec![1.0; 3] },

@@ -1,5 +1,5 @@
 //! Solver verification: patch tests, uniaxial Yeoh under a follower traction, thick-sphere inflation
-//! (fe-anchors §1.8), objectivity under a superposed rigid motion, and a clean divergence error.
+//! (the closed form of the thick incompressible sphere), objectivity under a superposed rigid motion, and a clean divergence error.
 
 #![allow(clippy::needless_range_loop)]
 

@@ -14,7 +14,7 @@ fn run_opts(model: Model, act: &Activity, opts: SolveOptions) -> kdfem::msd::Esn
     solve(&Subject::default_subject(), act, model, Criterion::Cubic, &opts).unwrap()
 }
 
-/// Table 2.2 zero-load heights (m), typed from the SPEC.
+/// Table 2.2 zero-load heights (m), typed from the dissertation.
 const H0: [(Unit, f64); 6] = [
     (Unit::L5Sacrum, 0.00896),
     (Unit::L4L5, 0.00736),
@@ -62,7 +62,7 @@ fn parallel_endplates_zero_gravity_keeps_the_wedges_and_table_2_2_moments() {
 
 #[test]
 fn djr_rotations_are_rhythm_times_input() {
-    // c = table 2.1 z coefficient / 3.93863456, typed from the SPEC.
+    // c = table 2.1 z coefficient / 3.93863456, typed from the dissertation.
     let c = [
         (Unit::L5Sacrum, 0.2276759),
         (Unit::L4L5, 0.4020500),

@@ -1,4 +1,4 @@
-//! Real OpenSim and AnyBody layouts (issue 18): lumped lumbar joints distributed by the SPEC §2.1 rhythm,
+//! Real OpenSim and AnyBody layouts (issue 18): lumped lumbar joints distributed by the Jaradat 2022, table 2.1 rhythm,
 //! Christophy-style per-level names, unit sanity with its hints, the user column map, and each valid file
 //! through `kdfem translate` → `kdfem check` → `kdfem replay`.
 
@@ -22,7 +22,7 @@ fn kdfem(args: &[&str], cwd: &Path) -> (i32, String, String) {
     )
 }
 
-/// SPEC §2.1 table 2.1, typed from the SPEC: (x lateral bending, y axial rotation, z flexion-extension).
+/// Jaradat 2022, table 2.1, typed from the dissertation: (x lateral bending, y axial rotation, z flexion-extension).
 const TABLE_2_1: [(Unit, f64, f64, f64); 7] = [
     (Unit::T12L1, 1.0, 1.0, 1.0),
     (Unit::L1L2, 0.9131695, 0.8263391, 0.9131695),

@@ -38,7 +38,7 @@ fn the_solved_axial_force_equals_the_input_force_at_every_frame() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("wrote ax.inp"), "{out}");
     let deck = std::fs::read_to_string(d.join("ax.inp")).unwrap();
-    // The input's compression, read from the MSD file (N, SPEC eq. 2.4's y component).
+    // The input's compression, read from the MSD file (N, Jaradat 2022, eq. 2.4's y component).
     let h = kdfem::msd_io::read_path(&d.join("esn.txt"), kdfem::msd_io::Format::Auto).unwrap();
     let input: Vec<f64> = h.units[&Unit::L4L5].force.as_ref().unwrap().iter().map(|f| f.y).collect();
     assert_eq!(input.len(), 5);

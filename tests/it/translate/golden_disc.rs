@@ -1,7 +1,7 @@
 //! Golden decks of the default subject with the L4L5 disc (abaqus and calculix, plus the filled
 //! UANISOHYPER_INV), compared with `tests/golden/`. Update deliberately with KDFEM_UPDATE_GOLDEN=1
 //! (`make golden`) and review the diff. Each deck is also checked independently of its text:
-//! parse(write(d)) == d, and the disc's cards are the ones SPEC §6.2 asks for.
+//! parse(write(d)) == d, and the disc's cards are the ones docs/theory/disc.md asks for.
 
 use kdfem::commands::{build_deck_with_tissue, TranslateArgs};
 use kdfem::inp::{self, Dialect};
