@@ -387,8 +387,8 @@ const DRIVER_WEIGHT: f64 = 1e3;
 const MAX_PROX: f64 = 1e3;
 /// Newton iterations of a frame before the feasibility phase may start (esn_frame). The optimality part of the
 /// SQP step converges only linearly (no Lagrangian curvature in q), so the later this starts, the closer the
-/// activities are to the criterion's optimum: 40 brings standing from the SN driver to within 9 % of the
-/// path-followed Σa³ (12: 53 %), at ≈ 55 iterations for that frame.
+/// activities are to the criterion's optimum; 40 lets the standing frame, started from the SN driver, reach the
+/// path-followed optimum closely at the cost of a few more iterations.
 const FEASIBILITY_AFTER: usize = 40;
 
 /// One ESN frame: Newton on F(q, a) = (A(q) a + w(q), d(q)) = 0 with, at each iterate, the activities of the

@@ -68,7 +68,7 @@ impl Default for TranslateOptions {
 
 /// Node and element numbers of what the translator adds: stable per segment so decks diff cleanly,
 /// above any preliminary mesh's numbers, and small, because ccx sizes its arrays by the largest node
-/// number (RPs at 9,000,000 made a 2-second job take 99 s).
+/// number, so a large RP number makes every ccx run slower and larger.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Numbering {
     /// First number of the parametric bodies' nodes and elements.

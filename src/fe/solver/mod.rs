@@ -48,13 +48,13 @@ pub struct SolverOptions {
     /// Tie penalty stiffness (N/mm); 0 chooses 1000 × (largest shear modulus) × (mean element size).
     pub tie_penalty: f64,
     /// Modified Newton: reuse the last factorisation while it contracts the error at least 4× per iteration
-    /// (refactorise otherwise); the convergence test is unchanged. Off by default: on the near-incompressible
-    /// benchmark block the stale tangent contracted too slowly (3× the iterations for 8 % fewer factorisations).
+    /// (refactorise otherwise); the convergence test is unchanged. Off by default: on near-incompressible solids the
+    /// stale tangent contracts too slowly to pay for the factorisations it saves (docs/dev/benchmarking.md).
     pub reuse_factorisation: bool,
     /// Threads for the element loop; 0 = min(2, available cores).
     pub threads: usize,
     /// Threads for the sparse factorisation (faer/rayon); 1 = sequential; 0 = auto: sequential below 20,000 free
-    /// DOFs (faster on the shared 2-core machine, rayon's workers spin when the cores are busy), two threads above.
+    /// DOFs (rayon's workers spin when the cores are busy, which costs more than a small factor gains), two above.
     pub factor_threads: usize,
     /// Fill-reducing ordering of the sparse LDLᵀ.
     pub ordering: Ordering,

@@ -112,8 +112,8 @@ pub(super) fn system(
         Vec::new()
     };
     let mut pattern = Pattern::new(n, n_free, cols)?;
-    // Auto (0): a second factorisation thread pays off only on large factors (refine-4 disc, 30k DOFs: 83 s
-    // against 104 s of LDLᵀ on the loaded machine); on small ones rayon's start-up and spinning cost more.
+    // Auto (0): a second factorisation thread pays off only on large factors (docs/benchmarks.md, the refine-4
+    // disc); on small ones rayon's start-up and spinning cost more than it gains.
     let cores = std::thread::available_parallelism().map(|c| c.get()).unwrap_or(1);
     let ft = if factor_threads == 0 && n_free >= AUTO_FACTOR_THREADS_DOFS { cores.min(2) } else { factor_threads };
     pattern.set_threads(ft);
