@@ -5,7 +5,8 @@
 use crate::error::{Error, Result};
 use crate::fe::model::{ConcentratedLoad, Dof, LoadTarget, Step};
 use crate::fe_adapter::{amplitude_of, StepCtx};
-use crate::inp::{self, Card};
+use crate::inp::semantic::{loads::cload, SemanticError};
+use crate::inp::Card;
 use std::collections::HashSet;
 
 /// Adds the loads of one `*CLOAD` card to `st`; `loaded` lists every load target given so far in the analysis
@@ -20,35 +21,24 @@ pub(crate) fn read(
     left_out: &mut Vec<String>,
 ) -> Result<()> {
     let name = st.name.clone();
-    if c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")) {
+    let card = cload(ctx.files, c);
+    if card.op_new {
         for t in loaded.iter() {
             st.loads.push(ConcentratedLoad { target: *t, value: 0.0, amplitude: None });
         }
     }
-    if c.has("FOLLOWER") {
+    if card.follower {
         notes.push(format!("step {name}: *CLOAD, FOLLOWER read as a fixed direction"));
     }
     let amplitude = amplitude_of(ctx.deck, c)?;
-    for line in c.data.iter() {
-        let f: Vec<&str> = line.fields().map(str::trim).collect();
-        let loc = crate::fe_adapter::at_line(c, line.line() as usize);
-        let target = f.first().copied().unwrap_or("");
+    for line in card.lines {
+        let target = line.target.as_str();
         let nodes = crate::fe_adapter::node_targets(ctx.deck, ctx.node_ix, target);
         if nodes.is_empty() {
-            return Err(Error::invalid(loc, format!("*CLOAD: {target} is neither a node nor a node set")));
+            return Err(Error::invalid(line.at, format!("*CLOAD: {target} is neither a node nor a node set")));
         }
-        let dof = match f.get(1).and_then(|s| inp::real(s)) {
-            Some(d) if d.fract() == 0.0 && (1.0..=6.0).contains(&d) => d as usize,
-            _ => {
-                return Err(Error::invalid(
-                    loc,
-                    format!("*CLOAD: degree of freedom `{}`; expected 1 to 6", f.get(1).copied().unwrap_or("")),
-                ))
-            }
-        };
-        let Some(value) = f.get(2).and_then(|s| inp::real(s)) else {
-            return Err(Error::invalid(loc, "*CLOAD: no magnitude; expected `node, dof, magnitude`".to_string()));
-        };
+        let dof = line.dof.map_err(semantic)?;
+        let value = line.magnitude.map_err(semantic)?;
         for n in nodes {
             let label = ctx.deck.nodes().get(n).map(|x| x.id).unwrap_or(0);
             let (target, dof_key) = if let Some(&body) = ctx.rp_body.get(&n) {
@@ -94,6 +84,11 @@ pub(crate) fn read(
         }
     }
     Ok(())
+}
+
+/// A card that does not read is an input error at its field.
+pub(crate) fn semantic(e: SemanticError) -> Error {
+    Error::invalid(e.at, e.message)
 }
 
 /// A load the solver cannot apply: noted, and listed as left out (a solve then needs `--partial`).

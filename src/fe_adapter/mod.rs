@@ -26,7 +26,7 @@ use crate::fe::model::{
 };
 use crate::fe_adapter::geometry::{orientation_directions, orientation_frame, to_global};
 use crate::inp::resolve::rectangular_axes;
-use crate::inp::semantic::loads::boundary;
+use crate::inp::semantic::loads::{boundary, temperatures};
 use crate::inp::semantic::{DofSpec, HyperForm, LawKind, Procedure};
 use crate::inp::{self, Card, Deck, Span};
 use links::Links;
@@ -651,14 +651,13 @@ fn step_of(
             }
             "TEMPERATURE" => {
                 let amp = amplitude_of(ctx.deck, c)?;
-                if c.has("FILE") || c.has("INPUT") {
+                let card = temperatures(c);
+                if card.from_file {
                     notes.push(format!("step {name}: *TEMPERATURE read from a file not modelled"));
                 }
-                for line in c.data.iter() {
-                    let f: Vec<&str> = line.fields().map(str::trim).collect();
-                    let value = f.get(1).and_then(|s| inp::real(s)).unwrap_or(0.0);
-                    for n in node_targets(ctx.deck, ctx.node_ix, f.first().copied().unwrap_or("")) {
-                        st.temperatures.push(Temperature { node: n, value, amplitude: amp.clone() });
+                for (target, value) in &card.lines {
+                    for n in node_targets(ctx.deck, ctx.node_ix, target) {
+                        st.temperatures.push(Temperature { node: n, value: *value, amplitude: amp.clone() });
                     }
                 }
             }

@@ -6,8 +6,10 @@
 
 use crate::error::{Error, Result};
 use crate::fe::model::{Amplitude, PressureLoad, Step};
-use crate::fe_adapter::{amplitude_of, at_line, kind_of, StepCtx};
-use crate::inp::{self, Card};
+use crate::fe_adapter::loads::semantic;
+use crate::fe_adapter::{amplitude_of, kind_of, StepCtx};
+use crate::inp::semantic::{loads::distributed, Distributed};
+use crate::inp::Card;
 use std::collections::BTreeMap;
 
 /// One pressure load as the analysis has it so far.
@@ -43,8 +45,9 @@ impl Carried {
 
     /// Reads one `*DSLOAD` or `*DLOAD` card of step `st`.
     pub(crate) fn read(&mut self, ctx: &StepCtx, c: &Card, st: &Step, notes: &mut Vec<String>) -> Result<()> {
+        let Some(card) = distributed(ctx.files, c) else { return Ok(()) };
         let kind = c.keyword.clone();
-        if c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")) {
+        if card.op_new {
             for ((k, _), a) in self.active.iter_mut() {
                 if *k == kind {
                     a.value = 0.0;
@@ -54,25 +57,14 @@ impl Carried {
             }
         }
         let amplitude = amplitude_of(ctx.deck, c)?;
-        for line in c.data.iter() {
-            let f: Vec<&str> = line.fields().map(str::trim).collect();
-            let loc = at_line(c, line.line() as usize);
-            let target = f.first().copied().unwrap_or("");
-            let load = f.get(1).map(|s| s.to_ascii_uppercase()).unwrap_or_default();
-            let Some(value) = f.get(2).and_then(|s| inp::real(s)) else {
-                return Err(Error::invalid(
-                    loc,
-                    format!(
-                        "*{kind}: no magnitude; expected `{}, P, magnitude`",
-                        if kind == "DSLOAD" { "surface" } else { "element, Pn" }
-                    ),
-                ));
-            };
-            let faces = match (kind.as_str(), load.as_str()) {
-                ("DSLOAD", "P") => surface_faces(ctx, target).ok_or_else(|| {
+        for line in card.lines {
+            let (target, load, loc) = (line.target.as_str(), line.load.as_str(), line.at.clone());
+            let value = line.magnitude.map_err(semantic)?;
+            let faces = match (card.kind, load) {
+                (Distributed::Surface, "P") => surface_faces(ctx, target).ok_or_else(|| {
                     Error::invalid(loc.clone(), format!("*DSLOAD: {target} is not an element-based surface"))
                 })?,
-                ("DLOAD", l) if l.len() == 2 && l.starts_with('P') && l[1..].parse::<u8>().is_ok() => {
+                (Distributed::Element, l) if l.len() == 2 && l.starts_with('P') && l[1..].parse::<u8>().is_ok() => {
                     element_faces(ctx, target, &format!("S{}", &l[1..])).ok_or_else(|| {
                         Error::invalid(
                             loc.clone(),

@@ -9,7 +9,10 @@
 pub mod loads;
 pub mod materials;
 
-pub use loads::{Boundary, BoundaryLine, DofSpec, Procedure};
+pub use loads::{
+    Boundary, BoundaryLine, Cload, CloadLine, Distributed, DistributedLine, DistributedLoad, DofSpec, Procedure,
+    Temperatures,
+};
 pub use materials::{AnisotropicHyperelastic, Elastic, Expansion, HyperForm, Hyperelastic, Law, LawKind};
 
 use super::model::{Card, Deck};

@@ -4,3 +4,4 @@ mod corpus;
 mod parse;
 mod resolve;
 mod roundtrip;
+mod semantic;
