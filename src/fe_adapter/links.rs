@@ -1,6 +1,7 @@
 //! Model-level cards of a deck that link parts of the mesh: *TIE, *FLUID CAVITY (+ *FLUID BEHAVIOR),
-//! *INITIAL CONDITIONS (stress, fluid pressure, temperature) and frictionless NODE TO SURFACE *CONTACT PAIRs
-//! with a LINEAR *SURFACE BEHAVIOR; other contact and constraints are reported as not modelled.
+//! *INITIAL CONDITIONS (stress, fluid pressure, temperature) and frictionless *CONTACT PAIRs (node to surface,
+//! and surface to surface solved as node to surface) with a LINEAR or HARD *SURFACE BEHAVIOR; other contact
+//! and constraints are reported as not modelled, and a contact pair left out is listed in `left_out`.
 
 use crate::error::Result;
 use crate::fe::cavity;
@@ -73,22 +74,27 @@ pub fn map(
     let mut bulk_behaviours: HashSet<String> = HashSet::new();
     let mut behaviour: Option<String> = None;
     let mut contact = 0;
-    // Surface interactions: name → pressure-overclosure law (None: not a linear penalty), friction given.
-    let mut interactions: HashMap<String, (Option<f64>, bool)> = HashMap::new();
+    // Surface interactions: name → pressure-overclosure law, friction given.
+    let mut interactions: HashMap<String, (Overclosure, bool)> = HashMap::new();
     let mut interaction: Option<String> = None;
     let mut pairs: Vec<&Card> = Vec::new();
     for c in cards {
         match c.keyword.as_str() {
             "SURFACE INTERACTION" => {
                 let name = c.get("NAME").unwrap_or("").to_ascii_uppercase();
-                interactions.insert(name.clone(), (None, false));
+                // ABAQUS's default pressure-overclosure law is hard contact.
+                interactions.insert(name.clone(), (Overclosure::Hard, false));
                 interaction = Some(name);
             }
             "SURFACE BEHAVIOR" => {
-                let linear = c.get("PRESSURE-OVERCLOSURE").is_some_and(|p| p.eq_ignore_ascii_case("LINEAR"));
+                let law = c.get("PRESSURE-OVERCLOSURE").map(str::to_ascii_uppercase);
                 let k = c.data.iter().next().and_then(|l| l.fields().next().and_then(|f| inp::real(f.trim())));
                 if let Some(i) = interaction.as_ref().and_then(|n| interactions.get_mut(n)) {
-                    i.0 = if linear { k.filter(|k| *k > 0.0) } else { None };
+                    i.0 = match law.as_deref() {
+                        None | Some("HARD") => Overclosure::Hard,
+                        Some("LINEAR") => k.filter(|k| *k > 0.0).map_or(Overclosure::Other, Overclosure::Linear),
+                        Some(_) => Overclosure::Other,
+                    };
                 }
             }
             "FRICTION" => {
@@ -130,13 +136,40 @@ pub fn map(
         contact += contact_pair(m, c, node_ix, &interactions, fe);
     }
     if contact > 0 {
-        fe.unmodelled.push(format!(
+        let note = format!(
             "{contact} contact pair(s) not modelled: the surfaces may pass through each other (the solver models \
-             frictionless NODE TO SURFACE pairs with PRESSURE-OVERCLOSURE=LINEAR only)"
-        ));
+             frictionless node-to-surface and surface-to-surface pairs with PRESSURE-OVERCLOSURE=HARD or LINEAR)"
+        );
+        fe.unmodelled.push(note.clone());
+        fe.left_out.push(note);
     }
     links.initial_pressure.resize(fe.cavities.len(), None);
     Ok(links)
+}
+
+/// A surface interaction's pressure-overclosure law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Overclosure {
+    /// `LINEAR`: pressure per overclosure k (MPa/mm).
+    Linear(f64),
+    /// `HARD` (ABAQUS's default): no penetration, enforced as a stiff penalty.
+    Hard,
+    /// A law the solver does not model (exponential, tabular…).
+    Other,
+}
+
+/// The penalty a HARD pair is solved with: ABAQUS/Standard's default penalty for hard contact, 10 × a
+/// representative stiffness of the elements under the slave surface, taken as E/h with E = 3μ0 of the stiffest
+/// material there (nearly incompressible) and h the square root of the mean tributary area of a slave node.
+fn hard_penalty(fe: &FeModel, area: &BTreeMap<usize, f64>) -> f64 {
+    let mu = fe
+        .elements
+        .iter()
+        .filter(|e| e.nodes.iter().any(|n| area.contains_key(n)))
+        .map(|e| fe.materials.get(e.material).map_or(0.0, |m| m.shear_modulus().abs()))
+        .fold(0.0, f64::max);
+    let mean_area = area.values().sum::<f64>() / area.len().max(1) as f64;
+    10.0 * 3.0 * mu / mean_area.sqrt().max(1e-9)
 }
 
 /// Map one *CONTACT PAIR card; returns how many of its pairs are left unmodelled.
@@ -144,22 +177,32 @@ fn contact_pair(
     m: &inp::Model,
     c: &Card,
     node_ix: &HashMap<u64, usize>,
-    interactions: &HashMap<String, (Option<f64>, bool)>,
+    interactions: &HashMap<String, (Overclosure, bool)>,
     fe: &mut FeModel,
 ) -> usize {
     let inter = c.get("INTERACTION").unwrap_or("").to_ascii_uppercase();
-    let node_to_surface = c.get("TYPE").is_some_and(|t| t.eq_ignore_ascii_case("NODE TO SURFACE"));
+    // Without TYPE= ABAQUS/Standard discretises node to surface; surface to surface is solved the same way
+    // (each slave node against the master facets), which is what ccx does with the same pair.
+    let discretised = match c.get("TYPE").map(str::to_ascii_uppercase).as_deref() {
+        None | Some("NODE TO SURFACE") => true,
+        Some("SURFACE TO SURFACE") => {
+            fe.unmodelled
+                .push(format!("*CONTACT PAIR (line {}): SURFACE TO SURFACE solved as node to surface", c.span.line));
+            true
+        }
+        Some(_) => false,
+    };
     let law = interactions.get(&inter).copied();
     let mut left = 0;
     for line in c.data.iter() {
         let f: Vec<&str> = line.fields().map(str::trim).collect();
         let (Some(slave), Some(master)) = (f.first(), f.get(1)) else { continue };
-        let k = match law {
-            Some((Some(k), friction)) if node_to_surface => {
+        let overclosure = match law {
+            Some((o @ (Overclosure::Linear(_) | Overclosure::Hard), friction)) if discretised => {
                 if friction {
                     fe.unmodelled.push(format!("contact {slave}/{master}: *FRICTION ignored (frictionless)"));
                 }
-                k
+                o
             }
             _ => {
                 left += 1;
@@ -193,6 +236,17 @@ fn contact_pair(
         // ABAQUS face order has its right-hand normal into the element: reversed, it points out of the master.
         let master_tris: Vec<[usize; 3]> =
             cavity::triangulate(&mfaces).into_iter().map(|[a, b, c]| [a, c, b]).collect();
+        let k = match overclosure {
+            Overclosure::Linear(k) => k,
+            _ => {
+                let k = hard_penalty(fe, &area);
+                fe.unmodelled.push(format!(
+                    "contact {slave}/{master}: HARD contact solved as a penalty of {k:.4} MPa/mm (10 × the slave \
+                     side's element stiffness 3μ0/h)"
+                ));
+                k
+            }
+        };
         fe.contacts.push(ContactPair {
             name: format!("{slave}/{master}"),
             slaves: area.into_iter().collect(),

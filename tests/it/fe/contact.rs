@@ -97,9 +97,10 @@ fn separating_block_carries_no_contact_force() {
 
 #[test]
 fn an_unsupported_contact_law_is_reported_not_modelled() {
-    let fe = adapt(&deck("PRESSURE-OVERCLOSURE=HARD\n"));
+    let fe = adapt(&deck("PRESSURE-OVERCLOSURE=TABULAR\n0., 0.\n1., 0.1\n"));
     assert!(fe.contacts.is_empty());
     assert!(fe.unmodelled.iter().any(|n| n.contains("1 contact pair(s) not modelled")), "{:?}", fe.unmodelled);
+    assert!(fe.left_out.iter().any(|n| n.contains("1 contact pair(s) not modelled")), "{:?}", fe.left_out);
 }
 
 #[test]

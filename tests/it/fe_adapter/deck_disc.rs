@@ -32,7 +32,9 @@ fn abaqus_flexion_deck_with_fluid_cavity_solves_through_check_solve() {
     let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     eprintln!("{log}");
     assert_eq!(out.status.code(), Some(0), "{log}");
-    assert!(log.contains("contact pair(s) not modelled"), "contact must be reported: {log}");
+    // The deck's three hard surface-to-surface pairs are solved, and the solve says how.
+    assert!(!log.contains("contact pair(s) not modelled"), "every contact pair is modelled: {log}");
+    assert_eq!(log.matches("HARD contact solved as a penalty").count(), 3, "{log}");
 
     let csv = std::fs::read_to_string(dir.path().join("flexion.increments.csv")).unwrap();
     let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
