@@ -43,13 +43,20 @@ pub fn find() -> Option<PathBuf> {
 
 /// Run ccx on `deck` (a `.inp` path) single-threaded, in the deck's folder.
 pub fn run(ccx: &Path, deck: &Path) -> Result<CcxRun> {
+    run_threads(ccx, deck, 1)
+}
+
+/// [`run`] on `threads` threads (OpenMP and ccx's equation solver), as a cluster task's CPUs allow.
+pub fn run_threads(ccx: &Path, deck: &Path, threads: usize) -> Result<CcxRun> {
+    let threads = threads.max(1).to_string();
     let dir = deck.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let stem = deck.file_stem().and_then(|s| s.to_str()).unwrap_or("deck").to_string();
     let out = Command::new(ccx)
         .arg("-i")
         .arg(&stem)
         .current_dir(dir)
-        .env("OMP_NUM_THREADS", "1")
+        .env("OMP_NUM_THREADS", &threads)
+        .env("CCX_NPROC_EQUATION_SOLVER", &threads)
         .output()
         .map_err(|e| Error::io(ccx, e))?;
     let log = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);

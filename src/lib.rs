@@ -20,6 +20,7 @@ pub mod numfmt;
 pub mod output;
 pub mod spine;
 pub mod stl;
+pub mod sweep;
 pub mod tissue;
 pub mod translate;
 

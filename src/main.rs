@@ -110,6 +110,107 @@ enum StlUnits {
     Mm,
 }
 
+/// `--engine` of `sweep`.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum SweepEngine {
+    /// In this process, on `--jobs` workers.
+    Local,
+    /// A SLURM job array (`sweep.sbatch`), one task per unfinished case.
+    Slurm,
+}
+
+/// Arguments of `kdfem sweep`.
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    /// The study file (TOML; README, section "Parameter studies").
+    #[arg(required = true, value_name = "STUDY.toml")]
+    study: Option<PathBuf>,
+    /// The study folder (created when missing): `cases/<id>/`, `manifest.csv`, `results.csv`…
+    #[arg(short, long, alias = "out", value_name = "DIR", required = true)]
+    output: Option<PathBuf>,
+    /// Cases run at once (local engine); default: the available cores.
+    #[arg(short, long, value_parser = clap::value_parser!(u32).range(1..))]
+    jobs: Option<u32>,
+    /// Where the cases run.
+    #[arg(long, value_enum, default_value = "local")]
+    engine: SweepEngine,
+    /// Most array tasks running at once (the `%M` of `--array=0-K%M`; slurm engine).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    max_parallel: Option<u32>,
+    /// CPUs per array task (overrides the study's `[slurm] cpus`; default 1).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    cpus: Option<u32>,
+    /// Memory per array task, as sbatch takes it (`2G`; overrides `[slurm] mem`).
+    #[arg(long)]
+    mem: Option<String>,
+    /// Wall time per array task (`HH:MM:SS`; overrides `[slurm] time`).
+    #[arg(long)]
+    time: Option<String>,
+    /// SLURM partition (overrides `[slurm] partition`).
+    #[arg(long)]
+    partition: Option<String>,
+    /// Write `DIR/sweep.sbatch` without submitting it (slurm engine).
+    #[arg(long)]
+    dry_run: bool,
+    /// Wait for the job array to end, then collect (slurm engine).
+    #[arg(long)]
+    wait: bool,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Run one case of a prepared study folder (what each SLURM array task runs).
+    RunCase {
+        /// The study folder.
+        dir: PathBuf,
+        /// The case id (a `cases/<id>` folder, a `case` of the manifest).
+        id: String,
+    },
+    /// Merge the finished cases into `DIR/results.csv`, `DIR/results.json` and summary SVGs.
+    Collect {
+        /// The study folder.
+        dir: PathBuf,
+    },
+}
+
+/// Run `kdfem sweep …`.
+fn sweep(a: SweepArgs) -> kdfem::error::Result<Report> {
+    use kdfem::error::Error;
+    match a.action {
+        Some(SweepAction::RunCase { dir, id }) => return kdfem::sweep::run_case(&dir, &id),
+        Some(SweepAction::Collect { dir }) => return kdfem::sweep::collect::collect(&dir),
+        None => {}
+    }
+    let (Some(study), Some(dir)) = (a.study, a.output) else {
+        return Err(Error::usage("kdfem sweep: name the study file and the folder: kdfem sweep STUDY.toml -o DIR"));
+    };
+    let slurm = a.engine == SweepEngine::Slurm;
+    if !slurm && (a.dry_run || a.wait || a.max_parallel.is_some()) {
+        return Err(Error::usage("kdfem sweep: --dry-run, --wait and --max-parallel need --engine slurm"));
+    }
+    if a.dry_run && a.wait {
+        return Err(Error::usage("kdfem sweep: --dry-run submits nothing, so there is nothing to --wait for"));
+    }
+    let opts = kdfem::sweep::SweepOptions {
+        jobs: a.jobs.map(|j| j as usize),
+        engine: if slurm { kdfem::sweep::Engine::Slurm } else { kdfem::sweep::Engine::Local },
+        slurm: kdfem::sweep::study::SlurmOptions {
+            cpus: a.cpus,
+            mem: a.mem,
+            time: a.time,
+            partition: a.partition,
+            max_parallel: a.max_parallel,
+        },
+        dry_run: a.dry_run,
+        wait: a.wait,
+        binary: None,
+    };
+    kdfem::sweep::sweep(&study, &dir, &opts)
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Translate a musculoskeletal-model (MSD) output file into a kinematics-driven ABAQUS or CalculiX deck.
@@ -308,6 +409,27 @@ Exit codes:
         #[arg(short, long, alias = "out", value_name = "DIR", default_value = "out")]
         output: PathBuf,
     },
+    /// Parameter studies: cross a study file's axes into cases and run them locally or as a SLURM job array.
+    ///
+    /// Each case (a subject, activity, model, criterion, tissue, grade and refine) runs the ESN solve of `kdfem
+    /// esn` and, with `[run] solve` and the L4L5 disc, the FE solve of `kdfem check --solve` or CalculiX, in
+    /// `DIR/cases/<id>/` (the id: FNV-1a of the case's parameters). `DIR/manifest.csv` says each case's status; a
+    /// second run skips the cases done with the same inputs and re-runs the failed ones. `--engine slurm` writes
+    /// `DIR/sweep.sbatch` (one array task per unfinished case, each running `kdfem sweep run-case DIR ID`) and
+    /// submits it. `kdfem sweep collect DIR` merges the results into `DIR/results.csv` (README, "Parameter
+    /// studies").
+    #[command(after_help = "Examples:
+  kdfem sweep study.toml -o out/study --jobs 2
+  kdfem sweep study.toml -o /shared/study --engine slurm --max-parallel 8 --wait
+  kdfem sweep study.toml -o /shared/study --engine slurm --dry-run   # only writes sweep.sbatch
+  kdfem sweep collect out/study
+
+Exit codes:
+  0  every case done
+  1  the study file is wrong (the message names file:line:column and what was expected)
+  2  usage error (bad options, a folder that is not a study folder)
+  3  a case failed (the list follows; the others ran), or cases are left pending")]
+    Sweep(SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -342,6 +464,7 @@ fn main() -> ExitCode {
         Command::Esn(a) => cli::esn::run(&a),
         Command::Check(a) => cli::check::run(&a),
         Command::Pipeline(a) => cli::pipeline::run(&a),
+        Command::Sweep(a) => sweep(a),
     };
     match result {
         Ok(r) => {

@@ -344,7 +344,7 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
 /// Nucleus pressure at each MSD frame (angle, MPa): the motion (last) step's time runs over the frames from
 /// the first frame's time; frame 0 is the end of the step before it. Linear between the converged increments
 /// that bracket a frame (the solver's increments need not land on the frames); only frames the solve reached.
-fn frame_pressures(o: &super::check::SolveOutcome, h: &VksHistory) -> Vec<(f64, f64)> {
+pub(crate) fn frame_pressures(o: &super::check::SolveOutcome, h: &VksHistory) -> Vec<(f64, f64)> {
     let last = o.steps;
     let mut table: Vec<(f64, f64)> = Vec::new();
     if let Some(prev) = o.curve.iter().rev().find(|c| c.step + 1 == last) {
@@ -436,7 +436,7 @@ fn pressure_chart(h: &VksHistory, ours: &[(f64, f64)], ccx: &[(f64, f64)]) -> St
 
 /// ccx's mean nucleus pressure at each frame of `h` that its run reached (angle, MPa): the `.dat` rows (total
 /// time, pressure) interpolated at step 1's end plus the frame's time from the first.
-fn ccx_frame_pressures(rows: &[(f64, f64, usize)], h: &VksHistory) -> Vec<(f64, f64)> {
+pub(crate) fn ccx_frame_pressures(rows: &[(f64, f64, usize)], h: &VksHistory) -> Vec<(f64, f64)> {
     // The motion starts after step 1's second.
     at_frames(rows.iter().map(|r| (r.0, r.1)).collect(), 1.0, h)
 }

@@ -5,6 +5,15 @@ use crate::fe::model::FeModel;
 use crate::fe::results::Solution;
 use crate::fe::solver::{solve_with, Progress, SolverOptions};
 use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set once a caller draws its own bar over many solves (`kdfem sweep`): concurrent solve bars would tear it.
+static SILENT: AtomicBool = AtomicBool::new(false);
+
+/// Keep every later [`SolveBar`] silent in this process.
+pub fn silence_solve_bars() {
+    SILENT.store(true, Ordering::Relaxed);
+}
 
 /// Progress over the total analysis time; every method is a no-op when stderr is not a terminal.
 pub struct SolveBar {
@@ -17,7 +26,7 @@ const TICKS: u64 = 1000;
 impl SolveBar {
     /// A bar on stderr if it is a terminal, else a silent one.
     pub fn new() -> Self {
-        if !std::io::stderr().is_terminal() {
+        if SILENT.load(Ordering::Relaxed) || !std::io::stderr().is_terminal() {
             return SolveBar { bar: None };
         }
         let bar = indicatif::ProgressBar::new(TICKS);

@@ -19,6 +19,7 @@ const LAYERS: &[&[&str]] = &[
     &["translate", "output"],
     &["check"],
     &["commands"],
+    &["sweep"],
 ];
 
 /// Edges the layer order would allow but the design forbids: the solver knows no file format.
