@@ -7,10 +7,12 @@ OUT ?= out
 
 # Debian packages the test suite needs: ccx (CalculiX 2.20) for the solver cross-checks, the ccx
 # test decks for the parser robustness corpus, gfortran for the UANISOHYPER template check.
+# slurmctld, slurmd, the client and munge for the sweep test's one-node SLURM cluster (tests/slurm/).
 # Installed only when root and missing.
-APT_PACKAGES := calculix-ccx calculix-ccx-test gfortran
+APT_PACKAGES := calculix-ccx calculix-ccx-test gfortran slurmctld slurmd slurm-client munge
 deps:
-	@if ! command -v ccx >/dev/null 2>&1 || ! command -v gfortran >/dev/null 2>&1 || [ ! -d /usr/share/doc/calculix-ccx-test/examples ]; then \
+	@if ! command -v ccx >/dev/null 2>&1 || ! command -v gfortran >/dev/null 2>&1 || [ ! -d /usr/share/doc/calculix-ccx-test/examples ] \
+	  || ! command -v slurmctld >/dev/null 2>&1 || ! command -v slurmd >/dev/null 2>&1 || ! command -v sbatch >/dev/null 2>&1 || ! command -v munged >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = "0" ]; then \
 	    (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $(APT_PACKAGES) >/dev/null; \
 	  else echo "note: not root; install $(APT_PACKAGES) to run every test"; fi; \

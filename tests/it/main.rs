@@ -15,4 +15,5 @@ mod inp;
 mod msd;
 mod msd_io;
 mod tissue;
+mod sweep;
 mod translate;
