@@ -220,6 +220,15 @@ impl StudyBar {
     }
 }
 
+/// Run `f` on a rayon pool of `threads` threads, so N concurrent FE solves share the cores instead of each
+/// taking them all (the solver's parallel kernels join through rayon's current pool).
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    match rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build() {
+        Ok(pool) => pool.install(f),
+        Err(_) => f(),
+    }
+}
+
 /// The worker count for `jobs` (default: the available cores).
 fn workers(jobs: Option<usize>) -> usize {
     jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)).max(1)
@@ -243,7 +252,7 @@ fn run_local(dir: &Path, plan: &Plan, ids: &[String], jobs: usize, rows: &mut BT
             s.spawn(move || loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(id) = ids.get(k) else { break };
-                let o = case::run(&case_dir(dir, id), threads).unwrap_or_else(|e| case::Outcome {
+                let o = in_pool(threads, || case::run(&case_dir(dir, id), threads)).unwrap_or_else(|e| case::Outcome {
                     id: id.clone(),
                     status: Status { status: "failed".into(), error: e.to_string(), ..Default::default() },
                 });
@@ -301,7 +310,7 @@ pub fn run_case(dir: &Path, id: &str) -> Result<Report> {
         return Err(Error::usage(format!("{}: the study has no case `{id}` (see {})", dir.display(), dir.join(MANIFEST_FILE).display())));
     }
     let threads = std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
-    let o = case::run(&case_dir(dir, id), threads)?;
+    let o = in_pool(threads, || case::run(&case_dir(dir, id), threads))?;
     let text = format!("case {}: {} in {:.3} s{}", o.id, o.status.status, o.status.seconds, if o.status.error.is_empty() { String::new() } else { format!(": {}", o.status.error) });
     Ok(Report { text, exit: if o.status.status == "done" { 0 } else { 3 } })
 }

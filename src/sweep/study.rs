@@ -427,6 +427,12 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
             }
         }
     }
+    // Refinement is the disc mesh's: cases without the disc keep the default, so they are not repeated.
+    for c in &mut product {
+        if c.tissue != "l4l5-disc" {
+            c.refine = base.refine;
+        }
+    }
     let extra = f.case.as_deref().unwrap_or_default();
     if f.axes.is_none() && !extra.is_empty() {
         product.clear();
@@ -470,6 +476,9 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
         if let Some(v) = &t.refine {
             if let Some(m) = check_refine(*v.get_ref()) {
                 return Err(r.invalid(&v.span(), m));
+            }
+            if p.tissue != "l4l5-disc" {
+                return Err(r.invalid(&v.span(), "`refine` (disc mesh refinement) applies to tissue `l4l5-disc` only"));
             }
             p.refine = *v.get_ref() as u32;
         }
