@@ -96,14 +96,17 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
 
 /// Write a JSON file atomically.
 pub fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(v).map_err(|e| Error::failed(format!("cannot encode {}: {e}", path.display())))?;
+    let text =
+        serde_json::to_string_pretty(v).map_err(|e| Error::failed(format!("cannot encode {}: {e}", path.display())))?;
     fsio::write_atomic(path, text.as_bytes())
 }
 
 /// True when the case in `cdir` finished with this fingerprint and its outputs are all there.
 pub fn is_done(cdir: &Path, c: &CaseFile) -> bool {
     match read_json::<Status>(&cdir.join(STATUS_FILE)) {
-        Ok(s) => s.status == "done" && s.fingerprint == c.fingerprint && outputs(c).iter().all(|f| cdir.join(f).is_file()),
+        Ok(s) => {
+            s.status == "done" && s.fingerprint == c.fingerprint && outputs(c).iter().all(|f| cdir.join(f).is_file())
+        }
         Err(_) => false,
     }
 }
@@ -136,9 +139,16 @@ pub fn run(cdir: &Path, threads: usize) -> Result<Outcome> {
     for f in [MSD_FILE, FE_FILE, CCX_FILE] {
         let _ = std::fs::remove_file(cdir.join(f));
     }
-    let mut log = format!("kdfem {} sweep run-case {}: {}\n", env!("CARGO_PKG_VERSION"), c.id, c.params.canonical().lines().skip(1).collect::<Vec<_>>().join(" "));
+    let mut log = format!(
+        "kdfem {} sweep run-case {}: {}\n",
+        env!("CARGO_PKG_VERSION"),
+        c.id,
+        c.params.canonical().lines().skip(1).collect::<Vec<_>>().join(" ")
+    );
     match (&status.slurm_array_job_id, &status.slurm_array_task_id) {
-        (Some(j), Some(t)) => _ = writeln!(log, "SLURM array job {j}, array task {t} (SLURM_ARRAY_JOB_ID={j} SLURM_ARRAY_TASK_ID={t})"),
+        (Some(j), Some(t)) => {
+            _ = writeln!(log, "SLURM array job {j}, array task {t} (SLURM_ARRAY_JOB_ID={j} SLURM_ARRAY_TASK_ID={t})")
+        }
         _ => _ = writeln!(log, "local run (no SLURM array task)"),
     }
     let t = Instant::now();
@@ -149,7 +159,10 @@ pub fn run(cdir: &Path, threads: usize) -> Result<Outcome> {
         Ok(Err(e)) => Some(e.to_string()),
         Err(p) => Some(format!(
             "the case panicked: {}",
-            p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default()
+            p.downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default()
         )),
     };
     match err {
@@ -159,7 +172,13 @@ pub fn run(cdir: &Path, threads: usize) -> Result<Outcome> {
             status.error = e.replace('\n', " ");
         }
     }
-    let _ = writeln!(log, "{} in {:.3} s{}", status.status, status.seconds, if status.error.is_empty() { String::new() } else { format!(": {}", status.error) });
+    let _ = writeln!(
+        log,
+        "{} in {:.3} s{}",
+        status.status,
+        status.seconds,
+        if status.error.is_empty() { String::new() } else { format!(": {}", status.error) }
+    );
     let path = cdir.join(LOG_FILE);
     let mut all = std::fs::read_to_string(&path).unwrap_or_default();
     all.push_str(&log);
@@ -197,7 +216,14 @@ fn execute(c: &CaseFile, cdir: &Path, threads: usize, log: &mut String) -> Resul
     let res = crate::msd::solve(&subject, &act, model, criterion, &SolveOptions::default())?;
     let msd = cdir.join(MSD_FILE);
     crate::msd_io::write_anybody_file(&res.history, &msd)?;
-    let _ = writeln!(log, "{} model, {} criterion, {} frames: {}", p.model, p.criterion, res.report.frames.len(), msd.display());
+    let _ = writeln!(
+        log,
+        "{} model, {} criterion, {} frames: {}",
+        p.model,
+        p.criterion,
+        res.report.frames.len(),
+        msd.display()
+    );
     if c.run.solve == Solver::None || p.tissue != "l4l5-disc" {
         return Ok(());
     }
@@ -208,12 +234,18 @@ fn execute(c: &CaseFile, cdir: &Path, threads: usize, log: &mut String) -> Resul
         // Standing → posture as a quasi-static ramp, the pipeline's timing.
         h.times = vec![0.0, crate::translate::deck::QUASI_STATIC_PERIOD];
     }
-    let disc = DiscOptions { mesh: MeshOptions { refine: p.refine as usize, ..Default::default() }, ..Default::default() };
+    let disc =
+        DiscOptions { mesh: MeshOptions { refine: p.refine as usize, ..Default::default() }, ..Default::default() };
     let tissue = Tissue::L4L5Disc(disc);
     let dialect = if c.run.solve == Solver::Ccx { Dialect::Calculix } else { Dialect::Abaqus };
     let stem = if dialect == Dialect::Abaqus { "disc_abaqus" } else { "disc_calculix" };
     let deck_path = cdir.join(format!("{stem}.inp"));
-    let opts = TranslateOptions { dialect, source: msd.clone(), endplates: commands::default_endplates(), ..Default::default() };
+    let opts = TranslateOptions {
+        dialect,
+        source: msd.clone(),
+        endplates: commands::default_endplates(),
+        ..Default::default()
+    };
     let (deck, model) = translate_with_tissue(&h, &opts, &commands::tissue_for(&tissue, dialect))?;
     commands::write_deck(&deck, dialect, &deck_path)?;
     if let (Some(m), Dialect::Abaqus) = (&model, dialect) {
@@ -240,17 +272,33 @@ fn execute(c: &CaseFile, cdir: &Path, threads: usize, log: &mut String) -> Resul
         log.push_str(&o.text);
         let reached = o.exit == 0 && (o.time - o.duration).abs() <= 1e-9 * o.duration.max(1.0);
         if !reached {
-            return Err(Error::failed(format!("the FE solve did not reach the end (exit {}): {}", o.exit, o.text.lines().last().unwrap_or(""))));
+            return Err(Error::failed(format!(
+                "the FE solve did not reach the end (exit {}): {}",
+                o.exit,
+                o.text.lines().last().unwrap_or("")
+            )));
         }
         commands::pipeline::frame_pressures(&o, &h)
     } else {
-        let ccx = crate::ccx::find().ok_or_else(|| Error::failed("solve = \"ccx\" needs ccx on the PATH (Debian package calculix-ccx)"))?;
+        let ccx = crate::ccx::find()
+            .ok_or_else(|| Error::failed("solve = \"ccx\" needs ccx on the PATH (Debian package calculix-ccx)"))?;
         let run = crate::ccx::run_threads(&ccx, &deck_path, threads)?;
-        let rows = crate::tissue::disc::pressure::write_pressure_csv(&run.dat, &cdir.join(format!("{stem}.np_pressure.csv")))?;
+        let rows =
+            crate::tissue::disc::pressure::write_pressure_csv(&run.dat, &cdir.join(format!("{stem}.np_pressure.csv")))?;
         fsio::write_atomic(&cdir.join(format!("{stem}.ccx.log")), run.log.as_bytes())?;
-        let _ = writeln!(log, "ccx on {threads} thread(s): exit {}, {} errors, {} rows", run.status, run.errors.len(), rows.len());
+        let _ = writeln!(
+            log,
+            "ccx on {threads} thread(s): exit {}, {} errors, {} rows",
+            run.status,
+            run.errors.len(),
+            rows.len()
+        );
         if run.status != 0 || !run.errors.is_empty() {
-            return Err(Error::failed(format!("ccx exit {}: {}", run.status, run.errors.first().map_or("", String::as_str))));
+            return Err(Error::failed(format!(
+                "ccx exit {}: {}",
+                run.status,
+                run.errors.first().map_or("", String::as_str)
+            )));
         }
         commands::pipeline::ccx_frame_pressures(&rows, &h)
     };

@@ -102,7 +102,8 @@ fn cell(v: Option<f64>) -> String {
 /// The label of a case in the charts: the axes that vary over the study.
 fn label(p: &CaseParams, varying: &[usize]) -> String {
     let v = p.axis_values();
-    let parts: Vec<String> = varying.iter().map(|&k| if v[k].is_empty() { "default".into() } else { v[k].clone() }).collect();
+    let parts: Vec<String> =
+        varying.iter().map(|&k| if v[k].is_empty() { "default".into() } else { v[k].clone() }).collect();
     if parts.is_empty() {
         "case".into()
     } else {
@@ -169,14 +170,24 @@ pub fn collect(dir: &Path) -> Result<Report> {
     let mut charts = Vec::new();
     let esn = series(&|r| r.pressure_mpa, "");
     if !esn.is_empty() {
-        let svg = line_chart("L4L5 disc pressure (ESN), one line per case", "thorax-pelvis angle (deg)", "pressure (MPa)", &esn);
+        let svg = line_chart(
+            "L4L5 disc pressure (ESN), one line per case",
+            "thorax-pelvis angle (deg)",
+            "pressure (MPa)",
+            &esn,
+        );
         fsio::write_atomic(&dir.join(PRESSURE_SVG), svg.as_bytes())?;
         charts.push(PRESSURE_SVG);
     }
     let mut fe = series(&|r| r.fe_nucleus_pressure_mpa, " (kdfem FE)");
     fe.extend(series(&|r| r.ccx_nucleus_pressure_mpa, " (ccx)"));
     if !fe.is_empty() {
-        let svg = line_chart("L4L5 nucleus pressure (FE), one line per case", "thorax-pelvis angle (deg)", "pressure (MPa)", &fe);
+        let svg = line_chart(
+            "L4L5 nucleus pressure (FE), one line per case",
+            "thorax-pelvis angle (deg)",
+            "pressure (MPa)",
+            &fe,
+        );
         fsio::write_atomic(&dir.join(FE_SVG), svg.as_bytes())?;
         charts.push(FE_SVG);
     }

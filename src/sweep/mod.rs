@@ -166,7 +166,8 @@ pub fn refresh_manifest(dir: &Path, plan: &Plan) -> Result<BTreeMap<String, (Cas
 /// One line naming a case and its parameters.
 fn describe(id: &str, p: &CaseParams) -> String {
     let v = p.axis_values();
-    let parts: Vec<String> = AXES.iter().zip(v.iter()).filter(|(_, v)| !v.is_empty()).map(|(a, v)| format!("{a}={v}")).collect();
+    let parts: Vec<String> =
+        AXES.iter().zip(v.iter()).filter(|(_, v)| !v.is_empty()).map(|(a, v)| format!("{a}={v}")).collect();
     format!("{id} ({})", parts.join(" "))
 }
 
@@ -236,7 +237,13 @@ fn workers(jobs: Option<usize>) -> usize {
 
 /// Run `ids` on `jobs` worker threads; each finished case updates `rows` and the manifest. A case's failure is its
 /// status; the Err of a case folder that cannot be written is recorded as its failure too, so the others go on.
-fn run_local(dir: &Path, plan: &Plan, ids: &[String], jobs: usize, rows: &mut BTreeMap<String, (CaseParams, Status)>) -> Result<()> {
+fn run_local(
+    dir: &Path,
+    plan: &Plan,
+    ids: &[String],
+    jobs: usize,
+    rows: &mut BTreeMap<String, (CaseParams, Status)>,
+) -> Result<()> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     crate::commands::progress::silence_solve_bars();
     let next = AtomicUsize::new(0);
@@ -286,9 +293,14 @@ pub fn sweep(study_path: &Path, dir: &Path, opts: &SweepOptions) -> Result<Repor
     }
     let plan = prepare(study_path, dir)?;
     let mut rows = refresh_manifest(dir, &plan)?;
-    let todo: Vec<String> = plan.ids.iter().filter(|id| rows.get(*id).is_none_or(|(_, s)| s.status != "done")).cloned().collect();
+    let todo: Vec<String> =
+        plan.ids.iter().filter(|id| rows.get(*id).is_none_or(|(_, s)| s.status != "done")).cloned().collect();
     let skipped = plan.ids.len() - todo.len();
-    let head = if skipped > 0 { format!("{skipped} case(s) already done with the same inputs, skipped\n") } else { String::new() };
+    let head = if skipped > 0 {
+        format!("{skipped} case(s) already done with the same inputs, skipped\n")
+    } else {
+        String::new()
+    };
     match opts.engine {
         Engine::Local => {
             run_local(dir, &plan, &todo, workers(opts.jobs), &mut rows)?;
@@ -307,10 +319,20 @@ pub fn sweep(study_path: &Path, dir: &Path, opts: &SweepOptions) -> Result<Repor
 pub fn run_case(dir: &Path, id: &str) -> Result<Report> {
     let plan = read_plan(dir)?;
     if !plan.ids.iter().any(|i| i == id) {
-        return Err(Error::usage(format!("{}: the study has no case `{id}` (see {})", dir.display(), dir.join(MANIFEST_FILE).display())));
+        return Err(Error::usage(format!(
+            "{}: the study has no case `{id}` (see {})",
+            dir.display(),
+            dir.join(MANIFEST_FILE).display()
+        )));
     }
     let threads = std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
     let o = in_pool(threads, || case::run(&case_dir(dir, id), threads))?;
-    let text = format!("case {}: {} in {:.3} s{}", o.id, o.status.status, o.status.seconds, if o.status.error.is_empty() { String::new() } else { format!(": {}", o.status.error) });
+    let text = format!(
+        "case {}: {} in {:.3} s{}",
+        o.id,
+        o.status.status,
+        o.status.seconds,
+        if o.status.error.is_empty() { String::new() } else { format!(": {}", o.status.error) }
+    );
     Ok(Report { text, exit: if o.status.status == "done" { 0 } else { 3 } })
 }

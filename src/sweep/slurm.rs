@@ -31,7 +31,12 @@ fn quoted(s: &str) -> String {
 pub fn script(dir: &Path, plan: &Plan, ids: &[String], binary: &Path, opts: &SweepOptions) -> String {
     let r = merged(plan, opts);
     let mut s = String::from("#!/bin/bash\n");
-    let name: String = plan.study.name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    let name: String = plan
+        .study
+        .name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' })
+        .collect();
     let _ = writeln!(s, "#SBATCH --job-name=kdfem-sweep-{name}");
     let max = r.max_parallel.map(|m| format!("%{}", m.max(1))).unwrap_or_default();
     let _ = writeln!(s, "#SBATCH --array=0-{}{max}", ids.len().saturating_sub(1));
@@ -46,8 +51,20 @@ pub fn script(dir: &Path, plan: &Plan, ids: &[String], binary: &Path, opts: &Swe
         let _ = writeln!(s, "#SBATCH --partition={p}");
     }
     let _ = writeln!(s, "#SBATCH --output={}/slurm/%A_%a.out", dir.display());
-    let _ = writeln!(s, "# Written by kdfem {} for study `{}` ({} of {} cases unfinished).", env!("CARGO_PKG_VERSION"), plan.study.name, ids.len(), plan.ids.len());
-    let _ = writeln!(s, "# kdfem binary: {} (version {}); it must be on a file system every node sees.", binary.display(), env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(
+        s,
+        "# Written by kdfem {} for study `{}` ({} of {} cases unfinished).",
+        env!("CARGO_PKG_VERSION"),
+        plan.study.name,
+        ids.len(),
+        plan.ids.len()
+    );
+    let _ = writeln!(
+        s,
+        "# kdfem binary: {} (version {}); it must be on a file system every node sees.",
+        binary.display(),
+        env!("CARGO_PKG_VERSION")
+    );
     s.push_str("set -euo pipefail\n");
     let _ = writeln!(s, "KDFEM={}", quoted(&binary.display().to_string()));
     let _ = writeln!(s, "DIR={}", quoted(&dir.display().to_string()));
@@ -79,7 +96,12 @@ pub fn submit(dir: &Path, plan: &Plan, todo: &[String], opts: &SweepOptions, hea
     std::fs::create_dir_all(&logs).map_err(|e| Error::io(&logs, e))?;
     if opts.dry_run {
         return Ok(Report {
-            text: format!("{head}wrote {} ({} array tasks); submit it with `sbatch {}`", path.display(), todo.len(), path.display()),
+            text: format!(
+                "{head}wrote {} ({} array tasks); submit it with `sbatch {}`",
+                path.display(),
+                todo.len(),
+                path.display()
+            ),
             exit: 0,
         });
     }
@@ -95,11 +117,20 @@ pub fn submit(dir: &Path, plan: &Plan, todo: &[String], opts: &SweepOptions, hea
     let stdout = String::from_utf8_lossy(&out.stdout).trim().to_string();
     let job = stdout.lines().next().unwrap_or("").split(';').next().unwrap_or("").to_string();
     if job.is_empty() {
-        return Err(Error::failed(format!("sbatch {} did not submit: {}", path.display(), String::from_utf8_lossy(&out.stderr).trim())));
+        return Err(Error::failed(format!(
+            "sbatch {} did not submit: {}",
+            path.display(),
+            String::from_utf8_lossy(&out.stderr).trim()
+        )));
     }
     if !opts.wait {
         return Ok(Report {
-            text: format!("{head}submitted job array {job} ({} tasks, {}); `kdfem sweep collect {}` when it has ended", todo.len(), path.display(), dir.display()),
+            text: format!(
+                "{head}submitted job array {job} ({} tasks, {}); `kdfem sweep collect {}` when it has ended",
+                todo.len(),
+                path.display(),
+                dir.display()
+            ),
             exit: 0,
         });
     }

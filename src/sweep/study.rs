@@ -257,10 +257,20 @@ impl Reader<'_> {
         Error::invalid(self.at(span), message)
     }
     /// The values of a string axis, each checked by `ok` (an error message naming what is expected on failure).
-    fn strings(&self, axis: &str, list: &List<String>, ok: &dyn Fn(&str) -> Option<String>) -> Result<Option<Vec<String>>> {
+    fn strings(
+        &self,
+        axis: &str,
+        list: &List<String>,
+        ok: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<Option<Vec<String>>> {
         let Some(l) = list else { return Ok(None) };
         if l.get_ref().is_empty() {
-            return Err(self.invalid(&l.span(), format!("axis `{axis}` is empty, so the study has no case; list at least one value or leave the axis out")));
+            return Err(self.invalid(
+                &l.span(),
+                format!(
+                    "axis `{axis}` is empty, so the study has no case; list at least one value or leave the axis out"
+                ),
+            ));
         }
         let mut out = Vec::new();
         for v in l.get_ref() {
@@ -343,11 +353,19 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
                 v => return Err(r.invalid(&s.span(), format!("unknown solve `{v}`; expected none, kdfem or ccx"))),
             };
         }
-        for (slot, v, name) in [(&mut run.from, &t.from, "from"), (&mut run.to, &t.to, "to"), (&mut run.step, &t.step, "step")] {
+        for (slot, v, name) in
+            [(&mut run.from, &t.from, "from"), (&mut run.to, &t.to, "to"), (&mut run.step, &t.step, "step")]
+        {
             if let Some(v) = v {
                 let x = *v.get_ref();
                 if !x.is_finite() || (name == "step" && x <= 0.0) {
-                    return Err(r.invalid(&v.span(), format!("`{name}` = {x}: expected a finite number of degrees{}", if name == "step" { " > 0" } else { "" })));
+                    return Err(r.invalid(
+                        &v.span(),
+                        format!(
+                            "`{name}` = {x}: expected a finite number of degrees{}",
+                            if name == "step" { " > 0" } else { "" }
+                        ),
+                    ));
                 }
                 *slot = x;
             }
@@ -392,7 +410,10 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
         }
         if let Some(l) = &a.grade {
             if l.get_ref().is_empty() {
-                return Err(r.invalid(&l.span(), "axis `grade` is empty, so the study has no case; list at least one value or leave the axis out"));
+                return Err(r.invalid(
+                    &l.span(),
+                    "axis `grade` is empty, so the study has no case; list at least one value or leave the axis out",
+                ));
             }
             for g in l.get_ref() {
                 if let Some(m) = check_grade(*g.get_ref()) {
@@ -405,7 +426,10 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
         }
         if let Some(l) = &a.refine {
             if l.get_ref().is_empty() {
-                return Err(r.invalid(&l.span(), "axis `refine` is empty, so the study has no case; list at least one value or leave the axis out"));
+                return Err(r.invalid(
+                    &l.span(),
+                    "axis `refine` is empty, so the study has no case; list at least one value or leave the axis out",
+                ));
             }
             for v in l.get_ref() {
                 if let Some(m) = check_refine(*v.get_ref()) {
@@ -440,15 +464,16 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
     for c in extra {
         let t = c.get_ref();
         let mut p = base.clone();
-        let pick = |v: &Option<Spanned<String>>, axis: &str, ok: &dyn Fn(&str) -> Option<String>| -> Result<Option<String>> {
-            match v {
-                Some(s) => match ok(s.get_ref()) {
-                    Some(m) => Err(r.invalid(&s.span(), m)),
-                    None => Ok(Some(canon(axis, s.get_ref()))),
-                },
-                None => Ok(None),
-            }
-        };
+        let pick =
+            |v: &Option<Spanned<String>>, axis: &str, ok: &dyn Fn(&str) -> Option<String>| -> Result<Option<String>> {
+                match v {
+                    Some(s) => match ok(s.get_ref()) {
+                        Some(m) => Err(r.invalid(&s.span(), m)),
+                        None => Ok(Some(canon(axis, s.get_ref()))),
+                    },
+                    None => Ok(None),
+                }
+            };
         if let Some(v) = pick(&t.subject, "subject", &|_| None)? {
             p.subject = Some(v);
         }
@@ -487,17 +512,19 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
     let mut seen = std::collections::BTreeSet::new();
     product.retain(|c| seen.insert(c.id()));
     if product.is_empty() {
-        return Err(Error::invalid(Location::new(file, 1, 1), "the study has no case: give [axes] or [[case]] entries"));
+        return Err(Error::invalid(
+            Location::new(file, 1, 1),
+            "the study has no case: give [axes] or [[case]] entries",
+        ));
     }
     let units = match f.collect.as_ref().map(|c| r.strings("units", &c.units, &check_unit)) {
         Some(u) => u?.unwrap_or_default(),
         None => vec![],
     };
-    let units = if units.is_empty() { crate::spine::Unit::DISCS.iter().map(|u| u.name().to_string()).collect() } else { units };
-    let name = f
-        .study
-        .as_ref()
-        .and_then(|s| s.name.clone())
-        .unwrap_or_else(|| file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "study".into()));
+    let units =
+        if units.is_empty() { crate::spine::Unit::DISCS.iter().map(|u| u.name().to_string()).collect() } else { units };
+    let name = f.study.as_ref().and_then(|s| s.name.clone()).unwrap_or_else(|| {
+        file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "study".into())
+    });
     Ok(Study { name, file: file.to_path_buf(), cases: product, run, units, slurm: f.slurm.unwrap_or_default() })
 }

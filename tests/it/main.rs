@@ -14,6 +14,6 @@ mod fe_adapter;
 mod inp;
 mod msd;
 mod msd_io;
-mod tissue;
 mod sweep;
+mod tissue;
 mod translate;

@@ -10,7 +10,12 @@ fn manifest(dir: &Path) -> BTreeMap<String, (String, u32)> {
     assert_eq!(&head[..4], ["case", "status", "seconds", "error"]);
     assert_eq!(&head[4..11], ["subject", "activity", "model", "criterion", "tissue", "grade", "refine"]);
     rows.iter()
-        .map(|r| (cell(&head, r, "case").to_string(), (cell(&head, r, "status").to_string(), cell(&head, r, "runs").parse().unwrap())))
+        .map(|r| {
+            (
+                cell(&head, r, "case").to_string(),
+                (cell(&head, r, "status").to_string(), cell(&head, r, "runs").parse().unwrap()),
+            )
+        })
         .collect()
 }
 
@@ -52,7 +57,11 @@ fn a_local_study_runs_resumes_and_collects_what_single_esn_runs_give() {
     assert_eq!(m2[&again].0, "done");
 
     // Mend the subject: its fingerprint changes, so the failed case runs again and the study is done.
-    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/subject/default_subject.json"), d.join("bad_subject.json")).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/subject/default_subject.json"),
+        d.join("bad_subject.json"),
+    )
+    .unwrap();
     let (code, out, err) = kdfem(&["sweep", "study.toml", "-o", "out", "--jobs", "1"], d);
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(manifest(&d.join("out")).values().all(|s| s.0 == "done"));

@@ -56,7 +56,21 @@ pub fn results_equal_single_esn_runs(dir: &Path, scratch: &Path) {
     for (id, act, crit) in &cases {
         let out = scratch.join(format!("esn_{id}.txt"));
         let (code, _, err) = kdfem(
-            &["esn", "--activity", act, "--criterion", crit, "--from", "0", "--to", "-4", "--step", "2", "-o", out.to_str().unwrap()],
+            &[
+                "esn",
+                "--activity",
+                act,
+                "--criterion",
+                crit,
+                "--from",
+                "0",
+                "--to",
+                "-4",
+                "--step",
+                "2",
+                "-o",
+                out.to_str().unwrap(),
+            ],
             scratch,
         );
         assert_eq!(code, 0, "{err}");

@@ -29,8 +29,14 @@ struct Cluster {
 
 impl Cluster {
     fn start() -> Cluster {
-        let root = Command::new("id").arg("-u").output().map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0").unwrap_or(false);
-        let have = |b: &str| Command::new("sh").args(["-c", &format!("command -v {b}")]).output().is_ok_and(|o| o.status.success());
+        let root = Command::new("id")
+            .arg("-u")
+            .output()
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+            .unwrap_or(false);
+        let have = |b: &str| {
+            Command::new("sh").args(["-c", &format!("command -v {b}")]).output().is_ok_and(|o| o.status.success())
+        };
         let missing: Vec<&str> = ["slurmctld", "slurmd", "munged", "sbatch"].into_iter().filter(|b| !have(b)).collect();
         assert!(
             root && missing.is_empty(),

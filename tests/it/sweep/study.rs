@@ -67,14 +67,27 @@ fn a_bad_study_is_exit_1_and_bad_options_exit_2() {
 fn a_dry_run_writes_the_array_script_for_the_unfinished_cases() {
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("s.toml"), format!("{}\n[slurm]\ncpus = 2\nmem = \"1G\"\n", super::STUDY)).unwrap();
-    let (code, out, e) =
-        super::kdfem(&["sweep", "s.toml", "-o", "out", "--engine", "slurm", "--max-parallel", "3", "--dry-run", "--mem", "2G"], tmp.path());
+    let (code, out, e) = super::kdfem(
+        &["sweep", "s.toml", "-o", "out", "--engine", "slurm", "--max-parallel", "3", "--dry-run", "--mem", "2G"],
+        tmp.path(),
+    );
     assert_eq!(code, 0, "{out}{e}");
     let script = std::fs::read_to_string(tmp.path().join("out/sweep.sbatch")).unwrap();
-    for want in ["#SBATCH --array=0-3%3", "#SBATCH --cpus-per-task=2", "#SBATCH --mem=2G", "sweep run-case", "SLURM_ARRAY_TASK_ID", env!("CARGO_BIN_EXE_kdfem"), "version 0.1.0"] {
+    for want in [
+        "#SBATCH --array=0-3%3",
+        "#SBATCH --cpus-per-task=2",
+        "#SBATCH --mem=2G",
+        "sweep run-case",
+        "SLURM_ARRAY_TASK_ID",
+        env!("CARGO_BIN_EXE_kdfem"),
+        "version 0.1.0",
+    ] {
         assert!(script.contains(want), "sweep.sbatch lacks `{want}`:\n{script}");
     }
-    let ids: Vec<String> = std::fs::read_dir(tmp.path().join("out/cases")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let ids: Vec<String> = std::fs::read_dir(tmp.path().join("out/cases"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert_eq!(ids.len(), 4);
     assert!(ids.iter().all(|id| script.contains(&format!("  {id}\n"))));
 }
