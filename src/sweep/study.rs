@@ -13,6 +13,9 @@ pub const AXES: [&str; 7] = ["subject", "activity", "model", "criterion", "tissu
 /// Activities a case may name (those of `kdfem esn --activity`, without activity files).
 pub const ACTIVITIES: [&str; 5] = ["flexion", "standing", "chest", "extended", "squat"];
 
+/// The most cases one study may expand into (a guard against a product that would not fit in memory).
+pub const MAX_CASES: usize = 100_000;
+
 /// Tissue values; `canal` is accepted by the study and fails per case, as `kdfem translate` refuses it.
 pub const TISSUES: [&str; 3] = ["none", "l4l5-disc", "canal"];
 
@@ -236,7 +239,11 @@ struct CollectTable {
 
 /// 1-based line and column of byte `offset` in `text`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
@@ -335,13 +342,8 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
     let r = Reader { file, text };
     let f: File = toml::from_str(text).map_err(|e| {
         let at = e.span().map(|s| r.at(&s)).unwrap_or_else(|| Location::new(file, 0, 0));
-        let msg = e.message().trim().to_string();
-        let hint = if msg.contains("unknown field") {
-            format!("{msg}; tables: [study], [axes] (axes: {}), [run] (solve, from, to, step), [[case]], [collect] (units), [slurm] (cpus, mem, time, partition, max_parallel)", AXES.join(", "))
-        } else {
-            msg
-        };
-        Error::syntax(at, hint)
+        // serde's message names the keys the table takes ("unknown field `x`, expected one of …").
+        Error::syntax(at, e.message().trim().to_string())
     })?;
     let mut run = RunOptions::default();
     if let Some(t) = &f.run {
@@ -380,6 +382,22 @@ pub fn parse(text: &str, file: &Path) -> Result<Study> {
     let mut grade_span = None;
     let mut tissues_named: Vec<String> = vec![];
     if let Some(a) = &f.axes {
+        let lens = [
+            a.subject.as_ref().map(|l| (l.get_ref().len(), l.span())),
+            a.activity.as_ref().map(|l| (l.get_ref().len(), l.span())),
+            a.model.as_ref().map(|l| (l.get_ref().len(), l.span())),
+            a.criterion.as_ref().map(|l| (l.get_ref().len(), l.span())),
+            a.tissue.as_ref().map(|l| (l.get_ref().len(), l.span())),
+            a.grade.as_ref().map(|l| (l.get_ref().len(), l.span())),
+            a.refine.as_ref().map(|l| (l.get_ref().len(), l.span())),
+        ];
+        let size = lens.iter().flatten().fold(1usize, |n, (k, _)| n.saturating_mul(*k));
+        if size > MAX_CASES {
+            let span = lens.iter().flatten().max_by_key(|(k, _)| *k).map(|x| x.1.clone()).unwrap_or(0..0);
+            return Err(
+                r.invalid(&span, format!("the axes cross into {size} cases, more than {MAX_CASES}; split the study"))
+            );
+        }
         let mut cross = |vals: Vec<String>, set: &dyn Fn(&mut CaseParams, &str)| {
             product = product
                 .iter()

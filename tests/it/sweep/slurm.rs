@@ -107,7 +107,10 @@ fn a_study_runs_as_a_slurm_job_array_and_collects_what_the_local_run_gives() {
     assert_eq!(tasks, ["0", "1", "2", "3"]);
     drop(cluster);
     let total = t.elapsed().as_secs_f64();
-    eprintln!("slurm test: {total:.1} s ({started:.1} s to the cluster, {:.1} s of array and stop)", total - started);
+    eprintln!(
+        "slurm test: {total:.1} s ({started:.1} s local run and cluster start, {:.1} s array, collect and stop)",
+        total - started
+    );
 
     // The same table as the local run, value for value; and the values of single `kdfem esn` runs.
     let (h1, mut a) = read_csv(&local.join("results.csv"));
