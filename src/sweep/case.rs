@@ -121,11 +121,12 @@ pub struct Outcome {
 }
 
 /// Run the case in `cdir` (its `case.json`), record the status and the log; a failure or a panic of the case is
-/// its status, not an Err (an Err is a case folder that cannot be read or written).
-pub fn run(cdir: &Path, threads: usize) -> Result<Outcome> {
+/// its status, not an Err (an Err is a case folder that cannot be read or written). `array_task`: the run is a
+/// SLURM array task, whose ids are recorded (a local study inside a SLURM allocation is not one).
+pub fn run(cdir: &Path, threads: usize, array_task: bool) -> Result<Outcome> {
     let c: CaseFile = read_json(&cdir.join(CASE_FILE))?;
     let prev: Status = read_json(&cdir.join(STATUS_FILE)).unwrap_or_default();
-    let slurm = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    let slurm = |k: &str| std::env::var(k).ok().filter(|v| array_task && !v.is_empty());
     let mut status = Status {
         status: "running".into(),
         runs: prev.runs + 1,

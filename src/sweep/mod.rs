@@ -259,9 +259,11 @@ fn run_local(
             s.spawn(move || loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(id) = ids.get(k) else { break };
-                let o = in_pool(threads, || case::run(&case_dir(dir, id), threads)).unwrap_or_else(|e| case::Outcome {
-                    id: id.clone(),
-                    status: Status { status: "failed".into(), error: e.to_string(), ..Default::default() },
+                let o = in_pool(threads, || case::run(&case_dir(dir, id), threads, false)).unwrap_or_else(|e| {
+                    case::Outcome {
+                        id: id.clone(),
+                        status: Status { status: "failed".into(), error: e.to_string(), ..Default::default() },
+                    }
                 });
                 if tx.send(o).is_err() {
                     break;
@@ -326,7 +328,7 @@ pub fn run_case(dir: &Path, id: &str) -> Result<Report> {
         )));
     }
     let threads = std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
-    let o = in_pool(threads, || case::run(&case_dir(dir, id), threads))?;
+    let o = in_pool(threads, || case::run(&case_dir(dir, id), threads, true))?;
     let text = format!(
         "case {}: {} in {:.3} s{}",
         o.id,
