@@ -1,5 +1,6 @@
 //! `kdfem sweep`: the study file, a local study end to end, and a study on a real one-node SLURM cluster.
 
+mod ccx;
 mod local;
 mod slurm;
 mod study;
