@@ -19,6 +19,7 @@ pub mod msd_io;
 pub mod output;
 pub mod spine;
 pub mod stl;
+pub mod sweep;
 pub mod tissue;
 pub mod translate;
 
