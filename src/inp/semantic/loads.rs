@@ -186,9 +186,11 @@ pub struct CloadLine {
 
 /// Read a `*CLOAD` card (`deck` names the file in the errors).
 pub fn cload(deck: &Deck, c: &Card) -> Cload {
-    let lines = (0..c.data.len())
-        .map(|li| {
-            let l = c.data.get(li).expect("index within the card");
+    let lines = c
+        .data
+        .iter()
+        .enumerate()
+        .map(|(li, l)| {
             let f1 = l.get(1).unwrap_or("").trim();
             let dof = match real(f1) {
                 Some(d) if !f1.is_empty() && d.fract() == 0.0 && (1.0..=6.0).contains(&d) => Ok(d as usize),
@@ -262,16 +264,16 @@ pub fn distributed(deck: &Deck, c: &Card) -> Option<DistributedLoad> {
         _ => return None,
     };
     let form = if kind == Distributed::Surface { "surface, P, magnitude" } else { "element, Pn, magnitude" };
-    let lines = (0..c.data.len())
-        .map(|li| {
-            let l = c.data.get(li).expect("index within the card");
-            DistributedLine {
-                index: li,
-                target: l.get(0).unwrap_or("").trim().to_string(),
-                load: l.get(1).unwrap_or("").trim().to_ascii_uppercase(),
-                magnitude: magnitude(deck, c, li, 2, form),
-                at: at_line_of(deck, c, li),
-            }
+    let lines = c
+        .data
+        .iter()
+        .enumerate()
+        .map(|(li, l)| DistributedLine {
+            index: li,
+            target: l.get(0).unwrap_or("").trim().to_string(),
+            load: l.get(1).unwrap_or("").trim().to_ascii_uppercase(),
+            magnitude: magnitude(deck, c, li, 2, form),
+            at: at_line_of(deck, c, li),
         })
         .collect();
     Some(DistributedLoad {
