@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use kdfem::commands::{self as cli, Report};
+use kdfem::msd::activity::NAMED;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -214,10 +215,10 @@ fn positive_degrees(s: &str) -> Result<f64, String> {
 
 /// `--activity` of `esn`: one of the named activities or a path ending in `.json`.
 fn esn_activity(s: &str) -> Result<String, String> {
-    if cli::esn::ACTIVITIES.contains(&s) || s.ends_with(".json") {
+    if NAMED.contains(&s) || s.ends_with(".json") {
         Ok(s.to_string())
     } else {
-        Err(format!("expected one of {} or an activity .json file", cli::esn::ACTIVITIES.join(", ")))
+        Err(format!("expected one of {} or an activity .json file", NAMED.join(", ")))
     }
 }
 

@@ -66,7 +66,7 @@ pub const SOLVE_FILES: [&str; 4] = [".solve.json", ".increments.csv", ".cavity.c
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
     if args.list_rules {
-        return Ok(super::Report { text: rule_list(), exit: 0 });
+        return Ok(super::Report { text: check::registry::listing(), exit: 0 });
     }
     let dialect = args.dialect;
     let deck = deck_of(args)?;
@@ -331,11 +331,6 @@ pub(crate) fn solve_to_files(
         time: sol.increments.last().map(|r| r.total_time).unwrap_or(0.0),
         duration: model.steps.iter().map(|s| s.duration).sum(),
     })
-}
-
-/// The rule registry as `kdfem check --list-rules` prints it.
-fn rule_list() -> String {
-    check::registry::listing()
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

@@ -2,6 +2,7 @@
 
 use crate::anatomy::subject::Subject;
 use crate::error::{Error, Result};
+use crate::msd::activity::NAMED;
 use crate::msd::{solve, Activity, Criterion, Model, SolveOptions, ZeroLoad};
 
 use std::path::{Path, PathBuf};
@@ -13,7 +14,7 @@ pub struct EsnArgs {
     pub subject: Option<PathBuf>,
     /// Musculoskeletal model.
     pub model: Model,
-    /// Activity: one of [`ACTIVITIES`] or an activity JSON file (docs/guide/esn.md).
+    /// Activity: one of [`NAMED`] or an activity JSON file (docs/guide/esn.md).
     pub activity: String,
     /// First thorax-pelvis angle θ_TP (degrees; flexion negative, extension positive).
     pub from: f64,
@@ -29,9 +30,6 @@ pub struct EsnArgs {
     pub output: PathBuf,
 }
 
-/// The activity names `kdfem esn` takes besides a `.json` file.
-pub const ACTIVITIES: [&str; 5] = ["flexion", "standing", "chest", "extended", "squat"];
-
 /// Run `kdfem esn`: solve, then write the MSD text, `<stem>.report.json` and `<stem>.<figure>.svg` beside it.
 ///
 /// Nothing is written unless the whole solve succeeds; every file is written atomically.
@@ -42,18 +40,15 @@ pub fn run(args: &EsnArgs) -> Result<super::Report> {
         None => Subject::default_subject(),
     };
     let (model, criterion) = (args.model, args.criterion);
-    let activity = match args.activity.as_str() {
-        "flexion" => Activity::flexion(args.from, args.to, args.step),
-        "standing" => Activity::standing(),
-        "chest" | "extended" => {
-            Activity::load_posture(&args.activity, -30.0).ok_or_else(|| usage("activity".into()))?
-        }
-        "squat" => Activity::load_posture("squat", args.to).ok_or_else(|| usage("activity".into()))?,
-        other if other.ends_with(".json") => Activity::from_file(Path::new(other))?,
-        other => {
+    let activity = match Activity::named(&args.activity, args.from, args.to, args.step) {
+        Some(a) => a,
+        None if args.activity.ends_with(".json") => Activity::from_file(Path::new(&args.activity))?,
+        None => {
             return Err(usage(format!(
-            "unknown activity `{other}`; expected flexion, standing, chest, extended, squat or an activity .json file"
-        )))
+                "unknown activity `{}`; expected {} or an activity .json file",
+                args.activity,
+                NAMED.join(", ")
+            )))
         }
     };
     if !(args.step.is_finite() && args.step > 0.0) && args.activity == "flexion" {

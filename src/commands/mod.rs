@@ -82,7 +82,7 @@ pub enum TissueName {
 
 impl TissueName {
     /// The command-line spelling: `none`, `l4l5-disc`, `canal`.
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             TissueName::None => "none",
             TissueName::L4L5Disc => "l4l5-disc",

@@ -115,21 +115,12 @@ fn esn_history(subject: &Subject, act: &Activity, activity: &str) -> Result<VksH
 
 /// The ESN activity of a pipeline activity name; Err (input error) for an unknown name.
 pub fn pipeline_activity(activity: &str) -> Result<Activity> {
-    Ok(match activity {
-        "flexion" => Activity::flexion(0.0, -30.0, 1.0),
-        "standing" => Activity::standing(),
-        a => {
-            match POSTURE_ANGLES_DEG.iter().find(|(n, _)| *n == a).and_then(|(n, deg)| Activity::load_posture(n, *deg))
-            {
-                Some(act) => act,
-                None => {
-                    return Err(Error::invalid(
-                        Location::new("--activity", 0, 0),
-                        format!("unknown activity `{a}` (expected flexion, standing, chest, extended or squat)"),
-                    ))
-                }
-            }
-        }
+    // The squat is held at −30° as the flexion ends (POSTURE_ANGLES_DEG); the other postures are upright.
+    Activity::named(activity, 0.0, -30.0, 1.0).ok_or_else(|| {
+        Error::invalid(
+            Location::new("--activity", 0, 0),
+            format!("unknown activity `{activity}` (expected flexion, standing, chest, extended or squat)"),
+        )
     })
 }
 

@@ -30,7 +30,7 @@ pub(crate) fn read(
     if card.follower {
         notes.push(format!("step {name}: *CLOAD, FOLLOWER read as a fixed direction"));
     }
-    let amplitude = amplitude_of(ctx.deck, c)?;
+    let amplitude = amplitude_of(ctx.deck, c, card.amplitude.as_deref())?;
     for line in card.lines {
         let target = line.target.as_str();
         let nodes = crate::fe_adapter::node_targets(ctx.deck, ctx.node_ix, target);

@@ -514,9 +514,9 @@ struct Written {
     amplitude: Option<Amplitude>,
 }
 
-/// The `AMPLITUDE=` of a card, if it names one.
-pub(crate) fn amplitude_of(deck: &inp::Model, c: &Card) -> Result<Option<Amplitude>> {
-    let Some(a) = c.get("AMPLITUDE") else { return Ok(None) };
+/// The amplitude `name` (a card's `AMPLITUDE=`, as `inp::semantic` read it) of card `c`, if it names one.
+pub(crate) fn amplitude_of(deck: &inp::Model, c: &Card, name: Option<&str>) -> Result<Option<Amplitude>> {
+    let Some(a) = name else { return Ok(None) };
     let amp = deck
         .amplitudes
         .get(a)
@@ -563,7 +563,8 @@ fn step_of(
             "CLOAD" => cloads.push(c),
             "DSLOAD" | "DLOAD" => pressures.read(ctx, c, &st, notes)?,
             "BOUNDARY" => {
-                if first_boundary && c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")) {
+                let b = boundary(ctx.files, c);
+                if first_boundary && b.op_new {
                     // OP=NEW (read on the step's first *BOUNDARY, as ABAQUS and ccx do) drops earlier BCs.
                     cavity_p.iter_mut().for_each(|p| *p = None);
                     if held.iter().any(|d| matches!(d, Dof::Node { .. })) {
@@ -575,8 +576,8 @@ fn step_of(
                     held.clear();
                 }
                 first_boundary = false;
-                let amp = amplitude_of(ctx.deck, c)?;
-                for line in &boundary(ctx.files, c).lines {
+                let amp = amplitude_of(ctx.deck, c, b.amplitude.as_deref())?;
+                for line in &b.lines {
                     let loc = at_line(c, line.line as usize);
                     let target = line.target.as_str();
                     let nodes: Vec<usize> = match target.parse::<u64>() {
@@ -650,8 +651,8 @@ fn step_of(
                 }
             }
             "TEMPERATURE" => {
-                let amp = amplitude_of(ctx.deck, c)?;
                 let card = temperatures(c);
+                let amp = amplitude_of(ctx.deck, c, card.amplitude.as_deref())?;
                 if card.from_file {
                     notes.push(format!("step {name}: *TEMPERATURE read from a file not modelled"));
                 }

@@ -56,7 +56,7 @@ impl Carried {
                 }
             }
         }
-        let amplitude = amplitude_of(ctx.deck, c)?;
+        let amplitude = amplitude_of(ctx.deck, c, card.amplitude.as_deref())?;
         for line in card.lines {
             let (target, load, loc) = (line.target.as_str(), line.load.as_str(), line.at.clone());
             let value = line.magnitude.map_err(semantic)?;

@@ -73,7 +73,19 @@ impl Frame {
     }
 }
 
+/// The activities known by name (`kdfem esn --activity`, `kdfem pipeline --activity`, a study's `activity`).
+pub const NAMED: [&str; 5] = ["flexion", "standing", "chest", "extended", "squat"];
+
 impl Activity {
+    /// The activity called `name` (one of [`NAMED`]): the flexion from `from_deg` to `to_deg` by `step_deg`,
+    /// standing, or a 20 kg load posture (the squat at `to_deg`); `None` for any other name.
+    pub fn named(name: &str, from_deg: f64, to_deg: f64, step_deg: f64) -> Option<Activity> {
+        match name {
+            "flexion" => Some(Activity::flexion(from_deg, to_deg, step_deg)),
+            "standing" => Some(Activity::standing()),
+            _ => Activity::load_posture(name, to_deg),
+        }
+    }
     /// Flexion-extension sweep from `from_deg` to `to_deg` by |`step_deg`| (end included), arms hanging.
     pub fn flexion(from_deg: f64, to_deg: f64, step_deg: f64) -> Activity {
         let angles = crate::kinematics::djr::sweep_angles(from_deg, to_deg, step_deg);

@@ -190,14 +190,7 @@ pub fn run(cdir: &Path, threads: usize, array_task: bool) -> Result<Outcome> {
 
 /// The ESN activity a case names, as `kdfem esn --activity` builds it.
 fn activity(name: &str, run: &RunOptions) -> Result<Activity> {
-    let a = match name {
-        "flexion" => Some(Activity::flexion(run.from, run.to, run.step)),
-        "standing" => Some(Activity::standing()),
-        "chest" | "extended" => Activity::load_posture(name, -30.0),
-        "squat" => Activity::load_posture("squat", run.to),
-        _ => None,
-    };
-    a.ok_or_else(|| Error::failed(format!("unknown activity `{name}`")))
+    Activity::named(name, run.from, run.to, run.step).ok_or_else(|| Error::failed(format!("unknown activity `{name}`")))
 }
 
 fn execute(c: &CaseFile, cdir: &Path, threads: usize, log: &mut String) -> Result<()> {

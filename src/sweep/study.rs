@@ -1,6 +1,7 @@
 //! The study file (TOML): axes crossed into cases, extra `[[case]]` entries, run options, what to collect and the
 //! SLURM resources; every value is checked against what the single commands accept, with its file:line:column.
 
+use crate::commands::TissueName;
 use crate::error::{Error, Location, Result};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -11,13 +12,13 @@ use toml::Spanned;
 pub const AXES: [&str; 7] = ["subject", "activity", "model", "criterion", "tissue", "grade", "refine"];
 
 /// Activities a case may name (those of `kdfem esn --activity`, without activity files).
-pub const ACTIVITIES: [&str; 5] = ["flexion", "standing", "chest", "extended", "squat"];
+pub const ACTIVITIES: [&str; 5] = crate::msd::activity::NAMED;
 
 /// The most cases one study may expand into (a guard against a product that would not fit in memory).
 pub const MAX_CASES: usize = 100_000;
 
 /// Tissue values; `canal` is accepted by the study and fails per case, as `kdfem translate` refuses it.
-pub const TISSUES: [&str; 3] = ["none", "l4l5-disc", "canal"];
+pub const TISSUES: [&str; 3] = [TissueName::None.as_str(), TissueName::L4L5Disc.as_str(), TissueName::Canal.as_str()];
 
 /// Who solves the FE deck of a case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -86,7 +86,7 @@ pub fn boundary(deck: &Deck, c: &Card) -> Boundary {
         })
         .collect();
     Boundary {
-        op_new: c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")),
+        op_new: op_new(c),
         amplitude: c.get("AMPLITUDE").map(str::to_string),
         kind: c.get("TYPE").map(canonical),
         lines,
@@ -129,6 +129,11 @@ impl Procedure {
     pub fn period(&self) -> Option<f64> {
         self.is_timed().then(|| self.increments[1].unwrap_or(1.0))
     }
+}
+
+/// `OP=NEW` on a step card: it removes the earlier steps' cards of its kind.
+fn op_new(c: &Card) -> bool {
+    c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW"))
 }
 
 /// Where a data line is: the card's file and the line's own source line (field column 0).
@@ -209,7 +214,7 @@ pub fn cload(deck: &Deck, c: &Card) -> Cload {
         })
         .collect();
     Cload {
-        op_new: c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")),
+        op_new: op_new(c),
         follower: c.has("FOLLOWER"),
         amplitude: c.get("AMPLITUDE").map(str::to_string),
         lines,
@@ -278,7 +283,7 @@ pub fn distributed(deck: &Deck, c: &Card) -> Option<DistributedLoad> {
         .collect();
     Some(DistributedLoad {
         kind,
-        op_new: c.get("OP").is_some_and(|o| o.eq_ignore_ascii_case("NEW")),
+        op_new: op_new(c),
         amplitude: c.get("AMPLITUDE").map(str::to_string),
         lines,
         span: c.span,
