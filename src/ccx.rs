@@ -1,7 +1,7 @@
 //! Running CalculiX (`ccx`) on a deck and reading its `.dat` tables, for cross-checks.
 //!
 //! ccx keeps going past cards it cannot read, so a run is judged by its log as well as its exit
-//! code (docs/reference/check-codes.md, CalculiX traps): "cannot be interpreted" and "parameter not recognized"
+//! code (the KD-C rules of docs/reference/check-codes.md): "cannot be interpreted" and "parameter not recognized"
 //! lines are collected as problems.
 
 use crate::error::{Error, Result};

@@ -1,4 +1,4 @@
-//! CalculiX dialect traps (docs/reference/check-codes.md, CalculiX traps): what ccx 2.20 rejects, ignores or
+//! CalculiX dialect traps (the KD-C rules of docs/reference/check-codes.md): what ccx 2.20 rejects, ignores or
 //! silently changes in a deck written the ABAQUS way. Each message says what ccx does instead.
 
 use super::model_rules::{body_nodes, node_of};

@@ -58,11 +58,6 @@ pub const ACTIVITIES: [(&str, &str); 5] = [
     ("squat", "standing, then 20 kg in hanging arms at θ_TP = −30°"),
 ];
 
-/// Thorax-pelvis angles (deg) of the postures as the ESN activities define them (src/msd/activity.rs): chest and
-/// extended hold 20 kg upright, the squat holds 20 kg at docs/guide/esn.md, activities's −30°; standing carries no load.
-pub const POSTURE_ANGLES_DEG: [(&str, f64); 4] =
-    [("standing", 0.0), ("chest", 0.0), ("extended", 0.0), ("squat", -30.0)];
-
 /// Where the kinematics come from, said in the summary.
 pub const KINEMATICS_NOTE: &str = "kinematics: the ESN musculoskeletal model (elastic surface nodes, Jaradat 2022): \
 force-dependent kinematics of the six discs (210 muscle fascicles, cubic recruitment, 20 kg in the hands for \
@@ -115,7 +110,8 @@ fn esn_history(subject: &Subject, act: &Activity, activity: &str) -> Result<VksH
 
 /// The ESN activity of a pipeline activity name; Err (input error) for an unknown name.
 pub fn pipeline_activity(activity: &str) -> Result<Activity> {
-    // The squat is held at −30° as the flexion ends (POSTURE_ANGLES_DEG); the other postures are upright.
+    // Flexion 0° → −30° in 1° frames; the squat holds its 20 kg at −30°, where the flexion ends (chest and
+    // extended hold it upright).
     Activity::named(activity, 0.0, -30.0, 1.0).ok_or_else(|| {
         Error::invalid(
             Location::new("--activity", 0, 0),

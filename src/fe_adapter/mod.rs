@@ -182,7 +182,7 @@ fn material_of(
             }
             LawKind::UserMaterial { constants: v } => {
                 // ccx's built-in ELASTIC_FIBER: C10, D1, then per fibre (n1, n2, k1, k2), n3 = +√(1 − n1² − n2²);
-                // energy Σ k1/(2 k2)[exp(k2⟨J̄4 − 1⟩²) − 1] (docs/reference/check-codes.md, CalculiX traps), so k1_fe = k1/2.
+                // energy Σ k1/(2 k2)[exp(k2⟨J̄4 − 1⟩²) − 1] (ccx's umat_elastic_fiber; docs/theory/fe.md), so k1_fe = k1/2.
                 if !m.name.to_ascii_uppercase().starts_with("ELASTIC_FIBER") {
                     return Err(format!("*USER MATERIAL {} not modelled (only ccx's ELASTIC_FIBER)", m.name));
                 }
