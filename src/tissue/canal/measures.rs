@@ -1,0 +1,1 @@
+//! The stenosis measures of the canal model (canal-model §8).
