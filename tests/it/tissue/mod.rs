@@ -1,5 +1,6 @@
 //! The L4L5 disc: mesh, energy and its Fortran, the harness, ccx.
 
+mod canal_measures;
 mod disc_ccx;
 mod disc_energy;
 mod disc_harness;
