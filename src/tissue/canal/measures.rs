@@ -285,7 +285,14 @@ pub fn summary_rows(h: &GradeHistory, b: &Baseline, grade: u8) -> Vec<SummaryRow
     for tissue in Tissue::ALL {
         let Some(e) = h.strain_of(tissue) else { continue };
         let (Some(first), Some(last)) = (e.first(), e.last()) else { continue };
-        rows.push(SummaryRow { level: None, tissue, measure: Measure::MaxLogStrain, grade, change: last - first, r2: None });
+        rows.push(SummaryRow {
+            level: None,
+            tissue,
+            measure: Measure::MaxLogStrain,
+            grade,
+            change: last - first,
+            r2: None,
+        });
     }
     rows
 }
@@ -300,13 +307,7 @@ pub fn summary_csv(rows: &[SummaryRow]) -> String {
     for r in rows {
         let level = r.level.map_or("", Level::as_str);
         let r2 = r.r2.map_or(String::new(), |v| v.to_string());
-        out.push_str(&format!(
-            "{level},{},{},{},{},{r2}\n",
-            r.tissue.as_str(),
-            r.measure.as_str(),
-            r.grade,
-            r.change
-        ));
+        out.push_str(&format!("{level},{},{},{},{},{r2}\n", r.tissue.as_str(), r.measure.as_str(), r.grade, r.change));
     }
     out
 }

@@ -7,7 +7,10 @@
 //! Tags in the comments follow the specification: *seed* (the dissertation's value), *inferred* (derived from
 //! its numbers) and *choice* (a default where the dissertation gives none).
 
+pub mod cards;
+pub mod geometry;
 pub mod measures;
+pub mod mesh;
 pub mod ring;
 
 /// Dural sac outer diameter (mm; seed).

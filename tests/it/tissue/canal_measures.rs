@@ -75,7 +75,8 @@ fn pearson_r2_of_a_line_a_parabola_and_affine_images() {
 /// A grade-0 history whose diameters shrink and widen over the flexion (a and b linear, with a kink in b).
 fn grade0() -> GradeHistory {
     let x = angles();
-    let sec = |k: usize, s: f64| Section { ap: s * (6.5 - 0.01 * k as f64), lat: s * (6.5 + 0.004 * (k as f64).powf(1.5)) };
+    let sec =
+        |k: usize, s: f64| Section { ap: s * (6.5 - 0.01 * k as f64), lat: s * (6.5 + 0.004 * (k as f64).powf(1.5)) };
     let mut h = GradeHistory { angles_deg: x.clone(), ..Default::default() };
     for level in Level::ALL {
         for tissue in Tissue::ALL {

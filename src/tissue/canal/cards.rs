@@ -1,0 +1,235 @@
+//! The canal tissues' deck cards in the abaqus dialect (canal-model §4-5; docs/theory/canal.md): mesh, named
+//! sets of every part and measurement ring, surfaces, table 4.1's materials, the CSF fluid cavity and the
+//! dura-cauda equina contact.
+
+use super::mesh::{CanalMesh, CanalPart, Face, NodeRing};
+use crate::inp::writer::num;
+use crate::inp::Card;
+use crate::tissue::disc::cards::PLL_OGDEN;
+use std::collections::BTreeSet;
+
+/// Bulk-to-shear modulus ratio of the ν = 0.5 tissues: finite, so our solver and CalculiX can run them; at
+/// K/μ = 1000 the CE's volumetric strain under the CSF pressure stays at 0.18 % (at ν = 0.49 it would be
+/// 3.5 %, with the CE softer than the pressure).
+pub const BULK_TO_SHEAR: f64 = 1000.0;
+/// Poisson's ratio of K/μ = 1000: ν = (3K − 2μ)/(2(3K + μ)).
+pub const NEARLY_INCOMPRESSIBLE_NU: f64 = (3.0 * BULK_TO_SHEAR - 2.0) / (2.0 * (3.0 * BULK_TO_SHEAR + 1.0));
+/// Young's moduli of table 4.1 (MPa): dura (Zwirner 2019), cauda equina (Bartlett 2020), fat
+/// (Gonzalez-Gutierrez 2014).
+pub const DURA_E: f64 = 70.0;
+/// Cauda equina Young's modulus (MPa).
+pub const CE_E: f64 = 0.003;
+/// Epidural fat Young's modulus (MPa).
+pub const FAT_E: f64 = 0.48;
+/// CSF density (t/mm³: 0.001 g/mm³).
+pub const CSF_DENSITY: f64 = 1.0e-9;
+/// Dura-CE penalty stiffness (MPa/mm; choice): k·h ≥ 100 μ_CE for the CE's 0.001 MPa, far below the dura.
+pub const DURA_CE_PENALTY: f64 = 0.1;
+
+/// The cards of the canal tissues, numbered from `base + 1` (the CSF cavity's reference node is `base`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CanalCards {
+    /// Nodes, elements, element and node sets.
+    pub mesh: Vec<Card>,
+    /// Surfaces, sections, materials, the cavity and the contact.
+    pub model: Vec<Card>,
+    /// Cards of the pressurising step (the CSF cavity to 1.76 kPa).
+    pub step1: Vec<Card>,
+}
+
+/// Element set name of a part.
+pub fn part_name(p: CanalPart) -> &'static str {
+    match p {
+        CanalPart::CaudaEquina => "CE",
+        CanalPart::Dura => "DURA",
+        CanalPart::DuraCap => "DURA_CAP",
+        CanalPart::FatAnterior => "FAT_ANT",
+        CanalPart::FatPosterior => "FAT_POST",
+        CanalPart::Pll => "CANAL_PLL",
+        CanalPart::L4Ring => "L4_RING",
+    }
+}
+
+/// Element type: hybrid for the nearly incompressible tissues (ABAQUS needs it at ν → 0.5).
+fn element_type(p: CanalPart) -> &'static str {
+    match p {
+        CanalPart::Pll | CanalPart::L4Ring => "C3D8",
+        _ => "C3D8H",
+    }
+}
+
+/// Material name of a part.
+fn material(p: CanalPart) -> &'static str {
+    match p {
+        CanalPart::CaudaEquina => "CE",
+        CanalPart::Dura | CanalPart::DuraCap => "DURA",
+        CanalPart::FatAnterior | CanalPart::FatPosterior => "FAT",
+        CanalPart::Pll => "CANAL_PLL",
+        CanalPart::L4Ring => "L4_BONE",
+    }
+}
+
+/// Every part, in deck order.
+pub const PARTS: [CanalPart; 7] = [
+    CanalPart::CaudaEquina,
+    CanalPart::Dura,
+    CanalPart::DuraCap,
+    CanalPart::FatAnterior,
+    CanalPart::FatPosterior,
+    CanalPart::Pll,
+    CanalPart::L4Ring,
+];
+
+/// Name suffixes of a ring's four nodes, by section angle.
+pub const RING_ANGLES: [&str; 4] = ["0", "90", "180", "270"];
+
+fn surface(name: &str, faces: &[Face], base: u64) -> Card {
+    let mut c = Card::new("SURFACE").param("NAME", name).param("TYPE", "ELEMENT");
+    for &(e, f) in faces {
+        c.push_line([(base + 1 + e as u64).to_string(), format!("S{f}")]);
+    }
+    c
+}
+
+fn nset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
+    let mut c = Card::new("NSET").param("NSET", name);
+    let v: Vec<u64> = ids.into_iter().collect();
+    for chunk in v.chunks(16) {
+        c.push_line(chunk);
+    }
+    c
+}
+
+fn elset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
+    let mut c = Card::new("ELSET").param("ELSET", name);
+    let v: Vec<u64> = ids.into_iter().collect();
+    for chunk in v.chunks(16) {
+        c.push_line(chunk);
+    }
+    c
+}
+
+fn elastic(name: &str, e: f64, nu: f64) -> [Card; 2] {
+    [Card::new("MATERIAL").param("NAME", name), Card::new("ELASTIC").line([num(e), num(nu)])]
+}
+
+/// Node set name of one measurement-ring node: `<LEVEL>_<RING>_<ANGLE>` (e.g. `L4_DURA_OUTER_90`).
+pub fn ring_node_set(level: &str, ring: &str, angle: &str) -> String {
+    format!("{level}_{ring}_{angle}")
+}
+
+/// The canal's cards (abaqus dialect), numbering from `base + 1`.
+pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
+    let id = |i: usize| base + 1 + i as u64;
+    let mut out = CanalCards::default();
+    let mut nodes = Card::new("NODE").param("NSET", "CANAL_NODES");
+    for (i, p) in mesh.nodes.iter().enumerate() {
+        nodes.push_line([id(i).to_string(), num(p.x), num(p.y), num(p.z)]);
+    }
+    out.mesh.push(nodes);
+    // The cavity's reference node sits on the centreline, at the middle of the L4 ring.
+    let rc = mesh.scd_pair.map(|n| mesh.nodes[n]);
+    let c = (rc[0] + rc[1]) / 2.0;
+    out.mesh.push(Card::new("NODE").param("NSET", "CSF_REF").line([base.to_string(), num(c.x), num(c.y), num(c.z)]));
+    for part in PARTS {
+        let mut card = Card::new("ELEMENT").param("TYPE", element_type(part)).param("ELSET", part_name(part));
+        for (e, h) in mesh.hexes.iter().enumerate().filter(|(e, _)| mesh.parts[*e] == part) {
+            card.push_line(std::iter::once(id(e).to_string()).chain(h.iter().map(|&n| id(n).to_string())));
+        }
+        out.mesh.push(card);
+    }
+    // The mechanical segment: the sac and the CE trunk between the L3L4 superior and L4L5 inferior planes.
+    let (lo, hi) = mesh.segment_arcs;
+    let in_segment = |p: CanalPart| {
+        move |(e, _): &(usize, &CanalPart)| mesh.parts[*e] == p && (lo..=hi).contains(&mesh.element_arc[*e])
+    };
+    out.mesh
+        .push(elset("DURA_SEG", mesh.parts.iter().enumerate().filter(in_segment(CanalPart::Dura)).map(|(e, _)| id(e))));
+    out.mesh.push(elset(
+        "CE_SEG",
+        mesh.parts.iter().enumerate().filter(in_segment(CanalPart::CaudaEquina)).map(|(e, _)| id(e)),
+    ));
+    for (level, rings) in [("L4", &mesh.l4), ("IVD", &mesh.ivd)] {
+        for (ring, r) in [("DURA_OUTER", &rings.dura_outer), ("DURA_INNER", &rings.dura_inner), ("CE", &rings.ce)] {
+            out.mesh.extend(ring_sets(level, ring, r, base));
+        }
+    }
+    out.mesh.push(nset("L4_SCD_ANTERIOR", [id(mesh.scd_pair[0])]));
+    out.mesh.push(nset("L4_SCD_POSTERIOR", [id(mesh.scd_pair[1])]));
+    let ring_nodes: BTreeSet<u64> = mesh.ring_outer.iter().flat_map(|&(e, f)| face_nodes(mesh, e, f)).map(id).collect();
+    out.mesh.push(nset("L4_RING_ON_L4", ring_nodes));
+    let ring_all: BTreeSet<u64> = mesh
+        .hexes
+        .iter()
+        .zip(&mesh.parts)
+        .filter(|(_, p)| **p == CanalPart::L4Ring)
+        .flat_map(|(h, _)| h.iter().map(|&n| id(n)))
+        .collect();
+    out.mesh.push(nset("L4_RING_NODES", ring_all));
+
+    let m = &mut out.model;
+    for (name, faces) in [
+        ("CSF_CAVITY", &mesh.csf_cavity),
+        ("CE_SURFACE", &mesh.ce_surface),
+        ("DURA_INNER", &mesh.dura_inner),
+        ("FAT_OUTER", &mesh.fat_outer),
+        ("CANAL_PLL_OUTER", &mesh.pll_outer),
+        ("L4_RING_INNER", &mesh.ring_inner),
+        ("L4_RING_OUTER", &mesh.ring_outer),
+    ] {
+        m.push(surface(name, faces, base));
+    }
+    for part in PARTS {
+        m.push(Card::new("SOLID SECTION").param("ELSET", part_name(part)).param("MATERIAL", material(part)));
+    }
+    let nu = NEARLY_INCOMPRESSIBLE_NU;
+    m.extend(elastic("DURA", DURA_E, nu));
+    m.extend(elastic("CE", CE_E, nu));
+    m.extend(elastic("FAT", FAT_E, nu));
+    m.push(Card::new("MATERIAL").param("NAME", "CANAL_PLL"));
+    m.push(
+        Card::new("HYPERELASTIC")
+            .flag("OGDEN")
+            .param("N", 3)
+            .line(PLL_OGDEN[..8].iter().map(|v| num(*v)))
+            .line([num(PLL_OGDEN[8])]),
+    );
+    m.extend(elastic("L4_BONE", super::BONE_E_MPA, super::BONE_NU));
+    m.push(Card::new("EXPANSION").param("ZERO", "0.").line([num(super::BONE_ALPHA)]));
+    m.push(Card::new("INITIAL CONDITIONS").param("TYPE", "TEMPERATURE").line(["L4_RING_NODES", "0."]));
+    m.push(Card::new("FLUID BEHAVIOR").param("NAME", "CSF_FLUID"));
+    m.push(Card::new("FLUID DENSITY").line([num(CSF_DENSITY)]));
+    m.push(
+        Card::new("FLUID CAVITY")
+            .param("NAME", "CSF")
+            .param("REF NODE", "CSF_REF")
+            .param("SURFACE", "CSF_CAVITY")
+            .param("BEHAVIOR", "CSF_FLUID"),
+    );
+    m.push(Card::new("SURFACE INTERACTION").param("NAME", "DURA_CE"));
+    m.push(Card::new("SURFACE BEHAVIOR").param("PRESSURE-OVERCLOSURE", "LINEAR").line([num(DURA_CE_PENALTY)]));
+    m.push(
+        Card::new("CONTACT PAIR")
+            .param("INTERACTION", "DURA_CE")
+            .param("TYPE", "NODE TO SURFACE")
+            .line(["CE_SURFACE", "DURA_INNER"]),
+    );
+    out.step1.push(Card::new("BOUNDARY").line([
+        "CSF_REF".to_string(),
+        "8".into(),
+        "8".into(),
+        num(super::CSF_PRESSURE_MPA),
+    ]));
+    out
+}
+
+fn ring_sets(level: &str, ring: &str, r: &NodeRing, base: u64) -> Vec<Card> {
+    r.nodes.iter().zip(RING_ANGLES).map(|(&n, a)| nset(&ring_node_set(level, ring, a), [base + 1 + n as u64])).collect()
+}
+
+/// Node indices of one element face (ABAQUS C3D8 face numbering).
+fn face_nodes(mesh: &CanalMesh, e: usize, f: u8) -> [usize; 4] {
+    const FACES: [[usize; 4]; 6] = [[0, 1, 2, 3], [4, 7, 6, 5], [0, 4, 5, 1], [1, 5, 6, 2], [2, 6, 7, 3], [3, 7, 4, 0]];
+    let h = mesh.hexes[e];
+    FACES[(f as usize).clamp(1, 6) - 1].map(|i| h[i])
+}
