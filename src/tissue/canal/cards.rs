@@ -25,6 +25,8 @@ pub const FAT_E: f64 = 0.48;
 pub const CSF_DENSITY: f64 = 1.0e-9;
 /// Dura-CE penalty stiffness (MPa/mm; choice): k·h ≥ 100 μ_CE for the CE's 0.001 MPa, far below the dura.
 pub const DURA_CE_PENALTY: f64 = 0.1;
+/// Fat- and PLL-bone penalty stiffness (MPa/mm; choice, as the disc decks' linear contact).
+pub const BONE_PENALTY: f64 = 10.0;
 
 /// The cards of the canal tissues, numbered from `base + 1` (the CSF cavity's reference node is `base`).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -167,7 +169,18 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
         .collect();
     out.mesh.push(nset("L4_RING_NODES", ring_all));
 
+    // The fat on the canal wall: against the L4 ring's inner wall over the ring's height, on the other
+    // bones' canal walls elsewhere.
+    let at_ring = |&(e, _): &Face| (mesh.ring_span.0..=mesh.ring_span.1).contains(&mesh.element_arc[e]);
+    let (fat_ring, fat_bone): (Vec<Face>, Vec<Face>) = mesh.fat_outer.iter().partition(|f| at_ring(f));
+    let nodes_of =
+        |faces: &[Face]| -> BTreeSet<u64> { faces.iter().flat_map(|&(e, f)| face_nodes(mesh, e, f)).map(id).collect() };
+    out.mesh.push(nset("FAT_ON_BONE_NODES", nodes_of(&fat_bone)));
+    out.mesh.push(nset("CANAL_PLL_ON_BONE_NODES", nodes_of(&mesh.pll_outer)));
+
     let m = &mut out.model;
+    m.push(surface("FAT_AT_L4_RING", &fat_ring, base));
+    m.push(surface("FAT_ON_BONE", &fat_bone, base));
     for (name, faces) in [
         ("CSF_CAVITY", &mesh.csf_cavity),
         ("CE_SURFACE", &mesh.ce_surface),
@@ -213,6 +226,14 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             .param("INTERACTION", "DURA_CE")
             .param("TYPE", "NODE TO SURFACE")
             .line(["CE_SURFACE", "DURA_INNER"]),
+    );
+    m.push(Card::new("SURFACE INTERACTION").param("NAME", "CANAL_BONE"));
+    m.push(Card::new("SURFACE BEHAVIOR").param("PRESSURE-OVERCLOSURE", "LINEAR").line([num(BONE_PENALTY)]));
+    m.push(
+        Card::new("CONTACT PAIR")
+            .param("INTERACTION", "CANAL_BONE")
+            .param("TYPE", "NODE TO SURFACE")
+            .line(["FAT_AT_L4_RING", "L4_RING_INNER"]),
     );
     out.step1.push(Card::new("BOUNDARY").line([
         "CSF_REF".to_string(),

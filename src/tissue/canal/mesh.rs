@@ -48,8 +48,8 @@ pub struct CanalMeshOptions {
     pub pll_thickness_mm: f64,
     /// Radial width of the L4 foramen ring (choice, 4 mm).
     pub ring_width_mm: f64,
-    /// Height of the ring as a fraction of the L4 body height (choice, the middle 70 %).
-    pub ring_height_fraction: f64,
+    /// Height of the ring (choice: the L4 pedicle height, `ring::FORAMEN_HEIGHT_MM`; docs/theory/canal.md).
+    pub ring_height_mm: f64,
 }
 
 impl Default for CanalMeshOptions {
@@ -65,7 +65,7 @@ impl Default for CanalMeshOptions {
             pll_width_mm: 10.0,
             pll_thickness_mm: 1.0,
             ring_width_mm: super::RING_WIDTH_MM,
-            ring_height_fraction: 0.7,
+            ring_height_mm: super::ring::FORAMEN_HEIGHT_MM,
         }
     }
 }
@@ -165,6 +165,8 @@ pub struct CanalMesh {
     pub stations: Vec<f64>,
     /// Arc lengths of the mechanical segment, L3L4 superior to L4L5 inferior plane (mm).
     pub segment_arcs: (f64, f64),
+    /// Arc lengths of the L4 ring's cranial and caudal faces (mm).
+    pub ring_span: (f64, f64),
 }
 
 /// Where a section-template node lies.
@@ -339,7 +341,7 @@ impl Nodes<'_> {
 pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     let t = Template::build(canal, o);
     let length = canal.centreline.length();
-    let ring_h = o.ring_height_fraction * canal.l4_height_mm;
+    let ring_h = o.ring_height_mm;
     let ring_span = (canal.l4_arc - ring_h / 2.0, canal.l4_arc + ring_h / 2.0);
     let mut mandatory = vec![
         0.0,
@@ -469,11 +471,17 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     let nc = t.nc;
     let layers = o.ring_layers.max(1);
     let ring_slot = |r: usize, j: usize| r * nc + j % nc;
+    // The outer wall is the boundary offset along its normal, so the width is the same all round (as the
+    // ring the grade temperatures are calibrated on, `ring`).
+    let (sa, sb) = (canal.shape.scd_mm / 2.0, canal.shape.icd_mm / 2.0);
     let ring_uv = |s: usize| {
         let (r, j) = (s / nc, s % nc);
         let th = 2.0 * PI * j as f64 / nc as f64;
-        let rad = canal.shape.boundary_radius(th) + o.ring_width_mm * r as f64 / layers as f64;
-        (rad * th.cos(), rad * th.sin())
+        let rb = canal.shape.boundary_radius(th);
+        let (u, v) = (rb * th.cos(), rb * th.sin());
+        let n = nalgebra::Vector2::new(u / (sa * sa), v / (sb * sb)).normalize();
+        let d = o.ring_width_mm * r as f64 / layers as f64;
+        (u + d * n.x, v + d * n.y)
     };
     let (k0, k1) = (index_of(ring_span.0), index_of(ring_span.1));
     let mut ring_ids = vec![vec![usize::MAX; (layers + 1) * nc]; st.len()];
@@ -521,6 +529,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         }
     }
     m.scd_pair = scd_pair;
+    m.ring_span = ring_span;
 
     let rings_at =
         |ids: &Vec<Vec<usize>>, k: usize, r: usize| NodeRing { nodes: [0, 1, 2, 3].map(|i| ids[k][t.at(r, i * t.q)]) };
