@@ -5,7 +5,7 @@
 use super::mesh::{CanalMesh, CanalPart, Face, NodeRing};
 use crate::inp::writer::num;
 use crate::inp::Card;
-use crate::tissue::disc::cards::PLL_OGDEN;
+use crate::tissue::disc::cards::{nset, surface, PLL_OGDEN};
 use std::collections::BTreeSet;
 
 /// Bulk-to-shear modulus ratio of the ν = 0.5 tissues: finite, so our solver and CalculiX can run them; at
@@ -84,23 +84,6 @@ pub const PARTS: [CanalPart; 7] = [
 
 /// Name suffixes of a ring's four nodes, by section angle.
 pub const RING_ANGLES: [&str; 4] = ["0", "90", "180", "270"];
-
-fn surface(name: &str, faces: &[Face], base: u64) -> Card {
-    let mut c = Card::new("SURFACE").param("NAME", name).param("TYPE", "ELEMENT");
-    for &(e, f) in faces {
-        c.push_line([(base + 1 + e as u64).to_string(), format!("S{f}")]);
-    }
-    c
-}
-
-fn nset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
-    let mut c = Card::new("NSET").param("NSET", name);
-    let v: Vec<u64> = ids.into_iter().collect();
-    for chunk in v.chunks(16) {
-        c.push_line(chunk);
-    }
-    c
-}
 
 fn elset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
     let mut c = Card::new("ELSET").param("ELSET", name);

@@ -107,7 +107,8 @@ fn element_type(p: Part, dialect: Dialect) -> &'static str {
     }
 }
 
-fn surface(name: &str, faces: &[Face], base: u64) -> Card {
+/// An element-face surface, numbering elements from `base + 1`.
+pub(crate) fn surface(name: &str, faces: &[Face], base: u64) -> Card {
     let mut c = Card::new("SURFACE").param("NAME", name).param("TYPE", "ELEMENT");
     for &(e, f) in faces {
         c.push_line([(base + 1 + e as u64).to_string(), format!("S{f}")]);
@@ -128,7 +129,8 @@ fn master_surface(name: &str, m: &Master) -> Card {
     c
 }
 
-fn nset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
+/// A node set, sixteen labels a line.
+pub(crate) fn nset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
     let mut c = Card::new("NSET").param("NSET", name);
     let v: Vec<u64> = ids.into_iter().collect();
     for chunk in v.chunks(16) {
