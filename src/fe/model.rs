@@ -96,8 +96,8 @@ pub struct ElementSet {
 pub struct Cavity {
     /// Name.
     pub name: String,
-    /// Boundary triangles (node indices).
-    pub triangles: Vec<[usize; 3]>,
+    /// Boundary faces (3, 4 or 6 node indices each, normals out of the fluid).
+    pub faces: Vec<Vec<usize>>,
 }
 
 /// A rigid body: its nodes move as x = X_rp + u + R(φ)(X − X_rp).

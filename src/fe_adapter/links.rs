@@ -321,15 +321,14 @@ fn tie(m: &inp::Model, c: &Card, node_ix: &HashMap<u64, usize>, fe: &mut FeModel
     }
 }
 
-/// Triangles of `faces` oriented out of the region they bound (flipped if their volume comes out negative).
-fn outward(fe: &FeModel, faces: &[Vec<usize>]) -> (Vec<[usize; 3]>, f64) {
-    let mut tris = cavity::triangulate(faces);
-    let mut v = cavity::volume(&fe.nodes, &tris);
+/// `faces` oriented out of the region they bound (reversed if their volume comes out negative).
+fn outward(fe: &FeModel, faces: &[Vec<usize>]) -> (Vec<Vec<usize>>, f64) {
+    let v = cavity::volume(&fe.nodes, faces);
     if v < 0.0 {
-        tris.iter_mut().for_each(|t| t.swap(1, 2));
-        v = -v;
+        (faces.iter().map(|f| cavity::reversed(f)).collect(), -v)
+    } else {
+        (faces.to_vec(), v)
     }
-    (tris, v)
 }
 
 fn fluid_cavity(
@@ -357,7 +356,7 @@ fn fluid_cavity(
         return;
     }
     let ci = fe.cavities.len();
-    fe.cavities.push(Cavity { name: name.clone(), triangles: tris });
+    fe.cavities.push(Cavity { name: name.clone(), faces: tris });
     let reference = c.get("REF NODE").and_then(|r| node_targets(m, node_ix, r).first().copied());
     match reference {
         Some(r) => {
@@ -501,7 +500,7 @@ fn initial_conditions(
             .collect();
         let (tris, _) = outward(fe, &both);
         let cavity = fe.cavities.len();
-        fe.cavities.push(Cavity { name: format!("{name}:initial-stress"), triangles: tris });
+        fe.cavities.push(Cavity { name: format!("{name}:initial-stress"), faces: tris });
         links.prestress.push((cavity, 0.5 * p));
         fe.prestress.push(Prestress { name, elements, pressure: p, cavity });
     }

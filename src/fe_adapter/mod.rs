@@ -769,7 +769,7 @@ fn compact(fe: &mut FeModel) {
         mark(t.slave);
         t.masters.iter().for_each(|m| mark(m.0));
     }
-    fe.cavities.iter().flat_map(|c| c.triangles.iter().flatten()).for_each(|&n| mark(n));
+    fe.cavities.iter().flat_map(|c| c.faces.iter().flatten()).for_each(|&n| mark(n));
     for c in &fe.contacts {
         c.slaves.iter().for_each(|s| mark(s.0));
         c.master.iter().flatten().for_each(|&n| mark(n));
@@ -801,7 +801,7 @@ fn compact(fe: &mut FeModel) {
         t.masters.iter_mut().for_each(|m| m.0 = new[m.0]);
     }
     for c in &mut fe.cavities {
-        c.triangles.iter_mut().flatten().for_each(|n| *n = new[*n]);
+        c.faces.iter_mut().flatten().for_each(|n| *n = new[*n]);
     }
     for c in &mut fe.contacts {
         c.slaves.iter_mut().for_each(|s| s.0 = new[s.0]);

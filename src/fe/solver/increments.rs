@@ -158,7 +158,7 @@ pub(super) fn record(
         .map(|(c, cav)| CavityResult {
             name: cav.name.clone(),
             pressure: st.p[c],
-            volume: cavity::volume(&x, &cav.triangles),
+            volume: cavity::volume(&x, &cav.faces),
         })
         .collect();
     let reactions = m

@@ -182,9 +182,9 @@ pub(super) fn predictor_rhs(
     }
     for (c, &pe) in sys.p_eq.iter().enumerate() {
         if pe != NONE {
-            let g = cavity::gradient(&x, &m.cavities[c].triangles);
+            let g = cavity::gradient(&x, &m.cavities[c].faces);
             let dv: f64 = g.iter().enumerate().filter(|(k, _)| sys.eq[*k] == NONE).map(|(k, gk)| gk * du[k]).sum();
-            rhs[pe] = -(cavity::volume(&x, &m.cavities[c].triangles) + dv - v_target[c]);
+            rhs[pe] = -(cavity::volume(&x, &m.cavities[c].faces) + dv - v_target[c]);
         }
     }
     Some(rhs)

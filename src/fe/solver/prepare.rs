@@ -52,7 +52,7 @@ pub(super) fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Pr
         }
     }
     for c in &model.cavities {
-        if c.triangles.iter().flatten().any(|&n| n >= nn) {
+        if c.faces.iter().flatten().any(|&n| n >= nn) {
             return Err(bad(format!("cavity {}: node index out of range", c.name)));
         }
     }
@@ -64,7 +64,7 @@ pub(super) fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Pr
     let mean_size = if model.elements.is_empty() { 1.0 } else { size / model.elements.len() as f64 };
     let mu_max = model.materials.iter().map(|m| m.shear_modulus().abs()).fold(0.0, f64::max).max(1e-12);
     let tie_k = if opts.tie_penalty > 0.0 { opts.tie_penalty } else { 1e3 * mu_max * mean_size };
-    let v_ref = model.cavities.iter().map(|c| cavity::volume(&model.nodes, &c.triangles)).collect();
+    let v_ref = model.cavities.iter().map(|c| cavity::volume(&model.nodes, &c.faces)).collect();
     let f_floor = 1e-12 * mu_max * mean_size * mean_size * (nn.max(1) as f64).sqrt();
     let unsymmetric = model.thermal_rule == ThermalRule::Ccx && model.expansion.iter().any(|a| *a != 0.0);
     let mut contact_near = Vec::with_capacity(model.contacts.len());

@@ -122,7 +122,7 @@ pub(super) fn drivers(
 
 pub(super) fn cavity_volume(prep: &Prepared, st: &State, c: usize) -> f64 {
     let x = positions(prep.model, &st.u);
-    cavity::volume(&x, &prep.model.cavities[c].triangles)
+    cavity::volume(&x, &prep.model.cavities[c].faces)
 }
 
 pub(super) fn positions(m: &FeModel, u: &[f64]) -> Vec<[f64; 3]> {

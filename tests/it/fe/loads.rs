@@ -164,7 +164,7 @@ fn a_loaded_plate_on_a_held_volume_converges_quadratically() {
     use kdfem::fe::{Cavity, CavityControl, CavityMode};
     let mut m = plated(2);
     let faces = common::boundary_faces(&m);
-    m.cavities.push(Cavity { name: "C".into(), triangles: kdfem::fe::cavity::triangulate(&faces) });
+    m.cavities.push(Cavity { name: "C".into(), faces: faces.clone() });
     let mut st = Step::new("load", 4);
     st.prescribed = held(0, [0.0; 6]);
     st.prescribed.extend(held(1, [0.01, 0.0, 0.0, 0.05, 0.0, 0.0]));

@@ -102,7 +102,7 @@ fn sphere_model(n: usize, layers: usize, grading: f64) -> FeModel {
     // Nearly incompressible: K = 2/D1 = 5000 μ0.
     let mut m =
         model_of(&mesh, Material::Yeoh { c: [0.0146, -0.0189, 0.041], d1: 2.0 / (5000.0 * 0.0292), fibre: None });
-    m.cavities.push(Cavity { name: "NP".into(), triangles: mesh.inner.clone() });
+    m.cavities.push(Cavity { name: "NP".into(), faces: mesh.inner.iter().map(|t| t.to_vec()).collect() });
     m
 }
 
@@ -146,7 +146,7 @@ fn plated_brick() -> FeModel {
     let mesh = brick([2, 2, 2], [1.0, 1.0, 1.0], false);
     let mut m = model_of(&mesh, Material::linear_elastic(1.0, 0.3));
     let faces = boundary_faces(&m);
-    m.cavities.push(Cavity { name: "C".into(), triangles: kdfem::fe::cavity::triangulate(&faces) });
+    m.cavities.push(Cavity { name: "C".into(), faces: faces.clone() });
     let on = |z: f64| (0..mesh.nodes.len()).filter(|&i| (mesh.nodes[i][2] - z).abs() < 1e-12).collect::<Vec<_>>();
     m.rigid_bodies.push(RigidBody { name: "L5".into(), ref_point: [0.5, 0.5, 0.0], nodes: on(0.0) });
     m.rigid_bodies.push(RigidBody { name: "L4".into(), ref_point: [0.5, 0.5, 1.0], nodes: on(1.0) });

@@ -190,7 +190,7 @@ fn fluid_cavity_pressure_is_prescribed_then_held_after_op_new() {
     let fe = adapt(&text, &DeckOptions::default());
     assert_eq!(fe.cavities.len(), 1);
     // The unit cube's faces enclose 1 mm³ once oriented out of the fluid.
-    let v = kdfem::fe::cavity::volume(&fe.nodes, &fe.cavities[0].triangles);
+    let v = kdfem::fe::cavity::volume(&fe.nodes, &fe.cavities[0].faces);
     assert!((v - 1.0).abs() < 1e-12, "{v}");
     let modes: Vec<Vec<CavityMode>> =
         fe.steps.iter().map(|s| s.cavities.iter().map(|c| c.mode.clone()).collect()).collect();

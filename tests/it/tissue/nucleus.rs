@@ -5,7 +5,7 @@ use kdfem::tissue::disc::nucleus::{nucleus_source, NucleusSource};
 use kdfem::tissue::disc::pressure::NP_SET;
 
 fn with_cavities(names: &[&str]) -> FeModel {
-    let cavities = names.iter().map(|n| Cavity { name: (*n).to_string(), triangles: Vec::new() }).collect();
+    let cavities = names.iter().map(|n| Cavity { name: (*n).to_string(), faces: Vec::new() }).collect();
     FeModel { cavities, ..Default::default() }
 }
 

@@ -13,13 +13,13 @@ pub(super) struct Cavities;
 impl Contribution for Cavities {
     fn couple(&self, prep: &Prepared, c: &mut Coupler) -> Result<(), FeError> {
         for (ci, cav) in prep.model.cavities.iter().enumerate() {
-            for t in &cav.triangles {
-                c.nodes(t);
+            for f in &cav.faces {
+                c.nodes(f);
             }
             let pe = c.p_eq[ci];
             if pe != NONE {
                 let mut rs = Vec::new();
-                for &a in cav.triangles.iter().flatten() {
+                for &a in cav.faces.iter().flatten() {
                     for i in 0..3 {
                         c.targets_of(3 * a + i, &mut rs);
                     }
@@ -39,7 +39,7 @@ impl Contribution for Cavities {
         let (sys, x) = (at.sys, at.x);
         let mut f_sq: f64 = 0.0;
         for (ci, c) in at.prep.model.cavities.iter().enumerate() {
-            let g = cavity::gradient(x, &c.triangles);
+            let g = cavity::gradient(x, &c.faces);
             let p = at.st.p[ci];
             let mut pg = 0.0;
             for (k, gk) in g.iter().enumerate() {
@@ -47,7 +47,7 @@ impl Contribution for Cavities {
                 pg += (p * gk) * (p * gk);
             }
             f_sq = f_sq.max(pg);
-            for (n1, n2, h) in cavity::hessian(x, &c.triangles) {
+            for (n1, n2, h) in cavity::hessian(x, &c.faces) {
                 for i in 0..3 {
                     for j in 0..3 {
                         sys.add(&mut a.values, 3 * n1 + i, 3 * n2 + j, -p * h[i][j]);
@@ -56,7 +56,7 @@ impl Contribution for Cavities {
             }
             let pe = sys.p_eq[ci];
             if pe != NONE {
-                a.rv[ci] = -(cavity::volume(x, &c.triangles) - at.v_target[ci]);
+                a.rv[ci] = -(cavity::volume(x, &c.faces) - at.v_target[ci]);
                 for (k, gk) in g.iter().enumerate() {
                     sys.targets(k, |e, ce| {
                         if let Some(sl) = sys.pattern.slot(e, pe) {
@@ -74,7 +74,7 @@ impl Contribution for Cavities {
 
     fn reaches(&self, model: &FeModel, nodes: &mut Vec<usize>) {
         for c in &model.cavities {
-            nodes.extend(c.triangles.iter().flatten());
+            nodes.extend(c.faces.iter().flatten());
         }
     }
 }
