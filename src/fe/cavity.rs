@@ -73,8 +73,8 @@ pub fn reversed(face: &[usize]) -> Vec<usize> {
     }
 }
 
-/// Quadrature points (parametric point, weight) of a face and its shape functions (values, parametric
-/// derivatives).
+/// Shape functions of a face at a parametric point: their values and parametric
+/// derivatives.
 type Shape = fn([f64; 2]) -> (Vec<f64>, Vec<[f64; 2]>);
 
 /// A face's quadrature points with their weights, and its shape functions.
