@@ -30,35 +30,38 @@ pub fn volume(x: &[[f64; 3]], faces: &[Vec<usize>]) -> f64 {
     v
 }
 
+/// One 3×3 block (a, b, ∂²V/∂x_a∂x_b) of the Hessian.
+pub type Block = (usize, usize, [[f64; 3]; 3]);
+
 /// ∂V/∂x per node (3 per node, all nodes of `x`): the nodal force of a unit follower pressure.
 pub fn gradient(x: &[[f64; 3]], faces: &[Vec<usize>]) -> Vec<f64> {
-    let mut g = vec![0.0; 3 * x.len()];
-    for face in faces {
-        for (nodes, f, _) in face_load(x, face, 1.0) {
-            for (a, &n) in nodes.iter().enumerate() {
-                for i in 0..3 {
-                    g[3 * n + i] += f[a][i];
-                }
-            }
-        }
-    }
-    g
+    derivatives(x, faces, false).0
 }
 
 /// ∂²V/∂x_a∂x_b as (a, b, 3×3 block) entries; duplicates are meant to be summed. Symmetric summed over a closed
 /// surface.
-pub fn hessian(x: &[[f64; 3]], faces: &[Vec<usize>]) -> Vec<(usize, usize, [[f64; 3]; 3])> {
+pub fn hessian(x: &[[f64; 3]], faces: &[Vec<usize>]) -> Vec<Block> {
+    derivatives(x, faces, true).1
+}
+
+/// [`gradient`] and, when `with_hessian`, [`hessian`] from one pass over the faces (the solver needs both at
+/// every assembly).
+pub fn derivatives(x: &[[f64; 3]], faces: &[Vec<usize>], with_hessian: bool) -> (Vec<f64>, Vec<Block>) {
+    let mut g = vec![0.0; 3 * x.len()];
     let mut h = Vec::new();
     for face in faces {
-        for (nodes, _, k) in face_load(x, face, 1.0) {
+        for (nodes, f, k) in face_load(x, face, 1.0) {
             for (a, &na) in nodes.iter().enumerate() {
-                for (b, &nb) in nodes.iter().enumerate() {
-                    h.push((na, nb, k[a][b]));
+                for i in 0..3 {
+                    g[3 * na + i] += f[a][i];
+                }
+                if with_hessian {
+                    h.extend(nodes.iter().enumerate().map(|(b, &nb)| (na, nb, k[a][b])));
                 }
             }
         }
     }
-    h
+    (g, h)
 }
 
 /// Reverse a face's orientation (3, 4 or 6 nodes: corners, then the quadratic triangle's mid-sides 1-2, 2-3, 3-1).

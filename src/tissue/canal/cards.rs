@@ -6,6 +6,7 @@ use super::mesh::{CanalMesh, CanalPart, Face, NodeRing};
 use crate::inp::writer::num;
 use crate::inp::Card;
 use crate::tissue::disc::cards::{nset, surface, PLL_OGDEN};
+use crate::tissue::disc::mesh::face_nodes;
 use std::collections::BTreeSet;
 
 /// Bulk-to-shear modulus ratio of the ν = 0.5 tissues: finite, so our solver and CalculiX can run them; at
@@ -125,15 +126,11 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     }
     // The mechanical segment: the sac and the CE trunk between the L3L4 superior and L4L5 inferior planes.
     let (lo, hi) = mesh.segment_arcs;
-    let in_segment = |p: CanalPart| {
-        move |(e, _): &(usize, &CanalPart)| mesh.parts[*e] == p && (lo..=hi).contains(&mesh.element_arc[*e])
+    let segment = |p: CanalPart| {
+        (0..mesh.hexes.len()).filter(move |&e| mesh.parts[e] == p && (lo..=hi).contains(&mesh.element_arc[e])).map(id)
     };
-    out.mesh
-        .push(elset("DURA_SEG", mesh.parts.iter().enumerate().filter(in_segment(CanalPart::Dura)).map(|(e, _)| id(e))));
-    out.mesh.push(elset(
-        "CE_SEG",
-        mesh.parts.iter().enumerate().filter(in_segment(CanalPart::CaudaEquina)).map(|(e, _)| id(e)),
-    ));
+    out.mesh.push(elset("DURA_SEG", segment(CanalPart::Dura)));
+    out.mesh.push(elset("CE_SEG", segment(CanalPart::CaudaEquina)));
     for (level, rings) in [("L4", &mesh.l4), ("IVD", &mesh.ivd)] {
         for (ring, r) in [("DURA_OUTER", &rings.dura_outer), ("DURA_INNER", &rings.dura_inner), ("CE", &rings.ce)] {
             out.mesh.extend(ring_sets(level, ring, r, base));
@@ -141,7 +138,8 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     }
     out.mesh.push(nset("L4_SCD_ANTERIOR", [id(mesh.scd_pair[0])]));
     out.mesh.push(nset("L4_SCD_POSTERIOR", [id(mesh.scd_pair[1])]));
-    let ring_nodes: BTreeSet<u64> = mesh.ring_outer.iter().flat_map(|&(e, f)| face_nodes(mesh, e, f)).map(id).collect();
+    let ring_nodes: BTreeSet<u64> =
+        mesh.ring_outer.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).map(id).collect();
     out.mesh.push(nset("L4_RING_ON_L4", ring_nodes));
     let ring_all: BTreeSet<u64> = mesh
         .hexes
@@ -156,8 +154,9 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     // bones' canal walls elsewhere.
     let at_ring = |&(e, _): &Face| (mesh.ring_span.0..=mesh.ring_span.1).contains(&mesh.element_arc[e]);
     let (fat_ring, fat_bone): (Vec<Face>, Vec<Face>) = mesh.fat_outer.iter().partition(|f| at_ring(f));
-    let nodes_of =
-        |faces: &[Face]| -> BTreeSet<u64> { faces.iter().flat_map(|&(e, f)| face_nodes(mesh, e, f)).map(id).collect() };
+    let nodes_of = |faces: &[Face]| -> BTreeSet<u64> {
+        faces.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).map(id).collect()
+    };
     out.mesh.push(nset("FAT_ON_BONE_NODES", nodes_of(&fat_bone)));
     out.mesh.push(nset("CANAL_PLL_ON_BONE_NODES", nodes_of(&mesh.pll_outer)));
 
@@ -229,11 +228,4 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
 
 fn ring_sets(level: &str, ring: &str, r: &NodeRing, base: u64) -> Vec<Card> {
     r.nodes.iter().zip(RING_ANGLES).map(|(&n, a)| nset(&ring_node_set(level, ring, a), [base + 1 + n as u64])).collect()
-}
-
-/// Node indices of one element face (ABAQUS C3D8 face numbering).
-fn face_nodes(mesh: &CanalMesh, e: usize, f: u8) -> [usize; 4] {
-    const FACES: [[usize; 4]; 6] = [[0, 1, 2, 3], [4, 7, 6, 5], [0, 4, 5, 1], [1, 5, 6, 2], [2, 6, 7, 3], [3, 7, 4, 0]];
-    let h = mesh.hexes[e];
-    FACES[(f as usize).clamp(1, 6) - 1].map(|i| h[i])
 }

@@ -147,42 +147,33 @@ impl Canal {
     /// Place the canal on the standing bones (L1 … L5 and the sacrum, any order).
     pub fn place(bones: &[CanalBone], shape: CanalShape) -> Result<Canal, CanalError> {
         let bone = |s: Segment| bones.iter().find(|b| b.segment == s).ok_or(CanalError::MissingNode(s));
+        // Body heights between each vertebra's surface nodes; a top vertebra without the unit above takes the
+        // mean of the others.
+        let measured: Vec<(Segment, Option<f64>)> = CANAL_SEGMENTS[..5]
+            .iter()
+            .map(|&s| {
+                let b = bone(s)?;
+                let inf = b.inferior.ok_or(CanalError::MissingNode(s))?;
+                Ok((s, b.superior.map(|p| (p.r - inf.r).norm())))
+            })
+            .collect::<Result<_, CanalError>>()?;
+        let known: Vec<f64> = measured.iter().filter_map(|(_, h)| *h).collect();
+        let mean_h = known.iter().sum::<f64>() / known.len().max(1) as f64;
+        let height_of = |s: Segment| measured.iter().find(|(t, _)| *t == s).and_then(|(_, h)| *h).unwrap_or(mean_h);
         let mut centres = Vec::new();
         let mut axes = Vec::new();
-        let mut heights = Vec::new();
         for s in CANAL_SEGMENTS {
             let b = bone(s)?;
-            let (c, x) = if s == Segment::Sacrum {
-                let sup = b.superior.ok_or(CanalError::MissingNode(s))?;
-                (
-                    sup.r + sup.axes * Vector3::new(-b.depth_mm / 2.0 - shape.scd_mm / 2.0, 0.0, 0.0),
-                    sup.axes.column(0).into_owned(),
-                )
+            // The sacral point sits on the S1 node, a vertebra's at mid-body above its inferior node.
+            let (node, up) = if s == Segment::Sacrum {
+                (b.superior.ok_or(CanalError::MissingNode(s))?, 0.0)
             } else {
-                let inf = b.inferior.ok_or(CanalError::MissingNode(s))?;
-                let h = b.superior.map(|p| (p.r - inf.r).norm());
-                heights.push((s, h));
-                // A top vertebra without the unit above takes the mean height of the others.
-                let h = h.unwrap_or(f64::NAN);
-                (
-                    inf.r + inf.axes * Vector3::new(-b.depth_mm / 2.0 - shape.scd_mm / 2.0, h / 2.0, 0.0),
-                    inf.axes.column(0).into_owned(),
-                )
+                (b.inferior.ok_or(CanalError::MissingNode(s))?, height_of(s) / 2.0)
             };
-            centres.push((s, c));
-            axes.push(x);
+            let behind = -b.depth_mm / 2.0 - shape.scd_mm / 2.0;
+            centres.push((s, node.r + node.axes * Vector3::new(behind, up, 0.0)));
+            axes.push(node.axes.column(0).into_owned());
         }
-        let known: Vec<f64> = heights.iter().filter_map(|(_, h)| *h).collect();
-        let mean_h = known.iter().sum::<f64>() / known.len().max(1) as f64;
-        for (k, (s, h)) in heights.iter().enumerate() {
-            if h.is_none() {
-                let b = bone(*s)?;
-                let inf = b.inferior.ok_or(CanalError::MissingNode(*s))?;
-                centres[k].1 =
-                    inf.r + inf.axes * Vector3::new(-b.depth_mm / 2.0 - shape.scd_mm / 2.0, mean_h / 2.0, 0.0);
-            }
-        }
-        let height_of = |s: Segment| heights.iter().find(|(t, _)| *t == s).and_then(|(_, h)| *h).unwrap_or(mean_h);
 
         // The sac starts at L1's superior endplate level and ends 10 mm below the S1 centre.
         let l1 = bone(Segment::L1)?.inferior.ok_or(CanalError::MissingNode(Segment::L1))?;

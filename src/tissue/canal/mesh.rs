@@ -200,10 +200,8 @@ impl Template {
         let mut slots = Vec::new();
         for a in 0..=q {
             for b in 0..=q {
-                slots.push(Slot {
-                    u: h * (-1.0 + 2.0 * a as f64 / q as f64),
-                    v: h * (-1.0 + 2.0 * b as f64 / q as f64),
-                });
+                let (u, v) = slots_uv(h, q, a, b);
+                slots.push(Slot { u, v });
             }
         }
         let square = |j: usize| {
@@ -465,7 +463,6 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
             }
         }
     }
-    let _ = t.pll_ring;
 
     // The L4 foramen ring on its own nodes: rings from the boundary out by its width.
     let nc = t.nc;
@@ -484,50 +481,42 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         (u + d * n.x, v + d * n.y)
     };
     let (k0, k1) = (index_of(ring_span.0), index_of(ring_span.1));
+    // The tube's nodes are all numbered by now, so the ring's follow them.
+    let mut coords = std::mem::take(&mut nodes.coords);
     let mut ring_ids = vec![vec![usize::MAX; (layers + 1) * nc]; st.len()];
-    let mut ring_node = |m: &mut CanalMesh, k: usize, s: usize| {
+    let mut ring_node = |k: usize, s: usize| {
         if ring_ids[k][s] == usize::MAX {
-            ring_ids[k][s] = nodes.coords.len() + m.nodes.len();
+            ring_ids[k][s] = coords.len();
             let (u, v) = ring_uv(s);
-            m.nodes.push(frames[k].at(u, v));
+            coords.push(frames[k].at(u, v));
         }
         ring_ids[k][s]
     };
-    let mut ring_hexes = Vec::new();
     for k in k0..k1 {
         for r in 0..layers {
             for j in 0..nc {
                 let quad = [ring_slot(r, j), ring_slot(r + 1, j), ring_slot(r + 1, j + 1), ring_slot(r, j + 1)];
                 let mut e = [0usize; 8];
                 for (i, &s) in quad.iter().enumerate() {
-                    e[i] = ring_node(&mut m, k, s);
-                    e[i + 4] = ring_node(&mut m, k + 1, s);
+                    e[i] = ring_node(k, s);
+                    e[i + 4] = ring_node(k + 1, s);
                 }
-                ring_hexes.push((e, k, r));
+                m.hexes.push(e);
+                m.parts.push(CanalPart::L4Ring);
+                m.element_arc.push(0.5 * (st[k] + st[k + 1]));
+                let id = m.hexes.len() - 1;
+                if r == 0 {
+                    m.ring_inner.push((id, 6));
+                }
+                if r + 1 == layers {
+                    m.ring_outer.push((id, 4));
+                }
             }
         }
     }
     let kl4 = index_of(canal.l4_arc);
-    let scd_pair = [ring_node(&mut m, kl4, ring_slot(0, 0)), ring_node(&mut m, kl4, ring_slot(0, 2 * t.q))];
-    // Ring nodes were numbered after the tube's: move them behind the tube's nodes.
-    let ring_coords = std::mem::take(&mut m.nodes);
-    let mut coords = nodes.coords;
-    let tube_nodes = coords.len();
-    coords.extend(ring_coords);
+    let scd_pair = [ring_node(kl4, ring_slot(0, 0)), ring_node(kl4, ring_slot(0, 2 * t.q))];
     m.nodes = coords;
-    debug_assert!(ring_hexes.iter().all(|(e, ..)| e.iter().all(|&n| n >= tube_nodes)));
-    for (e, k, r) in ring_hexes {
-        m.hexes.push(e);
-        m.parts.push(CanalPart::L4Ring);
-        m.element_arc.push(0.5 * (st[k] + st[k + 1]));
-        let id = m.hexes.len() - 1;
-        if r == 0 {
-            m.ring_inner.push((id, 6));
-        }
-        if r + 1 == layers {
-            m.ring_outer.push((id, 4));
-        }
-    }
     m.scd_pair = scd_pair;
     m.ring_span = ring_span;
 

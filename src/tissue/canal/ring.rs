@@ -12,6 +12,7 @@ use crate::fe::{solve, SolverOptions};
 use crate::fe_adapter::{model_from_input, DeckOptions};
 use crate::inp::writer::num;
 use crate::inp::{Card, Deck, Dialect};
+use crate::tissue::disc::cards::nset;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -298,15 +299,6 @@ pub fn ring_deck_with(
     deck.push(Card::new("NODE PRINT").param("NSET", "INNER_0").line(["U"]));
     deck.push(Card::new("END STEP"));
     crate::inp::write(&deck, Dialect::Abaqus)
-}
-
-fn nset(name: &str, ids: impl IntoIterator<Item = u64>) -> Card {
-    let mut c = Card::new("NSET").param("NSET", name);
-    let v: Vec<u64> = ids.into_iter().collect();
-    for chunk in v.chunks(16) {
-        c.push_line(chunk);
-    }
-    c
 }
 
 fn model_error(message: String) -> Error {

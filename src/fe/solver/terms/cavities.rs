@@ -39,7 +39,7 @@ impl Contribution for Cavities {
         let (sys, x) = (at.sys, at.x);
         let mut f_sq: f64 = 0.0;
         for (ci, c) in at.prep.model.cavities.iter().enumerate() {
-            let g = cavity::gradient(x, &c.faces);
+            let (g, hess) = cavity::derivatives(x, &c.faces, true);
             let p = at.st.p[ci];
             let mut pg = 0.0;
             for (k, gk) in g.iter().enumerate() {
@@ -47,7 +47,7 @@ impl Contribution for Cavities {
                 pg += (p * gk) * (p * gk);
             }
             f_sq = f_sq.max(pg);
-            for (n1, n2, h) in cavity::hessian(x, &c.faces) {
+            for (n1, n2, h) in hess {
                 for i in 0..3 {
                     for j in 0..3 {
                         sys.add(&mut a.values, 3 * n1 + i, 3 * n2 + j, -p * h[i][j]);
