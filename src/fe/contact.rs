@@ -1,8 +1,129 @@
-//! Frictionless node-to-facet contact geometry: which master triangle a slave meets, and the signed distance
-//! from the triangle's plane with its exact first and second derivatives (the penalty's force and tangent).
+//! Frictionless node-to-surface contact geometry: which master triangle a slave meets, and the signed distance
+//! from the master surface with its exact first and second derivatives (the penalty's force and tangent).
+//!
+//! The master surface is smoothed as ABAQUS/Standard smooths node-to-surface masters: each triangle is a Nagata
+//! patch (Nagata 2005, "Simple local interpolation of surfaces using normal vectors", CAGD 22:327), the
+//! quadratic surface through the triangle's corners with the surface's averaged normals there. Neighbouring
+//! patches share their edge curves, so a slave moving from one triangle to the next keeps its gap, and the patch
+//! held through an increment follows the surface's curvature past its edges instead of its flat plane.
 
 use crate::fe::ad::{Hd, Real};
 use crate::fe::cavity;
+
+/// A master triangle's corner normals in the triangle's own frame (edge a→b, in-plane normal to it, facet
+/// normal), so that they turn with the triangle within an increment.
+pub type CornerNormals = [[f64; 3]; 3];
+
+/// Angle (degrees) between a triangle's normal and the averaged normal at a corner beyond which the corner is a
+/// crease: the triangle keeps its own normal there (a box edge is not rounded).
+const CREASE_DEG: f64 = 40.0;
+
+/// The corner normals of every triangle of a master surface at positions `x`: at each node the area-weighted
+/// mean of its triangles' normals, or the triangle's own normal at a crease.
+pub fn corner_normals(x: &[[f64; 3]], master: &[[usize; 3]]) -> Vec<CornerNormals> {
+    let mut mean: std::collections::HashMap<usize, [f64; 3]> = std::collections::HashMap::new();
+    let normal = |[a, b, c]: [usize; 3]| cavity::cross(&tri_sub(&x[b], &x[a]), &tri_sub(&x[c], &x[a]));
+    for &t in master {
+        let m = normal(t);
+        for n in t {
+            let e = mean.entry(n).or_default();
+            (0..3).for_each(|k| e[k] += m[k]);
+        }
+    }
+    let cos_crease = CREASE_DEG.to_radians().cos();
+    master
+        .iter()
+        .map(|&t| {
+            let [a, b, _] = t;
+            let m = normal(t);
+            let (Some(n), Some(t1)) = (unit(&m), unit(&tri_sub(&x[b], &x[a]))) else {
+                return [[0.0, 0.0, 1.0]; 3];
+            };
+            let t2 = cavity::cross(&n, &t1);
+            t.map(|v| {
+                let avg = unit(&mean[&v]).filter(|q| cavity::dot(q, &n) >= cos_crease).unwrap_or(n);
+                [cavity::dot(&avg, &t1), cavity::dot(&avg, &t2), cavity::dot(&avg, &n)]
+            })
+        })
+        .collect()
+}
+
+fn unit(v: &[f64; 3]) -> Option<[f64; 3]> {
+    let l = cavity::dot(v, v).sqrt();
+    (l > 0.0).then(|| v.map(|c| c / l))
+}
+
+/// Signed distance of slave `p[0]` from the Nagata patch of triangle (`p[1]`, `p[2]`, `p[3]`) with corner normals
+/// `corners` (positive on the side the triangle's normal points to), generic so that [`Hd`] gives its exact
+/// derivatives.
+///
+/// The foot point is the patch point at the slave's projection on the flat triangle, and the distance is taken
+/// along the patch's normal there: one smooth function of the positions, defined for a slave beyond the
+/// triangle's edges too (the held facet of an increment continued along the surface's curvature). A Newton
+/// search for the closest patch point instead converged, for slaves a millimetre deep, to a point from which
+/// the slave looked outside.
+fn patch_gap<R: Real>(p: &[[R; 3]; 4], corners: &CornerNormals) -> R {
+    let sub = |a: &[R; 3], b: &[R; 3]| -> [R; 3] { std::array::from_fn(|i| a[i] - b[i]) };
+    let dot = |a: &[R; 3], b: &[R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: &[R; 3], b: &[R; 3]| -> [R; 3] {
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    };
+    let scaled = |a: &[R; 3], k: R| -> [R; 3] { a.map(|c| c * k) };
+    let [s, a, b, c] = p;
+    let (e1, e2) = (sub(b, a), sub(c, a));
+    let m = cross(&e1, &e2);
+    let n = scaled(&m, R::cst(1.0) / dot(&m, &m).sqrt());
+    let t1 = scaled(&e1, R::cst(1.0) / dot(&e1, &e1).sqrt());
+    let t2 = cross(&n, &t1);
+    let normal = |k: usize| -> [R; 3] {
+        let [u, v, w] = corners[k];
+        std::array::from_fn(|i| t1[i].scale(u) + t2[i].scale(v) + n[i].scale(w))
+    };
+    let (na, nb, nc) = (normal(0), normal(1), normal(2));
+    // The edge curve x(t) = (1 − t) x0 + t x1 − c t (1 − t) bulges along the mean normal v by as much as the
+    // normals turn along the chord (Nagata's coefficient without its term along n0 − n1, which divides by
+    // 1 − n0·n1 and blows up for nearly parallel normals not quite normal to the chord).
+    let coefficient = |d: [R; 3], n0: &[R; 3], n1: &[R; 3]| -> [R; 3] {
+        let v: [R; 3] = std::array::from_fn(|i| (n0[i] + n1[i]).scale(0.5));
+        let dv: [R; 3] = std::array::from_fn(|i| (n0[i] - n1[i]).scale(0.5));
+        // Normals far from normal to the chord: a crease, kept straight.
+        if dot(&d, &v).val().abs() > 0.5 * dot(&d, &d).sqrt().val() {
+            return [R::cst(0.0); 3];
+        }
+        let alpha = dot(&d, &dv) / (R::cst(1.0) - dot(n0, &dv));
+        v.map(|q| q * alpha)
+    };
+    let cab = coefficient(sub(b, a), &na, &nb);
+    let cbc = coefficient(sub(c, b), &nb, &nc);
+    let cca = coefficient(sub(a, c), &nc, &na);
+    // The flat triangle's projection, in barycentric weights (w, u, v) of (a, b, c).
+    let r0 = sub(s, a);
+    let (d11, d12, d22) = (dot(&e1, &e1), dot(&e1, &e2), dot(&e2, &e2));
+    let (r1, r2) = (dot(&r0, &e1), dot(&r0, &e2));
+    let det = d11 * d22 - d12 * d12;
+    let (u, v) = ((d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det);
+    let w = R::cst(1.0) - u - v;
+    let x: [R; 3] =
+        std::array::from_fn(|i| a[i] * w + b[i] * u + c[i] * v - cab[i] * w * u - cbc[i] * u * v - cca[i] * v * w);
+    let xu: [R; 3] = std::array::from_fn(|i| e1[i] - cab[i] * (w - u) - cbc[i] * v + cca[i] * v);
+    let xv: [R; 3] = std::array::from_fn(|i| e2[i] + cab[i] * u - cbc[i] * u - cca[i] * (w - v));
+    let nr = cross(&xu, &xv);
+    dot(&sub(s, &x), &nr) / dot(&nr, &nr).sqrt()
+}
+
+/// [`patch_gap`] of slave `s` on triangle `tri` at positions `x`, with its gradient and Hessian in
+/// (x_s, x_a, x_b, x_c).
+pub fn patch_gap_hd(x: &[[f64; 3]], s: usize, tri: [usize; 3], corners: &CornerNormals) -> Hd<12> {
+    let [a, b, c] = tri;
+    let v: [[Hd<12>; 3]; 4] =
+        std::array::from_fn(|p| std::array::from_fn(|i| Hd::var(3 * p + i, x[[s, a, b, c][p]][i], 1.0)));
+    patch_gap(&v, corners)
+}
+
+/// [`patch_gap`]'s value alone.
+pub(crate) fn patch_gap_value(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3], corners: &CornerNormals) -> f64 {
+    patch_gap(&[x[s], x[a], x[b], x[c]], corners)
+}
 
 /// Signed distance g = (x_s − x_a)·n of slave `s` from the plane of master triangle (a, b, c), n = (b − a) ×
 /// (c − a) / |…|, with its gradient and Hessian in (x_s, x_a, x_b, x_c).
@@ -16,54 +137,69 @@ pub fn plane_gap(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Hd<12> {
     (r[0] * m[0] + r[1] * m[1] + r[2] * m[2]) / len
 }
 
-/// The master triangle (index into `master`) nearest to slave `s` among `tris` (the only one when there is one,
-/// as for the facet held through an increment).
+/// The master triangle (index into `master`) slave `s` meets among `tris` (the only one when there is one, as
+/// for the facet held through an increment): the nearest in distance; among triangles as near as that (a slave
+/// on a master node or edge is as near every triangle round it), one the slave projects onto, with the nearest
+/// plane.
+///
+/// A triangle the slave does not project onto extends its plane under the slave, where the true surface has
+/// turned away: its gap is wrong by the turn times the distance beyond the edge.
 pub(crate) fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[usize]) -> Option<usize> {
     if let [t] = tris {
         return Some(*t);
     }
     let p = &x[s];
-    let dist = |t: usize| {
-        let [a, b, c] = master[t];
-        closest_on_triangle(p, &x[a], &x[b], &x[c]).1
-    };
-    tris.iter()
-        .map(|&t| (t, dist(t)))
-        .fold(None, |best: Option<(usize, f64)>, (t, d)| match best {
-            Some((_, bd)) if bd <= d => best,
-            _ => Some((t, d)),
+    let dist: Vec<(usize, f64)> = tris
+        .iter()
+        .map(|&t| {
+            let [a, b, c] = master[t];
+            (t, closest_on_triangle(p, &x[a], &x[b], &x[c]).1)
         })
-        .map(|(t, _)| t)
+        .collect();
+    let &(t0, d0) = dist.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let [a, b, c] = master[t0];
+    let size = [(a, b), (b, c), (c, a)].iter().map(|&(i, j)| dot3(&tri_sub(&x[i], &x[j]))).fold(0.0, f64::max).sqrt();
+    let tie = d0 + 1e-6 * size;
+    let on_plane = dist
+        .iter()
+        .filter(|&&(t, d)| d <= tie && outside_by(x, s, master[t]) <= ON_EDGE)
+        .filter_map(|&(t, _)| plane_distance(x, s, master[t]).map(|g| (t, g.abs())))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    Some(on_plane.map_or(t0, |(t, _)| t))
 }
 
-/// The master triangle slave `s` meets among `tris` (indices into `master`; the nearest) and the signed
-/// distance from its plane (negative: closed); None if there is none or it is degenerate.
-///
-/// The assembly passes the one triangle that was nearest at the start of the increment: on a faceted master
-/// the normal jumps from one triangle to the next, and a slave that crossed an edge between two Newton
-/// iterates made the contact force jump with it, which stalled Newton on the finer disc meshes (the residual
-/// halving at every iteration around one master node). Across increments the slave moves on to the nearest
-/// facet. (Interpolated nodal normals also remove the jump but, without their derivatives in the tangent,
-/// doubled the iterations per increment of the refine-1 disc deck.) The energy ½ k A g² uses the held
-/// facet's [`plane_gap`], whose Hessian enters the tangent: without it (the n ⊗ n tangent alone) Newton
-/// converged only linearly in the motion step.
-pub(crate) fn contact_point(
-    x: &[[f64; 3]],
-    s: usize,
-    master: &[[usize; 3]],
-    tris: &[usize],
-) -> Option<([usize; 3], f64)> {
-    let p = &x[s];
-    let t = nearest(x, s, master, tris)?;
-    let [a, b, c] = master[t];
-    let e1: [f64; 3] = std::array::from_fn(|k| x[b][k] - x[a][k]);
-    let e2: [f64; 3] = std::array::from_fn(|k| x[c][k] - x[a][k]);
+fn dot3(v: &[f64; 3]) -> f64 {
+    cavity::dot(v, v)
+}
+
+/// Barycentric slack under which a slave counts as projecting onto a triangle: a slave on an edge of the mesh
+/// (a node of the slave's own mesh level with the master's) projects onto it only to round-off.
+pub(crate) const ON_EDGE: f64 = 1e-9;
+
+/// How far slave `s` projects outside triangle (a, b, c), in barycentric weight: the most negative weight of its
+/// projection on the triangle's plane, negated (0 inside; infinite for a degenerate triangle).
+pub(crate) fn outside_by(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> f64 {
+    let e1 = tri_sub(&x[b], &x[a]);
+    let e2 = tri_sub(&x[c], &x[a]);
+    let r = tri_sub(&x[s], &x[a]);
+    let (d11, d12, d22) = (cavity::dot(&e1, &e1), cavity::dot(&e1, &e2), cavity::dot(&e2, &e2));
+    let (r1, r2) = (cavity::dot(&r, &e1), cavity::dot(&r, &e2));
+    let det = d11 * d22 - d12 * d12;
+    if det <= 0.0 {
+        return f64::INFINITY;
+    }
+    let v = (d22 * r1 - d12 * r2) / det;
+    let w = (d11 * r2 - d12 * r1) / det;
+    (-v).max(-w).max(v + w - 1.0).max(0.0)
+}
+
+/// Signed distance of slave `s` from the plane of triangle (a, b, c); None if it is degenerate.
+fn plane_distance(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Option<f64> {
+    let e1 = tri_sub(&x[b], &x[a]);
+    let e2 = tri_sub(&x[c], &x[a]);
     let nr = cavity::cross(&e1, &e2);
     let len = cavity::dot(&nr, &nr).sqrt();
-    if len <= 0.0 {
-        return None;
-    }
-    Some((master[t], (0..3).map(|k| (p[k] - x[a][k]) * nr[k] / len).sum()))
+    (len > 0.0).then(|| cavity::dot(&tri_sub(&x[s], &x[a]), &nr) / len)
 }
 
 /// Closest point of triangle (a, b, c) to p: barycentric weights and distance (Ericson, Real-Time Collision

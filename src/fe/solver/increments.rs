@@ -1,10 +1,10 @@
 //! Increment control of one step (growth after easy increments, cutbacks after failed ones) and the results
 //! recorded per converged increment.
 
-use super::newton::newton;
+use super::newton::{newton, Failure};
 use super::predict::{extrapolate, load_only, predict};
 use super::state::{impose, ramp, rigid_translation};
-use super::terms::contact::hold_facets;
+use super::terms::contact::{hold_facets, overslid};
 use super::terms::TERMS;
 use super::{
     log_strain_extremes, positions, Assembled, Drivers, Prepared, Progress, SolverOptions, State, System, NONE,
@@ -89,7 +89,22 @@ pub(super) fn run_step(
             iterations,
             cutback,
         };
-        match newton(prep, opts, step, &mut sys, st, &v_target, start) {
+        let solved = newton(prep, opts, step, &mut sys, st, &v_target, start).and_then(|(a, iters)| {
+            match overslid(prep, &sys, &st.u).filter(|_| dt > step.min_increment * (1.0 + 1e-9)) {
+                Some((s, out)) => Err(Failure {
+                    reason: format!(
+                        "contact slave {} slid {out:.2} of a facet beyond the facet it held",
+                        prep.model.node_label(s)
+                    ),
+                    residual: f64::NAN,
+                    tolerance: f64::NAN,
+                    worst_node: prep.model.node_label(s),
+                    worst_element: None,
+                }),
+                None => Ok((a, iters)),
+            }
+        });
+        match solved {
             Ok((a, iters)) => {
                 inc += 1;
                 t = t_new;
@@ -132,6 +147,7 @@ pub(super) fn run_step(
                         worst_element: f.worst_element,
                     });
                 }
+                log::debug!("increment at t = {t:.6} + {dt_now:.3e} cut back: {}", f.reason);
                 dt = (dt * opts.cutback).max(step.min_increment);
             }
         }

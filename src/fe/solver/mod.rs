@@ -226,9 +226,12 @@ struct System {
     pool: Mutex<Vec<Vec<f64>>>,
     /// Assemblies of this step and their wall time (logged to target `kdfem::profile` at debug level).
     assembly: Mutex<(usize, f64)>,
-    /// Per contact pair and slave: the master triangle nearest to it at the start of the increment (see
-    /// [`contact_point`]); empty until the first increment sets them.
+    /// Per contact pair and slave: the master triangle it holds through the increment (see
+    /// `terms::contact::hold_facets`); empty until the first increment sets them.
     contact_facets: Vec<Vec<Option<usize>>>,
+    /// Per contact pair and master triangle: its corner normals at the start of the increment (the smoothed
+    /// master surface); empty until the first increment sets them.
+    contact_normals: Vec<Vec<crate::fe::contact::CornerNormals>>,
     /// Free rigid directions of this step: (index into `Prepared::free_dirs`, equation).
     rig_eq: Vec<(usize, usize)>,
     /// Per node DOF of a body with a free direction: the (equation, coefficient) of each free direction it

@@ -219,6 +219,7 @@ pub(super) fn system(
         pool: Mutex::new(Vec::new()),
         assembly: Mutex::new((0, 0.0)),
         contact_facets: Vec::new(),
+        contact_normals: Vec::new(),
         rig_eq,
         rig_map,
         rig_slaves,

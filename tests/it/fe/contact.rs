@@ -214,3 +214,116 @@ fn a_correction_that_closes_an_open_contact_is_relinearised_with_it_closed() {
     let (n_with, n_without) = (its(&with), its(&without));
     assert!(n_with < n_without, "{n_with} iterations with the active-set step, {n_without} without");
 }
+
+/// Triangles of a cylinder of radius `r` about the y axis (`n` facets round, two rows of quads), oriented with
+/// their normals towards the axis, as a master lining a canal is seen from the tissue inside it.
+fn cylinder(r: f64, n: usize) -> (Vec<[f64; 3]>, Vec<[usize; 3]>) {
+    let mut x = Vec::new();
+    for row in 0..3 {
+        for j in 0..n {
+            let t = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+            x.push([r * t.cos(), row as f64 - 1.0, r * t.sin()]);
+        }
+    }
+    let id = |row: usize, j: usize| row * n + j % n;
+    let mut tris = Vec::new();
+    for row in 0..2 {
+        for j in 0..n {
+            let (a, b, c, d) = (id(row, j), id(row, j + 1), id(row + 1, j + 1), id(row + 1, j));
+            tris.push([a, b, c]);
+            tris.push([a, c, d]);
+        }
+    }
+    (x, tris)
+}
+
+/// The signed distance of point `p` from the cylinder's triangle `t` by the smoothed surface and by the plane.
+fn gaps(x: &[[f64; 3]], tris: &[[usize; 3]], t: usize, p: [f64; 3]) -> (f64, f64) {
+    use kdfem::fe::contact::{corner_normals, patch_gap_hd, plane_gap};
+    let normals = corner_normals(x, tris);
+    let mut y = x.to_vec();
+    y.push(p);
+    let s = y.len() - 1;
+    (patch_gap_hd(&y, s, tris[t], &normals[t]).v, plane_gap(&y, s, tris[t]).v)
+}
+
+#[test]
+fn the_smoothed_master_follows_a_cylinder_where_its_facets_do_not() {
+    // 16 facets round R = 4: the flat facet misses the cylinder by its sagitta R(1 − cos 11.25°) = 0.0769 mm at
+    // mid-facet. Points 0.1 mm inside the cylinder (true gap R − ρ = 0.1) over the facet from angle 0 to 22.5°,
+    // and beyond its edge by a quarter facet (where a slave holding this facet meets it after sliding on). Each
+    // patch edge is a parabola through two corners bulging by the arc's sagitta (Nagata), but a quadratic
+    // triangle cannot be a cylinder inside: the requirement is a fifth of the facet's error.
+    let (r, n) = (4.0, 16);
+    let (x, tris) = cylinder(r, n);
+    let sagitta = r * (1.0 - (std::f64::consts::PI / n as f64).cos());
+    let step = 2.0 * std::f64::consts::PI / n as f64;
+    let mut worst_flat: f64 = 0.0;
+    for k in 0..=10 {
+        let t = step * k as f64 / 8.0;
+        let rho = r - 0.1;
+        let p = [rho * t.cos(), -0.5, rho * t.sin()];
+        // At y = −0.5 the first quad's upper triangle (1) spans 0 to 11.25°, its lower one (0) 11.25° to 22.5°;
+        // beyond 22.5° the slave still holds triangle 0.
+        let (patch, flat) = gaps(&x, &tris, if k < 4 { 1 } else { 0 }, p);
+        assert!((patch - 0.1).abs() < 0.2 * sagitta, "angle {:.2}°: patch gap {patch} against 0.1", t.to_degrees());
+        worst_flat = worst_flat.max((flat - 0.1).abs());
+    }
+    assert!(worst_flat > 0.9 * sagitta, "the flat facet's error {worst_flat} is its sagitta {sagitta}");
+}
+
+#[test]
+fn neighbouring_patches_agree_where_a_slave_crosses_their_edge() {
+    // Over the edge at 22.5° a slave 0.2 mm deep (penetrated) changes facet; the two planes differ there by
+    // 0.2·(1/cos 11.25° − …) only at the edge itself, but a quarter facet past it the held plane is off by the
+    // turn (22.5°) times the distance slid. The patches share the edge curve and the corner normals, so the
+    // held patch and the next one give the same gap within the patches' own error (a fifth of the sagitta, as
+    // above).
+    let (r, n) = (4.0, 16);
+    let (x, tris) = cylinder(r, n);
+    let step = 2.0 * std::f64::consts::PI / n as f64;
+    for frac in [1.0, 1.1, 1.25] {
+        let t = step * frac;
+        let rho = r + 0.2;
+        let p = [rho * t.cos(), -0.5, rho * t.sin()];
+        // Triangle 0 of quad 0 ends at 22.5°; triangle 3 is quad 1's, from 22.5° to 33.75° at y = −0.5.
+        let (held, held_flat) = gaps(&x, &tris, 0, p);
+        let (next, next_flat) = gaps(&x, &tris, 3, p);
+        let sagitta = r * (1.0 - (std::f64::consts::PI / n as f64).cos());
+        assert!((held - next).abs() < 0.2 * sagitta, "at {frac} facets: held patch {held}, next {next}");
+        assert!((next + 0.2).abs() < 0.2 * sagitta, "next patch {next} against −0.2");
+        if frac > 1.2 {
+            assert!((held_flat - next_flat).abs() > 0.1, "the planes differ there: {held_flat} / {next_flat}");
+        }
+    }
+}
+
+#[test]
+fn smoothed_gap_derivatives_match_finite_differences() {
+    use kdfem::fe::contact::{corner_normals, patch_gap_hd};
+    let (mut x, tris) = cylinder(4.0, 16);
+    let t = 5;
+    let normals = corner_normals(&x, &tris);
+    // A slave near the triangle, and the triangle's corners moved off the cylinder (the normals held).
+    x.push([3.7, -0.3, 1.1]);
+    let s = x.len() - 1;
+    let [a, b, c] = tris[t];
+    x[a][1] += 0.05;
+    x[b][0] -= 0.04;
+    let g0 = patch_gap_hd(&x, s, tris[t], &normals[t]);
+    let nodes = [s, a, b, c];
+    let h = 1e-6;
+    for k in 0..12 {
+        let shifted = |d: f64| {
+            let mut y = x.clone();
+            y[nodes[k / 3]][k % 3] += d;
+            patch_gap_hd(&y, s, tris[t], &normals[t])
+        };
+        let (p, m) = (shifted(h), shifted(-h));
+        assert!(((p.v - m.v) / (2.0 * h) - g0.g[k]).abs() < 1e-7, "gradient {k}");
+        for j in 0..12 {
+            let fd = (p.g[j] - m.g[j]) / (2.0 * h);
+            assert!((fd - g0.h[j][k]).abs() < 1e-6, "Hessian ({j}, {k}): {fd} vs {}", g0.h[j][k]);
+        }
+    }
+}

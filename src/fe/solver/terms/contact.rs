@@ -2,7 +2,7 @@
 //! Newton step would close.
 
 use super::{At, Contribution, Coupler};
-use crate::fe::contact::{contact_point, nearest, plane_gap};
+use crate::fe::contact::{corner_normals, nearest, outside_by, patch_gap_hd, patch_gap_value, plane_gap, ON_EDGE};
 use crate::fe::error::FeError;
 use crate::fe::model::FeModel;
 use crate::fe::solver::assemble::free_rhs_of;
@@ -30,8 +30,8 @@ impl Contribution for Contacts {
     fn add(&self, at: &At, a: &mut Assembled) -> Result<f64, usize> {
         for (ci, c) in at.prep.model.contacts.iter().enumerate() {
             for k in 0..c.slaves.len() {
-                if let Some((dofs, ka, _)) = contact_term(at.prep, at.sys, at.x, ci, k).filter(|t| t.2 < 0.0) {
-                    add_contact(at.sys, at.x, dofs, ka, true, &mut a.r, &mut a.values);
+                if let Some(term) = contact_term(at.prep, at.sys, at.x, ci, k).filter(|t| t.gap < 0.0) {
+                    add_contact(at.sys, at.x, &term, true, &mut a.r, &mut a.values);
                 }
             }
         }
@@ -46,49 +46,138 @@ impl Contribution for Contacts {
     }
 }
 
-/// Holds, for the increment about to start, each slave's nearest master facet at the displacements `u`.
+/// Holds, for the increment about to start, each slave's master facet at the displacements `u` (the facet it
+/// held in the last increment while it still projects onto it, else the one [`nearest`] chooses), and the
+/// corner normals of the smoothed master surface.
+///
+/// The assembly uses the held facet only: a slave that crossed an edge between two Newton iterates made the
+/// contact force jump with it, which stalled Newton on the finer disc meshes. Across increments the slave moves
+/// on, and the smoothed surface keeps its gap as it does. A slave that starts on a master node (a fat node on
+/// the bone's, at zero gap) is as near every facet round that node: choosing afresh at each increment moved
+/// dozens of them between facets for nothing.
 pub(in crate::fe::solver) fn hold_facets(prep: &Prepared, sys: &mut System, u: &[f64]) {
     if prep.model.contacts.is_empty() {
         return;
     }
     let x_start = positions(prep.model, u);
+    let previous = std::mem::take(&mut sys.contact_facets);
     sys.contact_facets = prep
         .model
         .contacts
         .iter()
         .zip(&prep.contact_near)
-        .map(|(c, near)| {
-            let held = |(&(s, _), tris): (&(usize, f64), &Vec<usize>)| nearest(&x_start, s, &c.master, tris);
-            c.slaves.iter().zip(near).map(held).collect()
+        .enumerate()
+        .map(|(ci, (c, near))| {
+            let before = previous.get(ci);
+            let held = |(k, (&(s, _), tris)): (usize, (&(usize, f64), &Vec<usize>))| {
+                before
+                    .and_then(|b| b.get(k).copied().flatten())
+                    .filter(|&t| outside_by(&x_start, s, c.master[t]) <= ON_EDGE)
+                    .or_else(|| nearest(&x_start, s, &c.master, tris))
+            };
+            c.slaves.iter().zip(near).enumerate().map(held).collect()
         })
         .collect();
+    sys.contact_normals = prep.model.contacts.iter().map(|c| corner_normals(&x_start, &c.master)).collect();
+    if log::log_enabled!(log::Level::Debug) {
+        for (ci, c) in prep.model.contacts.iter().enumerate() {
+            let (Some(old), Some(new)) = (previous.get(ci), sys.contact_facets.get(ci)) else { continue };
+            let gap = |t: Option<usize>, s: usize| t.map(|t| surface_gap(prep, sys, &x_start, ci, t, s));
+            let moved: Vec<(usize, f64)> = (0..c.slaves.len())
+                .filter(|&k| old[k] != new[k])
+                .map(|k| {
+                    (k, (gap(new[k], c.slaves[k].0).unwrap_or(0.0) - gap(old[k], c.slaves[k].0).unwrap_or(0.0)).abs())
+                })
+                .collect();
+            if let Some(&(k, d)) = moved.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+                log::debug!(
+                    "contact {}: {} slave(s) moved on to another facet; largest gap change {d:.3e} at node {}",
+                    c.name,
+                    moved.len(),
+                    prep.model.node_label(c.slaves[k].0)
+                );
+            }
+        }
+    }
 }
 
-/// Slave `k` of contact pair `ci` at positions `x`: its node and the held facet's nodes, k·A, and the signed
-/// distance from the facet's plane (`None` without a facet).
-fn contact_term(prep: &Prepared, sys: &System, x: &[[f64; 3]], ci: usize, k: usize) -> Option<([usize; 4], f64, f64)> {
+/// How far a closed slave may slide beyond the facet it holds within one increment (in barycentric weight) before
+/// the increment is cut back.
+pub(in crate::fe::solver) const SLIDE_LIMIT: f64 = 0.25;
+
+/// The closed slave (node index) that slid furthest beyond its held facet at displacements `u`, and how far (in
+/// barycentric weight), if any slid beyond [`SLIDE_LIMIT`].
+///
+/// Within an increment a slave meets its held facet's plane, which beyond the facet's edge is no longer the
+/// surface: on a curved master the gap it misses grows with the distance slid past the edge times the turn to the
+/// next facet, and comes back as a jump in the contact force when the next increment moves the slave on. A fat
+/// node sliding 0.8 mm round the canal's lateral recess in one increment came back 0.34 mm deep in the bone.
+pub(in crate::fe::solver) fn overslid(prep: &Prepared, sys: &System, u: &[f64]) -> Option<(usize, f64)> {
+    if prep.model.contacts.is_empty() {
+        return None;
+    }
+    let x = positions(prep.model, u);
+    let mut worst: Option<(usize, f64)> = None;
+    for (ci, c) in prep.model.contacts.iter().enumerate() {
+        for k in 0..c.slaves.len() {
+            let Some(t) = sys.contact_facets.get(ci).and_then(|f| f.get(k).copied().flatten()) else { continue };
+            let s = c.slaves[k].0;
+            let out = outside_by(&x, s, c.master[t]);
+            if out > SLIDE_LIMIT && worst.is_none_or(|w| out > w.1) && surface_gap(prep, sys, &x, ci, t, s) < 0.0 {
+                worst = Some((s, out));
+            }
+        }
+    }
+    worst
+}
+
+/// Slave `s`'s gap from master triangle `t` of pair `ci` at positions `x`: from the smoothed surface once the
+/// increment holds its corner normals, else from the triangle's plane.
+fn surface_gap(prep: &Prepared, sys: &System, x: &[[f64; 3]], ci: usize, t: usize, s: usize) -> f64 {
+    let tri = prep.model.contacts[ci].master[t];
+    match sys.contact_normals.get(ci).and_then(|n| n.get(t)) {
+        Some(corners) => patch_gap_value(x, s, tri, corners),
+        None => plane_gap(x, s, tri).v,
+    }
+}
+
+/// One slave's contact at an assembly.
+struct Term {
+    /// The slave and its facet's nodes.
+    dofs: [usize; 4],
+    /// Penalty stiffness times the slave's area.
+    ka: f64,
+    /// Signed gap (negative: closed).
+    gap: f64,
+    /// The facet (index into the pair's master triangles).
+    facet: usize,
+    /// The pair.
+    pair: usize,
+}
+
+/// Slave `k` of contact pair `ci` at positions `x` (`None` without a facet).
+fn contact_term(prep: &Prepared, sys: &System, x: &[[f64; 3]], ci: usize, k: usize) -> Option<Term> {
     let c = &prep.model.contacts[ci];
     let (s, area) = c.slaves[k];
     let held = sys.contact_facets.get(ci).and_then(|f| f.get(k).copied().flatten());
     let near = &prep.contact_near[ci][k];
     let tris = held.as_ref().map(std::slice::from_ref).unwrap_or(near);
-    let (nodes, g) = contact_point(x, s, &c.master, tris)?;
-    Some(([s, nodes[0], nodes[1], nodes[2]], c.stiffness * area, g))
+    let t = nearest(x, s, &c.master, tris)?;
+    let [a, b, q] = c.master[t];
+    let gap = surface_gap(prep, sys, x, ci, t, s);
+    gap.is_finite().then_some(Term { dofs: [s, a, b, q], ka: c.stiffness * area, gap, facet: t, pair: ci })
 }
 
-/// Adds a closed slave's penalty to the residual and the tangent: energy ½ k A g², g = (x_s − x_a)·n the signed
-/// distance to the facet's plane (g < 0 closed), a frictionless normal force −k A g on the slave, and the
-/// tangent's k A g ∇²g term (the facet's turning), which keeps Newton quadratic with the decks' soft penalties.
-fn add_contact(
-    sys: &System,
-    x: &[[f64; 3]],
-    dofs: [usize; 4],
-    ka: f64,
-    turning: bool,
-    r: &mut [f64],
-    values: &mut [f64],
-) {
-    let gap = plane_gap(x, dofs[0], [dofs[1], dofs[2], dofs[3]]);
+/// Adds a closed slave's penalty to the residual and the tangent: energy ½ k A g², g the signed distance to the
+/// smoothed master surface (g < 0 closed), a frictionless normal force −k A g on the slave, and the tangent's
+/// k A g ∇²g term (the surface's turning), which keeps Newton quadratic with the decks' soft penalties.
+fn add_contact(sys: &System, x: &[[f64; 3]], term: &Term, turning: bool, r: &mut [f64], values: &mut [f64]) {
+    let (dofs, ka) = (term.dofs, term.ka);
+    let tri = [dofs[1], dofs[2], dofs[3]];
+    let gap = match sys.contact_normals.get(term.pair).and_then(|n| n.get(term.facet)) {
+        Some(corners) => patch_gap_hd(x, dofs[0], tri, corners),
+        None => plane_gap(x, dofs[0], tri),
+    };
     let gh = if turning { gap.v } else { 0.0 };
     for (p, &a) in dofs.iter().enumerate() {
         for i in 0..3 {
@@ -109,7 +198,7 @@ fn add_contact(
 
 /// Slaves open at positions `x0` (displacements `u`) that the full Newton correction `dx` would press into their
 /// facet hard enough to matter (penalty force above `force`), skipping those in `skip`: the linearisation knew
-/// nothing of their contact. Returns each one's pair, slave index, nodes and k·A.
+/// nothing of their contact. Returns each one's pair, slave index and term.
 fn predicted_closures(
     prep: &Prepared,
     sys: &System,
@@ -117,7 +206,7 @@ fn predicted_closures(
     dx: &[f64],
     force: f64,
     skip: &[(usize, usize)],
-) -> Vec<(usize, usize, [usize; 4], f64)> {
+) -> Vec<(usize, usize, Term)> {
     let m = prep.model;
     // The displacements only: condensed modes (not in `eq`) belong to internal nodes, which no contact uses.
     let u1: Vec<f64> = u.iter().zip(&sys.eq).map(|(&ug, &e)| if e == NONE { ug } else { ug + dx[e] }).collect();
@@ -125,13 +214,11 @@ fn predicted_closures(
     let mut out = Vec::new();
     for (ci, c) in m.contacts.iter().enumerate() {
         for k in (0..c.slaves.len()).filter(|&k| !skip.contains(&(ci, k))) {
-            let (Some((dofs, ka, g0)), Some((_, _, g1))) =
-                (contact_term(prep, sys, x0, ci, k), contact_term(prep, sys, &x1, ci, k))
-            else {
+            let (Some(t0), Some(t1)) = (contact_term(prep, sys, x0, ci, k), contact_term(prep, sys, &x1, ci, k)) else {
                 continue;
             };
-            if g0 >= 0.0 && g1 < 0.0 && ka * -g1 > force {
-                out.push((ci, k, dofs, ka));
+            if t0.gap >= 0.0 && t1.gap < 0.0 && t0.ka * -t1.gap > force {
+                out.push((ci, k, t0));
             }
         }
     }
@@ -166,8 +253,9 @@ pub(in crate::fe::solver) fn relinearise_closures(
         if new.is_empty() {
             break;
         }
-        for &(ci, k, dofs, ka) in &new {
-            add_contact(sys, &x, dofs, ka, false, &mut r, values);
+        for (ci, k, term) in &new {
+            add_contact(sys, &x, term, false, &mut r, values);
+            let (ci, k) = (*ci, *k);
             forced.push((ci, k));
         }
         log::debug!("    {} slave(s) linearised as closed", forced.len());
