@@ -548,6 +548,18 @@ fn step_of(
             st.initial_increment = positive(0).unwrap_or(period).min(period);
             st.min_increment = positive(2).unwrap_or(st.initial_increment * 1e-5);
             st.max_increment = positive(3).unwrap_or(period);
+            // Options that change what is solved, which the solver does not do: say so rather than succeed
+            // silently on another problem.
+            let card = s.procedure.as_ref();
+            for (option, what) in [
+                ("STABILIZE", "no artificial damping is added: an unstable response stops with no convergence"),
+                ("RIKS", "solved load-controlled, not by arc length"),
+                ("DIRECT", "solved with automatic increments, not fixed ones"),
+            ] {
+                if card.is_some_and(|c| c.has(option)) {
+                    notes.push(format!("step {name}: *STATIC, {option} not modelled: {what}"));
+                }
+            }
         }
         Some(p) => notes.push(format!("step {name}: *{} solved as static", p.keyword)),
         None => notes.push(format!("step {name}: no procedure card, solved as static")),

@@ -256,3 +256,23 @@ fn a_c3d10h_block_reads_and_takes_the_pressure_on_its_quadratic_faces() {
     let uz = sol.fields.last().unwrap()[7][2];
     close(uz, closed_form(0.05), "C3D10H block");
 }
+
+#[test]
+fn static_options_the_solver_lacks_are_reported() {
+    // *STATIC, STABILIZE adds artificial damping in ABAQUS: a deck that needs it would otherwise solve as
+    // another problem (or fail) without a word.
+    let text = deck("*STEP, NLGEOM=YES\n*STATIC, STABILIZE=0.0002\n0.1, 1.\n*BOUNDARY\nX0, 1, 1\n*END STEP\n");
+    let d = inp::parse_str(&text, std::path::Path::new("block.inp")).expect("deck parses");
+    let m = model_from_deck(&inp::resolve(&d).expect("resolves")).expect("adapts");
+    assert!(
+        m.unmodelled
+            .iter()
+            .any(|n| n.contains("*STATIC, STABILIZE not modelled") && n.contains("no artificial damping")),
+        "{:?}",
+        m.unmodelled
+    );
+    let plain = deck(&step(0.1, ""));
+    let d = inp::parse_str(&plain, std::path::Path::new("block.inp")).expect("deck parses");
+    let m = model_from_deck(&inp::resolve(&d).expect("resolves")).expect("adapts");
+    assert!(!m.unmodelled.iter().any(|n| n.contains("*STATIC")), "{:?}", m.unmodelled);
+}
