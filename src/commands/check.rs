@@ -294,6 +294,20 @@ pub(crate) fn solve_to_files(
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
+    for s in &sol.stabilised {
+        let ratio = if s.strain_energy.abs() > 0.0 { s.dissipated / s.strain_energy.abs() } else { f64::NAN };
+        let _ = writeln!(
+            text,
+            "  step {} stabilised (*STATIC, STABILIZE): damping factor {:.3e}, dissipated {:.4e} N·mm = {:.2} % of the \
+             strain energy change {:.4e} N·mm{}",
+            s.step,
+            s.factor,
+            s.dissipated,
+            100.0 * ratio,
+            s.strain_energy,
+            if ratio > 0.05 { " (above 5 %: the damping, not the model, carried part of the load)" } else { "" }
+        );
+    }
     if vtu {
         let files = crate::output::vtu::write_vtu(&sol, &model, &dir.join(stem))?;
         let _ = writeln!(text, "--solve: {} VTU files and {stem}.pvd for ParaView", files.len().saturating_sub(1));

@@ -284,6 +284,9 @@ pub struct Step {
     pub loads: Vec<ConcentratedLoad>,
     /// Nodal temperatures prescribed in this step; other nodes keep theirs (initially T₀).
     pub temperatures: Vec<Temperature>,
+    /// Viscous stabilisation (`*STATIC, STABILIZE`): the fraction of the first increment's strain energy the
+    /// damping would dissipate in it, which sets the damping factor.
+    pub stabilize: Option<f64>,
 }
 
 impl Step {
@@ -301,6 +304,7 @@ impl Step {
             pressures: Vec::new(),
             loads: Vec::new(),
             temperatures: Vec::new(),
+            stabilize: None,
         }
     }
 }

@@ -83,6 +83,19 @@ pub struct IncrementResult {
     pub strains: Vec<SetStrain>,
 }
 
+/// A step solved with viscous stabilisation (`*STATIC, STABILIZE`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StabilisedStep {
+    /// 1-based step.
+    pub step: usize,
+    /// The damping factor c (1/time) calibrated on the first increment.
+    pub factor: f64,
+    /// Energy the dashpots dissipated over the step (N·mm).
+    pub dissipated: f64,
+    /// Change of the elements' strain energy over the step (N·mm).
+    pub strain_energy: f64,
+}
+
 /// Everything a solve produced.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct Solution {
@@ -102,4 +115,6 @@ pub struct Solution {
     /// Nodal temperatures per converged increment (only with `keep_fields`).
     #[serde(skip)]
     pub temperatures: Vec<Vec<f64>>,
+    /// The steps solved with viscous stabilisation, with the energy their damping dissipated.
+    pub stabilised: Vec<StabilisedStep>,
 }

@@ -551,8 +551,12 @@ fn step_of(
             // Options that change what is solved, which the solver does not do: say so rather than succeed
             // silently on another problem.
             let card = s.procedure.as_ref();
+            if card.is_some_and(|c| c.has("STABILIZE")) {
+                // ABAQUS's default dissipated energy fraction.
+                let f = card.and_then(|c| c.get("STABILIZE")).and_then(inp::real).filter(|f| *f > 0.0);
+                st.stabilize = Some(f.unwrap_or(2e-4));
+            }
             for (option, what) in [
-                ("STABILIZE", "no artificial damping is added: an unstable response stops with no convergence"),
                 ("RIKS", "solved load-controlled, not by arc length"),
                 ("DIRECT", "solved with automatic increments, not fixed ones"),
             ] {

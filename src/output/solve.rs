@@ -109,5 +109,6 @@ pub(crate) fn solve_json(
             NucleusSource::Solid(e) => format!("solid set {}", model.element_sets.get(*e).map(|s| s.name.as_str()).unwrap_or("")),
         }),
         "increments": incs,
+        "stabilised": sol.stabilised,
     })
 }

@@ -5,6 +5,7 @@ use super::newton::{newton, Failure};
 use super::predict::{extrapolate, load_only, predict};
 use super::state::{impose, ramp, rigid_translation};
 use super::terms::contact::{hold_facets, overslid};
+use super::terms::damping::{motion_norm, strain_energy, Damping};
 use super::terms::TERMS;
 use super::{
     log_strain_extremes, positions, Assembled, Drivers, Prepared, Progress, SolverOptions, State, System, NONE,
@@ -12,7 +13,7 @@ use super::{
 use crate::fe::cavity;
 use crate::fe::error::FeError;
 use crate::fe::model::Step;
-use crate::fe::results::{CavityResult, IncrementResult, RigidReaction, SetStrain, Solution};
+use crate::fe::results::{CavityResult, IncrementResult, RigidReaction, SetStrain, Solution, StabilisedStep};
 
 /// Where a step sits in the whole analysis (for progress reports).
 pub(super) struct Clock {
@@ -46,11 +47,17 @@ pub(super) fn run_step(
     let mut last_iters = 0;
     // The displacements before the last converged increment and that increment's length (extrapolation).
     let mut before: Option<(Vec<f64>, f64)> = None;
+    sys.damping = Damping::default();
+    let energy0 = step.stabilize.map(|_| strain_energy(prep, st));
     while t < step.duration * (1.0 - 1e-12) {
         let t_new = (t + dt).min(step.duration);
         let dt_now = t_new - t;
         let saved = st.clone();
         hold_facets(prep, &mut sys, &saved.u);
+        if step.stabilize.is_some() {
+            sys.damping.u0.clone_from(&saved.u);
+            sys.damping.dt = dt_now;
+        }
         impose(prep, step, d, t_new, total0 + t_new, st);
         let s = ramp(step, t_new);
         let v_target: Vec<f64> = d.vol_ctrl.iter().map(|v| v.map(|(a, b)| a + s * (b - a)).unwrap_or(0.0)).collect();
@@ -121,6 +128,9 @@ pub(super) fn run_step(
                 if let Some(old) = last.replace(a) {
                     sys.recycle(old);
                 }
+                if let (Some(fraction), Some(e0)) = (step.stabilize, energy0) {
+                    stabilise(prep, &mut sys, st, fraction, e0);
+                }
                 before = Some((saved.u, dt_now));
                 last_iters = iters;
                 progress(&report(inc, t, iters, false));
@@ -152,7 +162,30 @@ pub(super) fn run_step(
             }
         }
     }
+    if let Some(e0) = energy0 {
+        sol.stabilised.push(StabilisedStep {
+            step: si + 1,
+            factor: sys.damping.factor,
+            dissipated: sys.damping.dissipated,
+            strain_energy: strain_energy(prep, st) - e0,
+        });
+    }
     Ok(sys)
+}
+
+/// After a converged increment of a stabilised step: the first calibrates the damping factor (so that it would
+/// have dissipated `fraction` of the strain energy that increment stored, `e0` the step's initial energy); later
+/// ones add their dissipated energy.
+fn stabilise(prep: &Prepared, sys: &mut System, st: &State, fraction: f64, e0: f64) {
+    let d = &sys.damping;
+    let motion = motion_norm(prep, sys, &st.u, &d.u0);
+    if d.factor > 0.0 {
+        sys.damping.dissipated += d.factor * motion / d.dt;
+    } else if motion > 0.0 {
+        let stored = (strain_energy(prep, st) - e0).abs();
+        sys.damping.factor = fraction * stored * d.dt / motion;
+        log::debug!("stabilisation: damping factor {:.4e} from {stored:.4e} N·mm stored", sys.damping.factor);
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

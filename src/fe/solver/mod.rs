@@ -156,6 +156,9 @@ struct Prepared<'a> {
     unsymmetric: bool,
     /// Per contact pair and slave: the master triangles within reach of it (searched in the reference state).
     contact_near: Vec<Vec<Vec<usize>>>,
+    /// Per node: its share of the elements' reference volume (the unit-density lumped mass the viscous
+    /// stabilisation scales with).
+    node_volume: Vec<f64>,
     /// Condensed C3D8I elements before each element (length elements + 1): element e is condensed when
     /// `cond_prefix[e + 1] > cond_prefix[e]`, and its recovery data sits at ordinal `cond_prefix[e]`.
     cond_prefix: Vec<usize>,
@@ -232,6 +235,8 @@ struct System {
     /// Per contact pair and master triangle: its corner normals at the start of the increment (the smoothed
     /// master surface); empty until the first increment sets them.
     contact_normals: Vec<Vec<crate::fe::contact::CornerNormals>>,
+    /// The step's viscous stabilisation, once calibrated (`terms::damping`).
+    damping: terms::damping::Damping,
     /// Free rigid directions of this step: (index into `Prepared::free_dirs`, equation).
     rig_eq: Vec<(usize, usize)>,
     /// Per node DOF of a body with a free direction: the (equation, coefficient) of each free direction it

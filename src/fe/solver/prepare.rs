@@ -91,6 +91,11 @@ pub(super) fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Pr
             .collect();
         contact_near.push(near);
     }
+    let mut node_volume = vec![0.0; nn];
+    for (e, p) in model.elements.iter().zip(&pre) {
+        let share = p.v0 / e.nodes.len().max(1) as f64;
+        e.nodes.iter().for_each(|&n| node_volume[n] += share);
+    }
     let (cond_prefix, mode_dofs) = condensable(model, opts.condense_modes);
     let (free_dirs, body_dirs) = free_directions(model)?;
     Ok(Prepared {
@@ -102,6 +107,7 @@ pub(super) fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Pr
         f_floor,
         unsymmetric,
         contact_near,
+        node_volume,
         cond_prefix,
         mode_dofs,
         free_dirs,

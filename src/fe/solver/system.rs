@@ -220,6 +220,7 @@ pub(super) fn system(
         assembly: Mutex::new((0, 0.0)),
         contact_facets: Vec::new(),
         contact_normals: Vec::new(),
+        damping: Default::default(),
         rig_eq,
         rig_map,
         rig_slaves,

@@ -8,6 +8,7 @@ mod loads;
 mod material;
 mod perf_paths;
 mod solve;
+mod stabilise;
 mod tet10;
 mod thermal;
 mod vtu;

@@ -259,20 +259,21 @@ fn a_c3d10h_block_reads_and_takes_the_pressure_on_its_quadratic_faces() {
 
 #[test]
 fn static_options_the_solver_lacks_are_reported() {
-    // *STATIC, STABILIZE adds artificial damping in ABAQUS: a deck that needs it would otherwise solve as
-    // another problem (or fail) without a word.
-    let text = deck("*STEP, NLGEOM=YES\n*STATIC, STABILIZE=0.0002\n0.1, 1.\n*BOUNDARY\nX0, 1, 1\n*END STEP\n");
+    // RIKS asks for an arc-length solve: a deck that needs it would otherwise solve as another problem (or fail)
+    // without a word. STABILIZE is modelled (tests/it/fe/stabilise.rs) and not reported.
+    let text = deck("*STEP, NLGEOM=YES\n*STATIC, RIKS, STABILIZE=0.0002\n0.1, 1.\n*BOUNDARY\nX0, 1, 1\n*END STEP\n");
     let d = inp::parse_str(&text, std::path::Path::new("block.inp")).expect("deck parses");
     let m = model_from_deck(&inp::resolve(&d).expect("resolves")).expect("adapts");
     assert!(
-        m.unmodelled
-            .iter()
-            .any(|n| n.contains("*STATIC, STABILIZE not modelled") && n.contains("no artificial damping")),
+        m.unmodelled.iter().any(|n| n.contains("*STATIC, RIKS not modelled") && n.contains("load-controlled")),
         "{:?}",
         m.unmodelled
     );
+    assert!(!m.unmodelled.iter().any(|n| n.contains("STABILIZE")), "{:?}", m.unmodelled);
+    assert_eq!(m.steps[0].stabilize, Some(2e-4));
     let plain = deck(&step(0.1, ""));
     let d = inp::parse_str(&plain, std::path::Path::new("block.inp")).expect("deck parses");
     let m = model_from_deck(&inp::resolve(&d).expect("resolves")).expect("adapts");
     assert!(!m.unmodelled.iter().any(|n| n.contains("*STATIC")), "{:?}", m.unmodelled);
+    assert_eq!(m.steps[0].stabilize, None);
 }

@@ -5,6 +5,7 @@
 
 mod cavities;
 pub(super) mod contact;
+pub(super) mod damping;
 mod elements;
 mod loads;
 mod pressure;
@@ -22,6 +23,7 @@ pub(super) const TERMS: &[&dyn Contribution] = &[
     &contact::Contacts,
     &cavities::Cavities,
     &pressure::Pressures,
+    &damping::Viscous,
 ];
 
 /// What a term sees at one assembly (time-dependent magnitudes are in `st`, set by `state::impose`).

@@ -1,0 +1,99 @@
+//! Viscous stabilisation of a static step (`*STATIC, STABILIZE`): nodal dashpots that resist the motion within
+//! an increment, so that a local instability (a thin wall buckling, a body floating before it touches) is
+//! passed slowly instead of stopping Newton on a singular tangent.
+//!
+//! As in ABAQUS/Standard: the viscous force on a free node DOF is c·m·(u − u₀)/Δt, m the node's unit-density
+//! lumped mass (its share of the elements' reference volume), u₀ its displacement at the start of the
+//! increment and Δt the increment of step time. The first increment is solved without damping; c is then set so
+//! that, with it, that increment would have dissipated the given fraction of the strain energy it stored. The
+//! dissipated energy is summed over the step and reported beside the strain energy, since a large ratio means
+//! the damping, not the model, carried the load.
+
+use super::{At, Contribution, Coupler};
+use crate::fe::element::{self, MAX_NODES};
+use crate::fe::error::FeError;
+use crate::fe::solver::{positions, thermal_strains, Assembled, Prepared, State, System, NONE};
+
+/// The step's damping: its factor and the increment it acts over.
+#[derive(Clone, Debug, Default)]
+pub(in crate::fe::solver) struct Damping {
+    /// c (1/time): zero until calibrated, and in steps without stabilisation.
+    pub factor: f64,
+    /// Displacements at the start of the increment.
+    pub u0: Vec<f64>,
+    /// The increment of step time.
+    pub dt: f64,
+    /// Energy dissipated by the dashpots in the step's converged increments.
+    pub dissipated: f64,
+}
+
+/// The dashpots' residual and (diagonal) tangent.
+pub(in crate::fe::solver) struct Viscous;
+
+impl Contribution for Viscous {
+    fn couple(&self, _prep: &Prepared, _c: &mut Coupler) -> Result<(), FeError> {
+        // Diagonal entries only, which every node of an element already has.
+        Ok(())
+    }
+
+    fn add(&self, at: &At, a: &mut Assembled) -> Result<f64, usize> {
+        let d = &at.sys.damping;
+        if d.factor <= 0.0 || d.dt <= 0.0 || d.u0.len() != at.st.u.len() {
+            return Ok(0.0);
+        }
+        for (n, &m) in at.prep.node_volume.iter().enumerate() {
+            let k = d.factor * m / d.dt;
+            if k <= 0.0 {
+                continue;
+            }
+            for g in 3 * n..3 * n + 3 {
+                if at.sys.eq[g] == NONE {
+                    continue;
+                }
+                a.r[g] += k * (at.st.u[g] - d.u0[g]);
+                if at.tangent {
+                    at.sys.add(&mut a.values, g, g, k);
+                }
+            }
+        }
+        Ok(0.0)
+    }
+}
+
+/// Σ m |u − u₀|² over the free node DOFs: the dissipated energy of a unit factor over a unit time.
+pub(in crate::fe::solver) fn motion_norm(prep: &Prepared, sys: &System, u: &[f64], u0: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for (n, &m) in prep.node_volume.iter().enumerate() {
+        for g in 3 * n..3 * n + 3 {
+            if sys.eq[g] != NONE {
+                sum += m * (u[g] - u0[g]).powi(2);
+            }
+        }
+    }
+    sum
+}
+
+/// The strain energy stored in the elements at state `st` (C3D8I elements at their corner displacements, their
+/// modes left out).
+pub(in crate::fe::solver) fn strain_energy(prep: &Prepared, st: &State) -> f64 {
+    let m = prep.model;
+    let x = positions(m, &st.u);
+    let mut xe = [[0.0; 3]; MAX_NODES];
+    let mut eps = [0.0; MAX_NODES];
+    let mut out = element::ElementResponse::zero();
+    let mut total = 0.0;
+    for (ei, e) in m.elements.iter().enumerate() {
+        for (a, &g) in e.nodes.iter().enumerate() {
+            xe[a] = x[g];
+        }
+        let k = thermal_strains(m, e, &st.temp, &mut eps);
+        let th = element::Thermal { strain: &eps[..k], rule: m.thermal_rule };
+        let n = e.nodes.len();
+        if element::respond_into(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, th, false, &mut out)
+            .is_some()
+        {
+            total += out.energy;
+        }
+    }
+    total
+}
