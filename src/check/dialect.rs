@@ -96,6 +96,9 @@ pub fn flat_rules(ctx: &mut Ctx<'_>) {
                     ctx.push("KD-C107", Severity::Error, ctx.at_field(c, 0, 0), "*FRICTION 0.: ccx stops (`friction coefficient must be strictly positive`); omit *FRICTION for frictionless contact");
                 }
             }
+            "STATIC" if c.has("STABILIZE") => {
+                ctx.push("KD-C122", Severity::Warning, ctx.at_param(c, "STABILIZE"), "*STATIC, STABILIZE: ccx 2.20 warns `parameter not recognized` and solves the step undamped (measured), so a step that needs the damping stops where kdfem's solve runs on");
+            }
             "CONTACT PAIR" if !c.has("TYPE") => {
                 ctx.push("KD-C108", Severity::Error, ctx.at_card(c), "*CONTACT PAIR without TYPE=: ccx stops (`no TYPE specified`); add TYPE=SURFACE TO SURFACE or NODE TO SURFACE");
             }

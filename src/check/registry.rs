@@ -113,6 +113,7 @@ pub const RULES: &[Rule] = &[
     rule("KD-C119", E, "an `INPUT=` path with backslashes (`.\\file.inp`): ccx on Linux takes them as part of the name and cannot open the file", C),
     rule("KD-C120", E, "plane or axisymmetric elements (CPS, CPE, CAX) with nodes off z = 0: ccx expands them from that plane", C),
     rule("KD-C121", I, "every element node is in a rigid body: ccx warns \"no degrees of freedom in the model\" and only moves the bodies", C),
+    rule("KD-C122", W, "*STATIC, STABILIZE: ccx 2.20 ignores the parameter and solves the step undamped", C),
 ];
 
 /// The rule with this code.

@@ -745,3 +745,18 @@ fn c121_rigid_only_deck_is_noted() {
     assert!(r.diagnostics.iter().any(|d| d.code == "KD-C121" && d.severity == Severity::Info), "{:?}", r.diagnostics);
     assert!(run(BASE, C).diagnostics.iter().all(|d| d.code != "KD-C121"));
 }
+
+#[test]
+fn c122_stabilize_is_ignored_by_ccx() {
+    // ccx 2.20 on `*STATIC, STABILIZE=0.02`: `*WARNING reading *STATIC: parameter not recognized` (measured).
+    let t = BASE.replacen("*STATIC", "*STATIC, STABILIZE=0.02", 1);
+    assert_ne!(t, BASE);
+    let r = run(&t, C);
+    assert!(
+        r.diagnostics.iter().any(|d| d.code == "KD-C122" && d.severity == Severity::Warning),
+        "{:?}",
+        r.diagnostics
+    );
+    assert!(run(&t, A).diagnostics.iter().all(|d| d.code != "KD-C122"));
+    assert!(run(BASE, C).diagnostics.iter().all(|d| d.code != "KD-C122"));
+}
