@@ -50,14 +50,13 @@ pub fn derivatives(x: &[[f64; 3]], faces: &[Vec<usize>], with_hessian: bool) -> 
     let mut g = vec![0.0; 3 * x.len()];
     let mut h = Vec::new();
     for face in faces {
-        for (nodes, f, k) in face_load(x, face, 1.0) {
-            for (a, &na) in nodes.iter().enumerate() {
-                for i in 0..3 {
-                    g[3 * na + i] += f[a][i];
-                }
-                if with_hessian {
-                    h.extend(nodes.iter().enumerate().map(|(b, &nb)| (na, nb, k[a][b])));
-                }
+        let Some(load) = face_load(x, face, 1.0, with_hessian) else { continue };
+        for (a, &na) in face.iter().enumerate() {
+            for i in 0..3 {
+                g[3 * na + i] += load.forces[a][i];
+            }
+            if with_hessian {
+                h.extend(face.iter().enumerate().map(|(b, &nb)| (na, nb, load.stiffness[a][b])));
             }
         }
     }
@@ -142,15 +141,21 @@ pub fn triangulate(faces: &[Vec<usize>]) -> Vec<[usize; 3]> {
     t
 }
 
+/// A follower pressure's nodal forces on one face (in the face's node order), and their derivatives.
+pub struct FaceLoad {
+    /// p ∫ N_a n da per node a.
+    pub forces: Vec<[f64; 3]>,
+    /// ∂f_a/∂x_b blocks, [a][b] (empty unless asked for).
+    pub stiffness: Vec<Vec<[[f64; 3]; 3]>>,
+}
+
 /// Nodal forces p ∫ N_a n da of a follower pressure on a flat triangle, a quadratic triangle or a bilinear
-/// quadrilateral (2×2 Gauss),
-/// with their derivatives: returns (nodes, force per node, ∂f_a/∂x_b blocks).
-#[allow(clippy::type_complexity)]
-pub fn face_load(x: &[[f64; 3]], face: &[usize], p: f64) -> Vec<(Vec<usize>, Vec<[f64; 3]>, Vec<Vec<[[f64; 3]; 3]>>)> {
-    let Some((pts, shape)) = rule(face.len()) else { return Vec::new() };
+/// quadrilateral (2×2 Gauss), with their derivatives when `with_stiffness`; None for another face.
+pub fn face_load(x: &[[f64; 3]], face: &[usize], p: f64, with_stiffness: bool) -> Option<FaceLoad> {
+    let (pts, shape) = rule(face.len())?;
     let n = face.len();
     let mut f = vec![[0.0; 3]; n];
-    let mut k = vec![vec![[[0.0; 3]; 3]; n]; n];
+    let mut k = if with_stiffness { vec![vec![[[0.0; 3]; 3]; n]; n] } else { Vec::new() };
     for (q, w) in pts {
         let (nn, dn) = shape(q);
         let mut t1 = [0.0; 3];
@@ -166,6 +171,9 @@ pub fn face_load(x: &[[f64; 3]], face: &[usize], p: f64) -> Vec<(Vec<usize>, Vec
         for a in 0..n {
             for i in 0..3 {
                 f[a][i] += p * w * nn[a] * nrm[i];
+                if !with_stiffness {
+                    continue;
+                }
                 for b in 0..n {
                     for j in 0..3 {
                         k[a][b][i][j] += p * w * nn[a] * (-dn[b][0] * s2[i][j] + dn[b][1] * s1[i][j]);
@@ -174,5 +182,5 @@ pub fn face_load(x: &[[f64; 3]], face: &[usize], p: f64) -> Vec<(Vec<usize>, Vec
             }
         }
     }
-    vec![(face.to_vec(), f, k)]
+    Some(FaceLoad { forces: f, stiffness: k })
 }

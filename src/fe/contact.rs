@@ -97,11 +97,7 @@ fn patch_gap<R: Real>(p: &[[R; 3]; 4], corners: &CornerNormals) -> R {
     let cbc = coefficient(sub(c, b), &nb, &nc);
     let cca = coefficient(sub(a, c), &nc, &na);
     // The flat triangle's projection, in barycentric weights (w, u, v) of (a, b, c).
-    let r0 = sub(s, a);
-    let (d11, d12, d22) = (dot(&e1, &e1), dot(&e1, &e2), dot(&e2, &e2));
-    let (r1, r2) = (dot(&r0, &e1), dot(&r0, &e2));
-    let det = d11 * d22 - d12 * d12;
-    let (u, v) = ((d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det);
+    let (u, v) = projection(&sub(s, a), &e1, &e2);
     let w = R::cst(1.0) - u - v;
     let x: [R; 3] =
         std::array::from_fn(|i| a[i] * w + b[i] * u + c[i] * v - cab[i] * w * u - cbc[i] * u * v - cca[i] * v * w);
@@ -109,6 +105,16 @@ fn patch_gap<R: Real>(p: &[[R; 3]; 4], corners: &CornerNormals) -> R {
     let xv: [R; 3] = std::array::from_fn(|i| e2[i] + cab[i] * u - cbc[i] * u - cca[i] * (w - v));
     let nr = cross(&xu, &xv);
     dot(&sub(s, &x), &nr) / dot(&nr, &nr).sqrt()
+}
+
+/// Barycentric weights (u, v) of b and c of the projection of r = x − a on the plane of a triangle with edges
+/// e1 = b − a and e2 = c − a (NaN or infinite for a degenerate triangle).
+fn projection<R: Real>(r: &[R; 3], e1: &[R; 3], e2: &[R; 3]) -> (R, R) {
+    let dot = |a: &[R; 3], b: &[R; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let (d11, d12, d22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
+    let (r1, r2) = (dot(r, e1), dot(r, e2));
+    let det = d11 * d22 - d12 * d12;
+    ((d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det)
 }
 
 /// [`patch_gap`] of slave `s` on triangle `tri` at positions `x`, with its gradient and Hessian in
@@ -179,22 +185,15 @@ pub(crate) const ON_EDGE: f64 = 1e-9;
 /// How far slave `s` projects outside triangle (a, b, c), in barycentric weight: the most negative weight of its
 /// projection on the triangle's plane, negated (0 inside; infinite for a degenerate triangle).
 pub(crate) fn outside_by(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> f64 {
-    let e1 = tri_sub(&x[b], &x[a]);
-    let e2 = tri_sub(&x[c], &x[a]);
-    let r = tri_sub(&x[s], &x[a]);
-    let (d11, d12, d22) = (cavity::dot(&e1, &e1), cavity::dot(&e1, &e2), cavity::dot(&e2, &e2));
-    let (r1, r2) = (cavity::dot(&r, &e1), cavity::dot(&r, &e2));
-    let det = d11 * d22 - d12 * d12;
-    if det <= 0.0 {
+    let (v, w) = projection(&tri_sub(&x[s], &x[a]), &tri_sub(&x[b], &x[a]), &tri_sub(&x[c], &x[a]));
+    if !(v.is_finite() && w.is_finite()) {
         return f64::INFINITY;
     }
-    let v = (d22 * r1 - d12 * r2) / det;
-    let w = (d11 * r2 - d12 * r1) / det;
     (-v).max(-w).max(v + w - 1.0).max(0.0)
 }
 
 /// Signed distance of slave `s` from the plane of triangle (a, b, c); None if it is degenerate.
-fn plane_distance(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Option<f64> {
+pub(crate) fn plane_distance(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Option<f64> {
     let e1 = tri_sub(&x[b], &x[a]);
     let e2 = tri_sub(&x[c], &x[a]);
     let nr = cavity::cross(&e1, &e2);

@@ -350,13 +350,13 @@ fn fluid_cavity(
         return;
     }
     // ABAQUS faces bounding a cavity have their normals into the fluid; the solver wants them out of it.
-    let (tris, v) = outward(fe, &faces);
+    let (faces, v) = outward(fe, &faces);
     if v <= 0.0 {
         fe.unmodelled.push(format!("*FLUID CAVITY {name}: surface {surface} encloses no volume, not modelled"));
         return;
     }
     let ci = fe.cavities.len();
-    fe.cavities.push(Cavity { name: name.clone(), faces: tris });
+    fe.cavities.push(Cavity { name: name.clone(), faces });
     let reference = c.get("REF NODE").and_then(|r| node_targets(m, node_ix, r).first().copied());
     match reference {
         Some(r) => {
@@ -498,9 +498,9 @@ fn initial_conditions(
                 }
             })
             .collect();
-        let (tris, _) = outward(fe, &both);
+        let (faces, _) = outward(fe, &both);
         let cavity = fe.cavities.len();
-        fe.cavities.push(Cavity { name: format!("{name}:initial-stress"), faces: tris });
+        fe.cavities.push(Cavity { name: format!("{name}:initial-stress"), faces });
         links.prestress.push((cavity, 0.5 * p));
         fe.prestress.push(Prestress { name, elements, pressure: p, cavity });
     }

@@ -548,14 +548,13 @@ fn step_of(
             st.initial_increment = positive(0).unwrap_or(period).min(period);
             st.min_increment = positive(2).unwrap_or(st.initial_increment * 1e-5);
             st.max_increment = positive(3).unwrap_or(period);
+            let card = s.procedure.as_ref();
+            if let Some(c) = card.filter(|c| c.has("STABILIZE")) {
+                // Without a value, ABAQUS's default dissipated energy fraction.
+                st.stabilize = Some(c.get("STABILIZE").and_then(inp::real).filter(|f| *f > 0.0).unwrap_or(2e-4));
+            }
             // Options that change what is solved, which the solver does not do: say so rather than succeed
             // silently on another problem.
-            let card = s.procedure.as_ref();
-            if card.is_some_and(|c| c.has("STABILIZE")) {
-                // ABAQUS's default dissipated energy fraction.
-                let f = card.and_then(|c| c.get("STABILIZE")).and_then(inp::real).filter(|f| *f > 0.0);
-                st.stabilize = Some(f.unwrap_or(2e-4));
-            }
             for (option, what) in [
                 ("RIKS", "solved load-controlled, not by arc length"),
                 ("DIRECT", "solved with automatic increments, not fixed ones"),

@@ -201,22 +201,19 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             .param("SURFACE", "CSF_CAVITY")
             .param("BEHAVIOR", "CSF_FLUID"),
     );
-    m.push(Card::new("SURFACE INTERACTION").param("NAME", "DURA_CE"));
-    m.push(Card::new("SURFACE BEHAVIOR").param("PRESSURE-OVERCLOSURE", "LINEAR").line([num(DURA_CE_PENALTY)]));
-    m.push(
-        Card::new("CONTACT PAIR")
-            .param("INTERACTION", "DURA_CE")
-            .param("TYPE", "NODE TO SURFACE")
-            .line(["CE_SURFACE", "DURA_INNER"]),
-    );
-    m.push(Card::new("SURFACE INTERACTION").param("NAME", "CANAL_BONE"));
-    m.push(Card::new("SURFACE BEHAVIOR").param("PRESSURE-OVERCLOSURE", "LINEAR").line([num(BONE_PENALTY)]));
-    m.push(
-        Card::new("CONTACT PAIR")
-            .param("INTERACTION", "CANAL_BONE")
-            .param("TYPE", "NODE TO SURFACE")
-            .line(["FAT_AT_L4_RING", "L4_RING_INNER"]),
-    );
+    for (interaction, penalty, slave, master) in [
+        ("DURA_CE", DURA_CE_PENALTY, "CE_SURFACE", "DURA_INNER"),
+        ("CANAL_BONE", BONE_PENALTY, "FAT_AT_L4_RING", "L4_RING_INNER"),
+    ] {
+        m.push(Card::new("SURFACE INTERACTION").param("NAME", interaction));
+        m.push(Card::new("SURFACE BEHAVIOR").param("PRESSURE-OVERCLOSURE", "LINEAR").line([num(penalty)]));
+        m.push(
+            Card::new("CONTACT PAIR")
+                .param("INTERACTION", interaction)
+                .param("TYPE", "NODE TO SURFACE")
+                .line([slave, master]),
+        );
+    }
     out.step1.push(Card::new("BOUNDARY").line([
         "CSF_REF".to_string(),
         "8".into(),

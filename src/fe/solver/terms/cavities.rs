@@ -39,7 +39,8 @@ impl Contribution for Cavities {
         let (sys, x) = (at.sys, at.x);
         let mut f_sq: f64 = 0.0;
         for (ci, c) in at.prep.model.cavities.iter().enumerate() {
-            let (g, hess) = cavity::derivatives(x, &c.faces, true);
+            // The Hessian only fills tangent values, which a residual-only assembly does not form.
+            let (g, hess) = cavity::derivatives(x, &c.faces, at.tangent);
             let p = at.st.p[ci];
             let mut pg = 0.0;
             for (k, gk) in g.iter().enumerate() {

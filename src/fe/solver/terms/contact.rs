@@ -2,7 +2,9 @@
 //! Newton step would close.
 
 use super::{At, Contribution, Coupler};
-use crate::fe::contact::{corner_normals, nearest, outside_by, patch_gap_hd, patch_gap_value, plane_gap, ON_EDGE};
+use crate::fe::contact::{
+    corner_normals, nearest, outside_by, patch_gap_hd, patch_gap_value, plane_distance, plane_gap, ON_EDGE,
+};
 use crate::fe::error::FeError;
 use crate::fe::model::FeModel;
 use crate::fe::solver::assemble::free_rhs_of;
@@ -108,10 +110,10 @@ pub(in crate::fe::solver) const SLIDE_LIMIT: f64 = 0.25;
 /// The closed slave (node index) that slid furthest beyond its held facet at displacements `u`, and how far (in
 /// barycentric weight), if any slid beyond [`SLIDE_LIMIT`].
 ///
-/// Within an increment a slave meets its held facet's plane, which beyond the facet's edge is no longer the
-/// surface: on a curved master the gap it misses grows with the distance slid past the edge times the turn to the
-/// next facet, and comes back as a jump in the contact force when the next increment moves the slave on. A fat
-/// node sliding 0.8 mm round the canal's lateral recess in one increment came back 0.34 mm deep in the bone.
+/// Within an increment a slave meets its held facet's patch, continued past the facet's edge; the further it
+/// slides beyond, the more that continuation departs from the next patch, and the difference comes back as a
+/// jump in the contact force when the next increment moves the slave on. (On flat facets a fat node sliding
+/// 0.8 mm round the canal's lateral recess in one increment came back 0.34 mm deep in the bone.)
 pub(in crate::fe::solver) fn overslid(prep: &Prepared, sys: &System, u: &[f64]) -> Option<(usize, f64)> {
     if prep.model.contacts.is_empty() {
         return None;
@@ -137,7 +139,7 @@ fn surface_gap(prep: &Prepared, sys: &System, x: &[[f64; 3]], ci: usize, t: usiz
     let tri = prep.model.contacts[ci].master[t];
     match sys.contact_normals.get(ci).and_then(|n| n.get(t)) {
         Some(corners) => patch_gap_value(x, s, tri, corners),
-        None => plane_gap(x, s, tri).v,
+        None => plane_distance(x, s, tri).unwrap_or(f64::NAN),
     }
 }
 
@@ -255,8 +257,7 @@ pub(in crate::fe::solver) fn relinearise_closures(
         }
         for (ci, k, term) in &new {
             add_contact(sys, &x, term, false, &mut r, values);
-            let (ci, k) = (*ci, *k);
-            forced.push((ci, k));
+            forced.push((*ci, *k));
         }
         log::debug!("    {} slave(s) linearised as closed", forced.len());
         // From the last correction: the changed tangent and residual differ from the old ones at a few slaves,

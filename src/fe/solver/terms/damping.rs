@@ -9,10 +9,10 @@
 //! dissipated energy is summed over the step and reported beside the strain energy, since a large ratio means
 //! the damping, not the model, carried the load.
 
+use super::elements::{respond, Scratch};
 use super::{At, Contribution, Coupler};
-use crate::fe::element::{self, MAX_NODES};
 use crate::fe::error::FeError;
-use crate::fe::solver::{positions, thermal_strains, Assembled, Prepared, State, System, NONE};
+use crate::fe::solver::{positions, Assembled, Prepared, State, System, NONE};
 
 /// The step's damping: its factor and the increment it acts over.
 #[derive(Clone, Debug, Default)]
@@ -76,24 +76,9 @@ pub(in crate::fe::solver) fn motion_norm(prep: &Prepared, sys: &System, u: &[f64
 /// The strain energy stored in the elements at state `st` (C3D8I elements at their corner displacements, their
 /// modes left out).
 pub(in crate::fe::solver) fn strain_energy(prep: &Prepared, st: &State) -> f64 {
-    let m = prep.model;
-    let x = positions(m, &st.u);
-    let mut xe = [[0.0; 3]; MAX_NODES];
-    let mut eps = [0.0; MAX_NODES];
-    let mut out = element::ElementResponse::zero();
-    let mut total = 0.0;
-    for (ei, e) in m.elements.iter().enumerate() {
-        for (a, &g) in e.nodes.iter().enumerate() {
-            xe[a] = x[g];
-        }
-        let k = thermal_strains(m, e, &st.temp, &mut eps);
-        let th = element::Thermal { strain: &eps[..k], rule: m.thermal_rule };
-        let n = e.nodes.len();
-        if element::respond_into(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, th, false, &mut out)
-            .is_some()
-        {
-            total += out.energy;
-        }
-    }
-    total
+    let x = positions(prep.model, &st.u);
+    let mut scratch = Scratch::new();
+    (0..prep.model.elements.len())
+        .filter_map(|ei| respond(prep, &x, &st.temp, ei, false, &mut scratch).map(|()| scratch.out.energy))
+        .sum()
 }

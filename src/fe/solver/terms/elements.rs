@@ -67,6 +67,42 @@ impl Contribution for Elements {
     }
 }
 
+/// What evaluating one element at a time reuses.
+pub(in crate::fe::solver) struct Scratch {
+    xe: [[f64; 3]; MAX_NODES],
+    eps: [f64; MAX_NODES],
+    /// The last evaluated element's response.
+    pub out: element::ElementResponse,
+}
+
+impl Scratch {
+    /// Fresh scratch.
+    pub fn new() -> Self {
+        Scratch { xe: [[0.0; 3]; MAX_NODES], eps: [0.0; MAX_NODES], out: element::ElementResponse::zero() }
+    }
+}
+
+/// Evaluates element `ei` at positions `x` and nodal temperatures `temp` (its tangent too if `want_k`) into
+/// `s.out`; None if it inverts.
+pub(in crate::fe::solver) fn respond(
+    prep: &Prepared,
+    x: &[[f64; 3]],
+    temp: &[f64],
+    ei: usize,
+    want_k: bool,
+    s: &mut Scratch,
+) -> Option<()> {
+    let m = prep.model;
+    let e = &m.elements[ei];
+    let n = e.nodes.len();
+    for (a, &g) in e.nodes.iter().enumerate() {
+        s.xe[a] = x[g];
+    }
+    let k = thermal_strains(m, e, temp, &mut s.eps);
+    let th = element::Thermal { strain: &s.eps[..k], rule: m.thermal_rule };
+    element::respond_into(&prep.pre[ei], &s.xe[..n], &m.materials[e.material], &e.directions, th, want_k, &mut s.out)
+}
+
 /// Where one element pass writes (a thread's share of the element loop).
 struct Pass<'a> {
     /// Residual, all DOFs.
@@ -96,21 +132,14 @@ fn element_pass(
     let cond0 = prep.cond_prefix[range.start];
     let m = prep.model;
     let mut f_sq = 0.0;
-    let mut xe = [[0.0; 3]; MAX_NODES];
-    let mut out = element::ElementResponse::zero();
-    let mut eps = [0.0; MAX_NODES];
+    let mut scratch = Scratch::new();
     let first = range.start;
     for ei in range {
         let e = &m.elements[ei];
         let n = e.nodes.len();
-        for (a, &g) in e.nodes.iter().enumerate() {
-            xe[a] = x[g];
-        }
-        let k = thermal_strains(m, e, temp, &mut eps);
-        let th = element::Thermal { strain: &eps[..k], rule: m.thermal_rule };
         let want_k = tangent || prep.condensed(ei).is_some();
-        element::respond_into(&prep.pre[ei], &xe[..n], &m.materials[e.material], &e.directions, th, want_k, &mut out)
-            .ok_or(ei)?;
+        respond(prep, x, temp, ei, want_k, &mut scratch).ok_or(ei)?;
+        let out = &mut scratch.out;
         c_mean[ei - first] = out.c_mean;
         let slots = &sys.slots[ei];
         let nd = 3 * n;
@@ -127,7 +156,7 @@ fn element_pass(
         if let Some(c) = prep.condensed(ei) {
             scattered = CORNERS;
             let q = &mut recovery[(c - cond0) * RECOVERY..(c - cond0 + 1) * RECOVERY];
-            let dr = condense::condense(&mut out, q).ok_or(ei)?;
+            let dr = condense::condense(out, q).ok_or(ei)?;
             for (a, &g) in e.nodes[..CORNERS / 3].iter().enumerate() {
                 for i in 0..3 {
                     rs[3 * g + i] += dr[3 * a + i];

@@ -27,14 +27,16 @@ impl Contribution for Pressures {
         let sys = at.sys;
         for (load, &p) in at.step.pressures.iter().zip(&at.st.pressure) {
             for face in &load.faces {
-                for (nodes, f, k) in cavity::face_load(at.x, face, p) {
-                    for (ai, &na) in nodes.iter().enumerate() {
-                        for i in 0..3 {
-                            a.r[3 * na + i] += f[ai][i];
-                            for (bi, &nb) in nodes.iter().enumerate() {
-                                for j in 0..3 {
-                                    sys.add(&mut a.values, 3 * na + i, 3 * nb + j, k[ai][bi][i][j]);
-                                }
+                let Some(fl) = cavity::face_load(at.x, face, p, at.tangent) else { continue };
+                for (ai, &na) in face.iter().enumerate() {
+                    for i in 0..3 {
+                        a.r[3 * na + i] += fl.forces[ai][i];
+                        if !at.tangent {
+                            continue;
+                        }
+                        for (bi, &nb) in face.iter().enumerate() {
+                            for j in 0..3 {
+                                sys.add(&mut a.values, 3 * na + i, 3 * nb + j, fl.stiffness[ai][bi][i][j]);
                             }
                         }
                     }
