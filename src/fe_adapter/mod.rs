@@ -24,9 +24,10 @@ use crate::fe::model::{
     Amplitude, CavityControl, CavityMode, Dof, Element, ElementSet, FeModel, LoadTarget, Prescribed, RigidBody, Step,
     Temperature, ThermalRule,
 };
-use crate::fe_adapter::geometry::{orientation_directions, orientation_frame, to_global};
+use crate::fe_adapter::geometry::to_global;
 use crate::inp::resolve::rectangular_axes;
 use crate::inp::semantic::loads::{boundary, temperatures};
+use crate::inp::semantic::orientation;
 use crate::inp::semantic::{DofSpec, HyperForm, LawKind, Procedure};
 use crate::inp::{self, Card, Deck, Span};
 use links::Links;
@@ -432,11 +433,11 @@ fn fibre_directions(
         std::array::from_fn(|k| nodes.iter().map(|&n| fe.nodes[n][k]).sum::<f64>() / nodes.len() as f64);
     let o = orient.and_then(|name| deck.orientations.get(name));
     let frame = match o {
-        Some(o) => orientation_frame(o, &centroid)?,
+        Some(o) => orientation::frame(o, &centroid)?,
         None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
     let dirs: Vec<[f64; 3]> =
-        if *from_orientation { o.map(orientation_directions).unwrap_or_default() } else { local.clone() };
+        if *from_orientation { o.map(orientation::directions).unwrap_or_default() } else { local.clone() };
     if dirs.is_empty() {
         return Err("the fibre material has no local directions (expected LOCAL DIRECTIONS on its *ORIENTATION)".into());
     }

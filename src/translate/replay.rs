@@ -3,14 +3,15 @@
 //! It reads what the translator writes: the surface nodes (`RP_<V>`, `SN_<V>_SUP`), their local
 //! systems (`CSYS_<V>_INF|SUP`), `*TRANSFORM` on an RP (abaqus dialect: BC components are local),
 //! the rigid bodies' ROT NODE (calculix dialect: rotations on ROT NODE DOF 1-3), the amplitudes and
-//! the `*BOUNDARY, AMPLITUDE=` lines of the last step.
+//! the `*BOUNDARY, AMPLITUDE=` lines of the last step, all from the deck's resolved and semantic view.
 
 use super::chain::VertebraPose;
 use super::MM_PER_M;
 use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Result};
+use crate::inp::resolve::{resolve, Step};
 use crate::inp::semantic::loads::boundary;
-use crate::inp::semantic::DofSpec;
+use crate::inp::semantic::{at_field, orientation, DofSpec};
 use crate::inp::{Card, Deck};
 use crate::kinematics::{rotvec_to_matrix, Pose, Vks};
 use nalgebra::{Matrix3, Vector3};
@@ -56,134 +57,80 @@ impl ReplayedMotion {
 const SEGMENTS: [Segment; 7] =
     [Segment::Sacrum, Segment::L5, Segment::L4, Segment::L3, Segment::L2, Segment::L1, Segment::Thorax];
 
-fn parse_f(s: &str, deck: &Deck, card: &Card) -> Result<f64> {
-    s.trim()
-        .parse::<f64>()
-        .map_err(|_| Error::invalid(deck.location(card.span), format!("expected a number, found `{s}`")))
-}
-
 fn parse_id(s: &str, deck: &Deck, card: &Card) -> Result<u64> {
     s.trim()
         .parse::<u64>()
         .map_err(|_| Error::invalid(deck.location(card.span), format!("expected a node number, found `{s}`")))
 }
 
-/// Replay the deck's prescribed RP motions (see the module docs for what is read).
-pub fn replay(deck: &Deck) -> Result<ReplayedMotion> {
-    let mut coords: HashMap<u64, Vector3<f64>> = HashMap::new();
-    let mut nsets: HashMap<String, Vec<String>> = HashMap::new();
-    let mut frames: HashMap<String, Matrix3<f64>> = HashMap::new();
-    let mut transformed: Vec<String> = Vec::new();
-    let mut rot_of_ref: HashMap<u64, u64> = HashMap::new();
-    let mut amps: HashMap<String, Vec<(f64, f64)>> = HashMap::new();
-    let mut last_step_bcs: Vec<(u64, usize, String, f64)> = Vec::new();
-    for card in &deck.cards {
-        match card.keyword.as_str() {
-            "NODE" => {
-                for l in card.data.iter() {
-                    let f: Vec<&str> = l.fields().collect();
-                    if f.len() >= 4 {
-                        let id = parse_id(f[0], deck, card)?;
-                        let p = Vector3::new(
-                            parse_f(f[1], deck, card)?,
-                            parse_f(f[2], deck, card)?,
-                            parse_f(f[3], deck, card)?,
-                        );
-                        coords.insert(id, p / MM_PER_M);
-                    }
+/// The last step's `*BOUNDARY, AMPLITUDE=` lines: (node, first DOF, amplitude, scale).
+fn amplitude_bcs(deck: &Deck, step: &Step) -> Result<Vec<(u64, usize, String, f64)>> {
+    let mut out = Vec::new();
+    for card in step.cards.iter().filter(|c| c.keyword == "BOUNDARY") {
+        let b = boundary(deck, card);
+        let Some(a) = &b.amplitude else { continue };
+        for l in b.lines.iter().filter(|l| l.fields >= 4) {
+            let node = parse_id(&l.target, deck, card)?;
+            let first = match l.dofs {
+                Ok(DofSpec::Range { first, .. }) if first >= 0 => first as usize,
+                Ok(_) => {
+                    let found = card.data.get(l.index).and_then(|d| d.get(1)).unwrap_or("");
+                    let at = at_field(deck, card, l.index, 1);
+                    return Err(Error::invalid(at, format!("expected a DOF number from 1 to 6, found `{found}`")));
                 }
-            }
-            "NSET" => {
-                if let Some(n) = card.get("NSET") {
-                    let e = nsets.entry(n.to_ascii_uppercase()).or_default();
-                    e.extend(card.data.iter().flat_map(|l| l.fields().map(str::to_string).collect::<Vec<_>>()));
-                }
-            }
-            "ORIENTATION" => {
-                if let (Some(n), Some(l)) = (card.get("NAME"), card.data.get(0)) {
-                    let v: Vec<f64> = l.fields().map(|s| parse_f(s, deck, card)).collect::<Result<_>>()?;
-                    if v.len() >= 6 {
-                        frames.insert(n.to_ascii_uppercase(), frame_from_points(&v));
-                    }
-                }
-            }
-            "TRANSFORM" => {
-                if let Some(n) = card.get("NSET") {
-                    transformed.push(n.to_ascii_uppercase());
-                }
-            }
-            "RIGID BODY" => {
-                if let (Some(r), Some(rot)) = (card.get("REF NODE"), card.get("ROT NODE")) {
-                    if let (Ok(r), Ok(rot)) = (r.parse::<u64>(), rot.parse::<u64>()) {
-                        rot_of_ref.insert(rot, r);
-                    }
-                }
-            }
-            "AMPLITUDE" => {
-                if let Some(n) = card.get("NAME") {
-                    let v: Vec<f64> = card
-                        .data
-                        .iter()
-                        .flat_map(|l| l.fields().collect::<Vec<_>>())
-                        .filter(|s| !s.is_empty())
-                        .map(|s| parse_f(s, deck, card))
-                        .collect::<Result<_>>()?;
-                    amps.insert(
-                        n.to_ascii_uppercase(),
-                        v.chunks(2).filter(|c| c.len() == 2).map(|c| (c[0], c[1])).collect(),
-                    );
-                }
-            }
-            "STEP" => last_step_bcs.clear(),
-            "BOUNDARY" => {
-                let b = boundary(deck, card);
-                if let Some(a) = &b.amplitude {
-                    for l in b.lines.iter().filter(|l| l.fields >= 4) {
-                        let node = parse_id(&l.target, deck, card)?;
-                        let d1 = match l.dofs {
-                            Ok(DofSpec::Range { first, .. }) if first >= 0 => first as usize,
-                            _ => {
-                                let f1 = card.data.get(l.index).and_then(|d| d.get(1)).unwrap_or("");
-                                parse_id(f1, deck, card)? as usize
-                            }
-                        };
-                        let scale = match &l.magnitude {
-                            Ok(v) => *v,
-                            Err(_) => {
-                                let f3 = card.data.get(l.index).and_then(|d| d.get(3)).unwrap_or("");
-                                parse_f(f3, deck, card)?
-                            }
-                        };
-                        last_step_bcs.push((node, d1, a.to_ascii_uppercase(), scale));
-                    }
-                }
-            }
-            _ => {}
+                Err(ref e) => return Err(Error::invalid(e.at.clone(), e.message.clone())),
+            };
+            let scale = l.magnitude.clone().map_err(|e| Error::invalid(e.at, e.message))?;
+            out.push((node, first, a.to_ascii_uppercase(), scale));
         }
     }
+    Ok(out)
+}
+
+/// Replay the deck's prescribed RP motions (see the module docs for what is read).
+pub fn replay(deck: &Deck) -> Result<ReplayedMotion> {
+    let m = resolve(deck)?;
+    let coords = |id: u64| m.node(id).map(|n| Vector3::from(n.xyz) / MM_PER_M);
+    let frame = |name: &str| -> Option<Matrix3<f64>> {
+        let rows = orientation::frame(m.orientations.get(name)?, &[0.0; 3]).unwrap_or([[f64::NAN; 3]; 3]);
+        Some(Matrix3::from_fn(|i, j| rows[j][i]))
+    };
+    let transformed = |set: &str| m.transforms.iter().any(|t| t.nset.eq_ignore_ascii_case(set));
+    let rot_of_ref: HashMap<u64, u64> = m
+        .rigid_bodies
+        .iter()
+        .filter_map(|rb| {
+            let r = rb.ref_node.as_deref()?.trim().parse().ok()?;
+            let rot = rb.params.iter().find(|p| p.name == "ROT NODE")?.value.as_deref()?.trim().parse().ok()?;
+            Some((rot, r))
+        })
+        .collect();
+    let last_step_bcs = match m.steps.last() {
+        Some(step) => amplitude_bcs(deck, step)?,
+        None => Vec::new(),
+    };
     let at = deck.location(deck.cards.first().map(|c| c.span).unwrap_or_default());
-    let single_node =
-        |name: &str| -> Option<u64> { nsets.get(name).and_then(|v| v.first()).and_then(|s| s.parse().ok()) };
-    let times: Vec<f64> =
-        last_step_bcs.first().and_then(|b| amps.get(&b.2)).map(|a| a.iter().map(|p| p.0).collect()).unwrap_or_default();
+    let single_node = |name: &str| -> Option<u64> { m.nsets.get(name).and_then(|s| s.ids.first().copied()) };
+    let pairs = |amp: &str| m.amplitudes.get(amp).map(|a| a.pairs.as_slice()).unwrap_or_default();
+    let times: Vec<f64> = last_step_bcs.first().map(|b| pairs(&b.2).iter().map(|p| p.0).collect()).unwrap_or_default();
     if times.is_empty() {
         return Err(Error::invalid(at, "no `*BOUNDARY, AMPLITUDE=` in the last step: nothing to replay"));
     }
-    let value_at = |amp: &str, k: usize| -> f64 { amps.get(amp).and_then(|a| a.get(k)).map(|p| p.1).unwrap_or(0.0) };
+    let value_at = |amp: &str, k: usize| -> f64 { pairs(amp).get(k).map(|p| p.1).unwrap_or(0.0) };
     let mut poses = BTreeMap::new();
     let mut prescribed = BTreeMap::new();
     for seg in SEGMENTS {
         let lbl = seg.label();
         let Some(rp) = single_node(&format!("RP_{lbl}")) else { continue };
-        let Some(&r0) = coords.get(&rp) else {
+        let Some(r0) = coords(rp) else {
             return Err(Error::invalid(at.clone(), format!("node {rp} of RP_{lbl} is not defined")));
         };
-        let inf_frame = frames.get(&format!("CSYS_{lbl}_INF")).copied();
-        let sup_frame = frames.get(&format!("CSYS_{lbl}_SUP")).copied();
+        let inf_frame = frame(&format!("CSYS_{lbl}_INF"));
+        let sup_frame = frame(&format!("CSYS_{lbl}_SUP"));
         let is_base = inf_frame.is_none();
         let ref_axes = inf_frame.or(sup_frame).unwrap_or_else(Matrix3::identity);
-        let local = transformed.iter().any(|t| *t == format!("RP_{lbl}"));
-        let sup0 = single_node(&format!("SN_{lbl}_SUP")).and_then(|n| coords.get(&n).copied());
+        let local = transformed(&format!("RP_{lbl}"));
+        let sup0 = single_node(&format!("SN_{lbl}_SUP")).and_then(coords);
         let mut series = Vec::with_capacity(times.len());
         let mut presc = Vec::with_capacity(times.len());
         for k in 0..times.len() {
@@ -223,14 +170,4 @@ pub fn replay(deck: &Deck) -> Result<ReplayedMotion> {
         prescribed.insert(seg, presc);
     }
     Ok(ReplayedMotion { times, poses, prescribed })
-}
-
-/// Axes from the `*ORIENTATION`/`*TRANSFORM` points: a on local x, b in the local x-y plane.
-/// Degenerate points give NaN axes, as the replay has no error path for them (the checker reports them).
-fn frame_from_points(v: &[f64]) -> Matrix3<f64> {
-    let origin = if v.len() >= 9 { [v[6], v[7], v[8]] } else { [0.0; 3] };
-    match crate::inp::resolve::rectangular_axes(&[v[0], v[1], v[2]], &[v[3], v[4], v[5]], &origin) {
-        Some(rows) => Matrix3::from_fn(|i, j| rows[j][i]),
-        None => Matrix3::from_element(f64::NAN),
-    }
 }

@@ -1,5 +1,5 @@
 //! The deck's meaning, read once: materials as laws with their coefficients, boundary conditions, loads,
-//! temperatures and procedures, each with the span of its card. The resolved view ([`super::resolve`]) holds
+//! temperatures, procedures and local frames, each with the span of its card. The resolved view ([`super::resolve`]) holds
 //! them; the FE adapter, the checker and the replay read them instead of the raw cards.
 //!
 //! A card that does not read keeps its place with a [`SemanticError`] (file:line:column and what was
@@ -8,6 +8,7 @@
 
 pub mod loads;
 pub mod materials;
+pub mod orientation;
 
 pub use loads::{
     Boundary, BoundaryLine, Cload, CloadLine, Distributed, DistributedLine, DistributedLoad, DofSpec, Procedure,
