@@ -21,17 +21,16 @@ deps:
 demo:
 	$(CARGO) run --release --quiet -- demo
 
-# Fast tier: formatting, lints and every test except the CalculiX cross-checks.
+# Fast tier: formatting and every test except the CalculiX cross-checks (clippy is `make lint`, which CI runs).
 test: deps
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --all-targets --quiet -- -D warnings
 	$(CARGO) test --release
 
 # The tests the fast tier leaves out (CalculiX cross-checks); the full tier is both.
 test-ccx: deps
 	$(CARGO) test --release --test it -- --ignored
 
-test-all: test test-ccx
+test-all: lint test test-ccx
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -1,19 +1,19 @@
-//! `kdfem pipeline` for every activity and `kdfem demo`: the folder holds the MSD text, both decks
-//! (parseable), the filled Fortran and the report; load postures get the 60 s quasi-static step.
+//! `kdfem pipeline` for the load postures and a subject file: the folder holds the MSD text, both decks
+//! (parseable), the filled Fortran and the report; load postures get the 60 s quasi-static step. Flexion is
+//! `kdfem demo`'s run, in `pipeline_solve`.
 
 use kdfem::anatomy::subject::Subject;
 use kdfem::anatomy::Unit;
 use kdfem::commands::pipeline::{run, PipelineArgs};
 use kdfem::inp;
 use kdfem::msd::{solve, Activity, Criterion, Model, SolveOptions};
-use std::process::Command;
 
 fn args(activity: &str, dir: &std::path::Path) -> PipelineArgs {
     PipelineArgs::new(activity, dir)
 }
 
 /// The ESN L4L5 pressure (MPa) of the default subject standing, from a solve of its own.
-fn esn_standing_pressure() -> f64 {
+pub(super) fn esn_standing_pressure() -> f64 {
     let r = solve(
         &Subject::default_subject(),
         &Activity::standing(),
@@ -26,10 +26,10 @@ fn esn_standing_pressure() -> f64 {
 }
 
 #[test]
-fn every_activity_writes_both_decks_the_fortran_and_the_report() {
+fn every_load_posture_writes_both_decks_the_fortran_and_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let standing = esn_standing_pressure();
-    for act in ["flexion", "chest", "extended", "squat"] {
+    for act in ["chest", "extended", "squat"] {
         let r = run(&args(act, dir.path())).unwrap();
         assert_eq!(r.exit, 0, "{}", r.text);
         assert!(
@@ -41,7 +41,7 @@ fn every_activity_writes_both_decks_the_fortran_and_the_report() {
         let msd =
             kdfem::msd_io::read_path(&dir.path().join(format!("msd_{act}.txt")), kdfem::msd_io::Format::Auto).unwrap();
         assert_eq!(msd.meta.get("model").map(String::as_str), Some("esn"), "{act}");
-        assert_eq!(msd.len(), if act == "flexion" { 31 } else { 2 }, "{act}");
+        assert_eq!(msd.len(), 2, "{act}");
         for d in ["abaqus", "calculix"] {
             let p = dir.path().join(format!("l4l5_{act}_{d}.inp"));
             let deck = inp::parse_file(&p).unwrap();
@@ -49,12 +49,7 @@ fn every_activity_writes_both_decks_the_fortran_and_the_report() {
             assert_eq!(m.steps.len(), 2, "{act} {d}");
             let statics: Vec<_> = deck.cards_named("STATIC").collect();
             let period: f64 = statics[1].data.get(0).unwrap().get(1).unwrap().parse().unwrap();
-            if act == "flexion" {
-                // 31 frames, 1 s apart: 0° → −30°.
-                assert_eq!(period, 30.0);
-            } else {
-                assert_eq!(period, 60.0, "{act}: quasi-static ramp standing → posture");
-            }
+            assert_eq!(period, 60.0, "{act}: quasi-static ramp standing → posture");
         }
         let f = dir.path().join(format!("l4l5_{act}_abaqus_uanisohyper_inv.f"));
         assert!(std::fs::read_to_string(&f).unwrap().contains("subroutine uanisohyper_inv"));
@@ -103,16 +98,4 @@ fn unknown_activity_and_canal_are_refused() {
     let mut a = args("flexion", dir.path());
     a.tissue = kdfem::commands::TissueName::Canal;
     assert_eq!(run(&a).unwrap().exit, 2);
-}
-
-#[test]
-fn demo_says_where_the_deck_fortran_and_report_are() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_kdfem")).args(["demo", "-o"]).arg(dir.path()).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8_lossy(&out.stdout);
-    for needle in ["abaqus deck:", "calculix deck:", "UANISOHYPER_INV (Fortran):", "report:"] {
-        assert!(text.contains(needle), "{needle} missing in:\n{text}");
-    }
-    assert!(dir.path().join("l4l5_flexion_abaqus_uanisohyper_inv.f").is_file());
 }

@@ -1,19 +1,44 @@
-//! `kdfem pipeline` solves its abaqus deck (Yeoh + fibre annulus, fluid-cavity nucleus) with the reduced FE
-//! solver from 0° to −30° of flexion and reports the nucleus pressure per frame: frame 0 sits at the pressure
-//! the deck prescribes, the solve reaches the last frame, and the incompressible fluid keeps its volume.
+//! `kdfem demo`, the flexion pipeline on the default subject: it says where its files are, writes both
+//! decks (two steps, 31 frames 1 s apart), the filled Fortran and the report, and solves its abaqus deck (Yeoh +
+//! fibre annulus, fluid-cavity nucleus) with the reduced FE solver from 0° to −30°: frame 0 sits at the pressure
+//! the deck prescribes (the ESN standing L4L5 pressure), the solve reaches the last frame, and the
+//! incompressible fluid keeps its volume. The other activities are in `pipeline_activities`.
 
-use kdfem::commands::pipeline::{run, PipelineArgs};
+use super::pipeline_activities::esn_standing_pressure;
+use kdfem::inp;
+use std::process::Command;
 
 #[test]
-fn pipeline_solves_the_flexion_deck_to_the_end_and_reports_the_pressure_curve() {
+fn demo_writes_the_flexion_pipeline_and_solves_it_to_the_end() {
     let dir = tempfile::tempdir().unwrap();
-    let args = PipelineArgs::new("flexion", dir.path());
-    let r = run(&args).unwrap();
-    assert_eq!(r.exit, 0, "{}", r.text);
-    assert!(r.text.contains("nucleus pressure per frame (angle: MPa): 0°:"), "{}", r.text);
+    let out = Command::new(env!("CARGO_BIN_EXE_kdfem")).args(["demo", "-o"]).arg(dir.path()).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    for needle in ["abaqus deck:", "calculix deck:", "UANISOHYPER_INV (Fortran):", "report:"] {
+        assert!(text.contains(needle), "{needle} missing in:\n{text}");
+    }
+    assert!(
+        text.contains("kinematics: the ESN musculoskeletal model") && text.contains("every frame converged"),
+        "{text}"
+    );
+    assert!(text.contains("nucleus pressure per frame (angle: MPa): 0°:"), "{text}");
     // The disc is built between the nodes of the reference (first) frame, so every endplate and ligament
     // node lies on the vertebral surface it is tied to (ESN standing differs from the initial poses).
-    assert!(!r.text.contains("left untied"), "{}", r.text);
+    assert!(!text.contains("left untied"), "{text}");
+
+    // The MSD text holds the ESN solution, 31 frames; both decks run them 1 s apart in their second step.
+    let msd = kdfem::msd_io::read_path(&dir.path().join("msd_flexion.txt"), kdfem::msd_io::Format::Auto).unwrap();
+    assert_eq!(msd.meta.get("model").map(String::as_str), Some("esn"));
+    assert_eq!(msd.len(), 31);
+    for d in ["abaqus", "calculix"] {
+        let deck = inp::parse_file(&dir.path().join(format!("l4l5_flexion_{d}.inp"))).unwrap();
+        assert_eq!(inp::resolve(&deck).unwrap().steps.len(), 2, "{d}");
+        let statics: Vec<_> = deck.cards_named("STATIC").collect();
+        let period: f64 = statics[1].data.get(0).unwrap().get(1).unwrap().parse().unwrap();
+        assert_eq!(period, 30.0, "{d}");
+    }
+    let fortran = std::fs::read_to_string(dir.path().join("l4l5_flexion_abaqus_uanisohyper_inv.f")).unwrap();
+    assert!(fortran.contains("subroutine uanisohyper_inv"));
 
     // The initial cavity pressure the deck prescribes (DOF 8 of the cavity reference node).
     let deck = std::fs::read_to_string(dir.path().join("l4l5_flexion_abaqus.inp")).unwrap();
@@ -25,6 +50,12 @@ fn pipeline_solves_the_flexion_deck_to_the_end_and_reports_the_pressure_curve() 
 
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("pipeline_report.json")).unwrap()).unwrap();
+    assert_eq!(report["activity"], "flexion");
+    let standing = esn_standing_pressure();
+    let initial = report["initial_pressure_mpa"].as_f64().unwrap();
+    assert!((initial - standing).abs() < 1e-6 * standing, "{initial} vs {standing} MPa");
+    assert!((p0 - standing).abs() < 1e-6 * standing, "the deck's {p0} vs {standing} MPa");
+    assert!(report["pressure_source"].as_str().unwrap().contains("standing"));
     let fe = &report["fe_solve"];
     assert_eq!(fe["reached_end"], true, "{fe}");
     // Step 1 (1 s) pressurises, step 2 runs the 31 frames 1 s apart.
