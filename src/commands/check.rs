@@ -11,11 +11,13 @@ use crate::fe_adapter::{model_from_input, DeckOptions};
 use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
-use crate::output::solve::{cavity_csv, increments_csv, solve_json};
+use crate::output::solve::{canal_csv, canal_sections, cavity_csv, increments_csv, solve_json};
 use crate::output::svg::{line_chart, Series};
+use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section};
 use crate::tissue::disc::nucleus::{nucleus_pressure, nucleus_source, NucleusSource};
 use crate::tissue::disc::pressure::NP_SET;
 use crate::{fsio, Location};
+use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -60,8 +62,9 @@ pub enum C3d8i {
     MeanDilatation,
 }
 
-/// The files `--solve` writes beside `<stem>`, in the order it writes them.
-pub const SOLVE_FILES: [&str; 4] = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg"];
+/// The files `--solve` writes beside `<stem>`, in the order it writes them; the last only for a deck that names
+/// the canal's measurement rings.
+pub const SOLVE_FILES: [&str; 5] = [".solve.json", ".increments.csv", ".cavity.csv", ".pressure.svg", ".canal.csv"];
 
 /// Run `kdfem check`: exit 3 when errors are found or a solve diverges.
 pub fn run(args: &CheckArgs) -> Result<super::Report> {
@@ -256,8 +259,9 @@ pub(crate) fn solve_to_files(
         return Ok(fail(text, 3));
     }
     let source = nucleus_source(&model, NP_SET);
+    let rings = canal_rings(&parsed, &model);
     let opts = SolverOptions {
-        keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))),
+        keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))) || !rings.is_empty(),
         force_tol,
         ..Default::default()
     };
@@ -293,6 +297,10 @@ pub(crate) fn solve_to_files(
     let svg =
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
+    let sections = canal_sections(&model, &sol, &rings);
+    if !rings.is_empty() {
+        fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, &sections, &angle).as_bytes())?;
+    }
     let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
     for s in &sol.stabilised {
         let ratio = if s.strain_energy.abs() > 0.0 { s.dissipated / s.strain_energy.abs() } else { f64::NAN };
@@ -327,8 +335,35 @@ pub(crate) fn solve_to_files(
             last.0
         );
     }
-    let _ =
-        writeln!(text, "  wrote {}.{{solve.json,increments.csv,cavity.csv,pressure.svg}} in {}", stem, dir.display());
+    // The canal rings' change over the last step: from its start (the previous step's end, else the undeformed mesh).
+    let undeformed: Vec<Section> = rings.iter().map(|r| r.section(|n| Vector3::from(model.nodes[n]))).collect();
+    let before = match sol.increments.iter().rposition(|r| r.step < last_step) {
+        Some(k) => sections.get(k),
+        None => Some(&undeformed),
+    };
+    if let (Some(first), Some(last)) = (before, sections.last()) {
+        for ((ring, a), b) in rings.iter().zip(first).zip(last) {
+            let _ = writeln!(
+                text,
+                "  canal {} {}: AP {:.3} → {:.3} mm, lateral {:.3} → {:.3} mm, area {:.2} → {:.2} mm² (node pairs)",
+                ring.level.as_str(),
+                ring.tissue.as_str(),
+                a.ap,
+                b.ap,
+                a.lat,
+                b.lat,
+                a.area(),
+                b.area()
+            );
+        }
+    }
+    let canal = if rings.is_empty() { "" } else { ",canal.csv" };
+    let _ = writeln!(
+        text,
+        "  wrote {}.{{solve.json,increments.csv,cavity.csv,pressure.svg{canal}}} in {}",
+        stem,
+        dir.display()
+    );
     let curve = sol
         .increments
         .iter()
@@ -344,6 +379,17 @@ pub(crate) fn solve_to_files(
         increments: sol.increments.len(),
         time: sol.increments.last().map(|r| r.total_time).unwrap_or(0.0),
         duration: model.steps.iter().map(|s| s.duration).sum(),
+    })
+}
+
+/// The canal's measurement rings the deck names (one-node sets `<LEVEL>_<RING>_<ANGLE>`), as solver nodes.
+fn canal_rings(deck: &crate::inp::Deck, model: &FeModel) -> Vec<MeasuredRing> {
+    let Ok(m) = crate::inp::resolve(deck) else { return Vec::new() };
+    let index: std::collections::HashMap<u64, usize> =
+        model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
+    measured_rings(|name| match m.nsets.get(name).map(|s| s.ids.as_slice()) {
+        Some([id]) => index.get(id).copied(),
+        _ => None,
     })
 }
 

@@ -1,8 +1,10 @@
-//! The tables of a solve: the per-increment CSV, the cavity CSV and the solve JSON.
+//! The tables of a solve: the per-increment CSV, the cavity CSV, the canal sections CSV and the solve JSON.
 
 use crate::fe::model::FeModel;
 use crate::fe::results::Solution;
+use crate::tissue::canal::measures::{MeasuredRing, Section};
 use crate::tissue::disc::nucleus::NucleusSource;
+use nalgebra::Vector3;
 use std::fmt::Write as _;
 
 /// The cavity CSV: `step,increment,time,cavity,pressure_mpa,volume_mm3`, one row per increment and cavity.
@@ -14,6 +16,46 @@ pub(crate) fn cavity_csv(sol: &Solution) -> String {
                 s,
                 "{},{},{},{},{:.9e},{:.9e}",
                 r.step, r.increment, r.total_time, c.name, c.pressure, c.volume
+            );
+        }
+    }
+    s
+}
+
+/// The sections of the canal's measurement rings at every converged increment (node pairs on the deformed
+/// mesh; needs a solve with `keep_fields`), in the increments' order and the rings' order.
+pub(crate) fn canal_sections(model: &FeModel, sol: &Solution, rings: &[MeasuredRing]) -> Vec<Vec<Section>> {
+    sol.fields
+        .iter()
+        .map(|u| rings.iter().map(|r| r.section(|n| Vector3::from(model.nodes[n]) + Vector3::from(u[n]))).collect())
+        .collect()
+}
+
+/// The canal CSV: `step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio`,
+/// one row per increment and ring (the area is the ellipse formula of table 4.2).
+pub(crate) fn canal_csv(
+    sol: &Solution,
+    rings: &[MeasuredRing],
+    sections: &[Vec<Section>],
+    angle: &[Option<f64>],
+) -> String {
+    let mut s =
+        String::from("step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio\n");
+    for (i, (r, secs)) in sol.increments.iter().zip(sections).enumerate() {
+        let a = angle.get(i).copied().flatten().map(|a| format!("{a:.6}")).unwrap_or_default();
+        for (ring, sec) in rings.iter().zip(secs) {
+            let _ = writeln!(
+                s,
+                "{},{},{:.9e},{a},{},{},{:.9e},{:.9e},{:.9e},{:.9e}",
+                r.step,
+                r.increment,
+                r.total_time,
+                ring.level.as_str(),
+                ring.tissue.as_str(),
+                sec.ap,
+                sec.lat,
+                sec.area(),
+                sec.aspect_ratio()
             );
         }
     }

@@ -2,6 +2,7 @@
 //! sets of every part and measurement ring, surfaces, table 4.1's materials, the CSF fluid cavity and the
 //! dura-cauda equina contact.
 
+use super::measures::Level;
 use super::mesh::{CanalMesh, CanalPart, Face, NodeRing};
 use crate::inp::writer::num;
 use crate::inp::Card;
@@ -131,7 +132,7 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     };
     out.mesh.push(elset("DURA_SEG", segment(CanalPart::Dura)));
     out.mesh.push(elset("CE_SEG", segment(CanalPart::CaudaEquina)));
-    for (level, rings) in [("L4", &mesh.l4), ("IVD", &mesh.ivd)] {
+    for (level, rings) in [(Level::L4.as_str(), &mesh.l4), (Level::Ivd.as_str(), &mesh.ivd)] {
         for (ring, r) in [("DURA_OUTER", &rings.dura_outer), ("DURA_INNER", &rings.dura_inner), ("CE", &rings.ce)] {
             out.mesh.extend(ring_sets(level, ring, r, base));
         }

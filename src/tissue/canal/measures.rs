@@ -114,6 +114,47 @@ impl Section {
     }
 }
 
+/// The rings a deck names for measuring and the tissue each measures: the dura on its outer surface (table
+/// 4.3), the cauda equina on its surface.
+pub const MEASURED_RINGS: [(&str, Tissue); 2] = [("DURA_OUTER", Tissue::Dura), ("CE", Tissue::CaudaEquina)];
+
+/// A measurement ring found in a deck: its level, tissue and the four nodes at 0°, 90°, 180° and 270°.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MeasuredRing {
+    /// The level.
+    pub level: Level,
+    /// The tissue.
+    pub tissue: Tissue,
+    /// The nodes (the caller's numbering) at 0°, 90°, 180°, 270°.
+    pub nodes: [usize; 4],
+}
+
+impl MeasuredRing {
+    /// The section's diameters, with `x` the (deformed) position of a node.
+    pub fn section(&self, x: impl Fn(usize) -> Vector3<f64>) -> Section {
+        let [a, b, c, d] = self.nodes.map(x);
+        Section::from_nodes(a, b, c, d)
+    }
+}
+
+/// Every ring of [`MEASURED_RINGS`] at both levels whose four one-node sets `<LEVEL>_<RING>_<ANGLE>`
+/// (`super::cards::ring_node_set`) `node_of_set` finds, in table order; a ring with a missing set is left out.
+pub fn measured_rings(node_of_set: impl Fn(&str) -> Option<usize>) -> Vec<MeasuredRing> {
+    let mut out = Vec::new();
+    for level in Level::ALL {
+        for (ring, tissue) in MEASURED_RINGS {
+            let nodes: Option<Vec<usize>> = super::cards::RING_ANGLES
+                .iter()
+                .map(|a| node_of_set(&super::cards::ring_node_set(level.as_str(), ring, a)))
+                .collect();
+            if let Some(n) = nodes {
+                out.push(MeasuredRing { level, tissue, nodes: [n[0], n[1], n[2], n[3]] });
+            }
+        }
+    }
+    out
+}
+
 /// The section caliper, a diagnostic beside the node pairs: the chords of a closed contour (the deformed
 /// outer surface cut by the measurement plane, in plane coordinates u along AP and v lateral) along the two
 /// axes through the contour's area centroid. `None` for a degenerate contour (fewer than 3 points, no area,

@@ -86,3 +86,21 @@ fn written_deck_checks_clean_and_holds_the_reference_geometry() {
         assert!(text.contains(card), "{card}");
     }
 }
+
+#[test]
+fn the_written_deck_names_both_measured_rings_at_both_levels() {
+    use kdfem::tissue::canal::measures::{measured_rings, Level, Tissue};
+    let (text, _, _) = written();
+    let (_, sets) = nodes_and_sets(&text);
+    let rings = measured_rings(|name| sets.get(name).map(|&id| id as usize));
+    let found: Vec<(Level, Tissue)> = rings.iter().map(|r| (r.level, r.tissue)).collect();
+    assert_eq!(
+        found,
+        [
+            (Level::L4, Tissue::Dura),
+            (Level::L4, Tissue::CaudaEquina),
+            (Level::Ivd, Tissue::Dura),
+            (Level::Ivd, Tissue::CaudaEquina)
+        ]
+    );
+}
