@@ -357,6 +357,15 @@ pub(crate) fn solve_to_files(
             );
         }
     }
+    if let Some(last) = sol.increments.last() {
+        for c in &last.contacts {
+            let _ = writeln!(
+                text,
+                "  contact {}: {} slaves closed at the end, normal force {:.4} N over {:.3} mm²",
+                c.name, c.closed, c.normal_force, c.area
+            );
+        }
+    }
     let canal = if rings.is_empty() { "" } else { ",canal.csv" };
     let _ = writeln!(
         text,

@@ -29,5 +29,5 @@ pub use model::{
     Amplitude, Cavity, CavityControl, CavityMode, ConcentratedLoad, ContactPair, Dof, Element, ElementSet, FeModel,
     LoadTarget, Prescribed, PressureLoad, Prestress, RigidBody, Step, Temperature, ThermalRule, Tie,
 };
-pub use results::{CavityResult, IncrementResult, RigidReaction, SetStrain, Solution};
+pub use results::{CavityResult, ContactResult, IncrementResult, RigidReaction, SetStrain, Solution};
 pub use solver::{solve, solve_with, Ordering, Progress, SolverOptions};

@@ -22,6 +22,19 @@ pub struct RigidReaction {
     pub moment: [f64; 3],
 }
 
+/// The closed part of one contact pair: the slaves pressed into the master surface.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ContactResult {
+    /// Pair name (slave/master surface names in decks).
+    pub name: String,
+    /// Sum of the closed slaves' normal force magnitudes k·A·|g| (N).
+    pub normal_force: f64,
+    /// Sum of the closed slaves' tributary areas (mm²).
+    pub area: f64,
+    /// Number of closed slaves.
+    pub closed: usize,
+}
+
 /// Largest principal logarithmic strain over an element set (element-mean C).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct SetStrain {
@@ -81,6 +94,8 @@ pub struct IncrementResult {
     pub reactions: Vec<RigidReaction>,
     /// Strain extrema per element set.
     pub strains: Vec<SetStrain>,
+    /// Closed slaves, force and area per contact pair.
+    pub contacts: Vec<ContactResult>,
 }
 
 /// A step solved with viscous stabilisation (`*STATIC, STABILIZE`).

@@ -63,7 +63,8 @@ pub(crate) fn canal_csv(
 }
 
 /// Per-increment CSV: step, increment, times, iterations, nucleus pressure, every cavity's pressure and
-/// volume, every rigid body's reaction (N, N·mm) and every set's max principal log strain.
+/// volume, every rigid body's reaction (N, N·mm), every set's max principal log strain and every contact pair's
+/// normal force, area and closed slaves.
 pub(crate) fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f64>]) -> String {
     let mut s = String::from("step,increment,step_time,total_time,iterations,angle_deg,nucleus_pressure_mpa");
     let Some(first) = sol.increments.first() else {
@@ -80,6 +81,9 @@ pub(crate) fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f6
     }
     for st in &first.strains {
         let _ = write!(s, ",{0}_max_log_strain,{0}_max_abs_log_strain,{0}_p99_abs_log_strain", st.name);
+    }
+    for c in &first.contacts {
+        let _ = write!(s, ",{0}_contact_force_n,{0}_contact_area_mm2,{0}_closed_slaves", c.name);
     }
     s.push('\n');
     for (i, r) in sol.increments.iter().enumerate() {
@@ -108,6 +112,9 @@ pub(crate) fn increments_csv(sol: &Solution, nucleus: &[f64], angle: &[Option<f6
                 ",{:.9e},{:.9e},{:.9e}",
                 st.max_principal_log_strain, st.max_abs_principal_log_strain, st.p99_abs_principal_log_strain
             );
+        }
+        for c in &r.contacts {
+            let _ = write!(s, ",{:.9e},{:.9e},{}", c.normal_force, c.area, c.closed);
         }
         s.push('\n');
     }

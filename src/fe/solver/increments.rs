@@ -4,7 +4,7 @@
 use super::newton::{newton, Failure};
 use super::predict::{extrapolate, load_only, predict};
 use super::state::{impose, ramp, rigid_translation};
-use super::terms::contact::{hold_facets, overslid};
+use super::terms::contact::{hold_facets, overslid, pair_results};
 use super::terms::damping::{motion_norm, strain_energy, Damping};
 use super::terms::TERMS;
 use super::{
@@ -119,7 +119,7 @@ pub(super) fn run_step(
                 // 10 % of a disc solve.
                 let (strains, abs): (Vec<f64>, Vec<f64>) = a.c_mean.iter().map(log_strain_extremes).unzip();
                 let per_element = (strains.as_slice(), abs.as_slice());
-                sol.increments.push(record(prep, si, step, (inc, t, total0 + t, iters), st, &a, per_element));
+                sol.increments.push(record(prep, &sys, si, step, (inc, t, total0 + t, iters), st, &a, per_element));
                 if opts.keep_fields {
                     sol.fields.push(st.u.chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
                     sol.element_strains.push(strains);
@@ -191,6 +191,7 @@ fn stabilise(prep: &Prepared, sys: &mut System, st: &State, fraction: f64, e0: f
 #[allow(clippy::too_many_arguments)]
 pub(super) fn record(
     prep: &Prepared,
+    sys: &System,
     si: usize,
     step: &Step,
     (inc, t, total, iterations): (usize, f64, f64, usize),
@@ -251,6 +252,7 @@ pub(super) fn record(
         cavities,
         reactions,
         strains,
+        contacts: pair_results(prep, sys, &x),
     }
 }
 

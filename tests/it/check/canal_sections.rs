@@ -81,7 +81,7 @@ fn solve_writes_the_sections_of_the_named_rings_per_increment() {
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // Two rings per increment; the last increment ends the step.
-    assert!(rows.len() >= 2 && rows.len() % 2 == 0, "{csv}");
+    assert!(rows.len() >= 2 && rows.len().is_multiple_of(2), "{csv}");
     for r in &rows {
         let t: f64 = r[2].parse().unwrap();
         let (ap, lat) = (8.0 * (1.0 - 0.1 * t), 8.0 * (1.0 + 0.05 * t));

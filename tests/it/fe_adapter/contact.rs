@@ -99,3 +99,20 @@ fn no_contact_pair_of_the_written_disc_decks_is_left_out() {
         assert!(!fe.left_out.iter().any(|n| n.contains("contact")), "{name}: {:?}", fe.left_out);
     }
 }
+
+#[test]
+fn the_pair_reports_the_force_that_balances_the_pushed_top_and_the_whole_face_closed() {
+    // The upper cube is held between the rigid top and the contact only, so the pair's normal force (on a flat
+    // face every slave force is vertical) equals the top's reaction; all four slave nodes close, and their
+    // tributary areas make up the unit face.
+    let text = stacked(0.01, ", TYPE=NODE TO SURFACE", "*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n10., 1e-3\n");
+    let deck = kdfem::inp::parse_str(&text, Path::new("stacked.inp")).unwrap();
+    let fe = model_from_input(&deck, &DeckOptions::default()).unwrap();
+    let sol = solve(&fe, &SolverOptions::default()).unwrap();
+    for inc in &sol.increments {
+        let (c, f) = (&inc.contacts[0], inc.reactions[0].force[2]);
+        assert_eq!((c.closed, c.name.is_empty()), (4, false), "{c:?}");
+        assert!((c.area - 1.0).abs() < 1e-12, "{c:?}");
+        assert!((c.normal_force + f).abs() < 1e-6 * f.abs(), "contact {} N against the reaction {f} N", c.normal_force);
+    }
+}

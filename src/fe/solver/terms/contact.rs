@@ -7,6 +7,7 @@ use crate::fe::contact::{
 };
 use crate::fe::error::FeError;
 use crate::fe::model::FeModel;
+use crate::fe::results::ContactResult;
 use crate::fe::solver::assemble::free_rhs_of;
 use crate::fe::solver::state::positions;
 use crate::fe::solver::{Assembled, Prepared, State, System, NONE};
@@ -131,6 +132,27 @@ pub(in crate::fe::solver) fn overslid(prep: &Prepared, sys: &System, u: &[f64]) 
         }
     }
     worst
+}
+
+/// Each pair's closed slaves at positions `x`: their normal forces and tributary areas summed, as the assembly
+/// sees them (the held facets and the smoothed surface of the increment).
+pub(in crate::fe::solver) fn pair_results(prep: &Prepared, sys: &System, x: &[[f64; 3]]) -> Vec<ContactResult> {
+    prep.model
+        .contacts
+        .iter()
+        .enumerate()
+        .map(|(ci, c)| {
+            let mut r = ContactResult { name: c.name.clone(), normal_force: 0.0, area: 0.0, closed: 0 };
+            for k in 0..c.slaves.len() {
+                if let Some(term) = contact_term(prep, sys, x, ci, k).filter(|t| t.gap < 0.0) {
+                    r.normal_force += term.ka * -term.gap;
+                    r.area += c.slaves[k].1;
+                    r.closed += 1;
+                }
+            }
+            r
+        })
+        .collect()
 }
 
 /// Slave `s`'s gap from master triangle `t` of pair `ci` at positions `x`: from the smoothed surface once the
