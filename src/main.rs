@@ -400,6 +400,10 @@ struct PipelineCli {
     /// KDFEM_PIPELINE_CCX=1); minutes on a 2-core machine; off by default.
     #[arg(long)]
     ccx: bool,
+    /// Skip our reduced FE solve of the abaqus deck: write the MSD text, the decks, their checks and the report
+    /// only (for decks meant for ABAQUS; `kdfem check DECK --solve` solves one later).
+    #[arg(long)]
+    no_solve: bool,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -410,6 +414,7 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
             tissue: a.tissue.into(),
             output: a.output,
             ccx: a.ccx,
+            solve: !a.no_solve,
         }
     }
 }

@@ -34,10 +34,12 @@ pub struct PipelineArgs {
     /// Run ccx on the calculix deck and compare its nucleus pressure with ours per frame (also with
     /// KDFEM_PIPELINE_CCX=1).
     pub ccx: bool,
+    /// Solve the abaqus deck with the reduced FE solver (on by default).
+    pub solve: bool,
 }
 
 impl PipelineArgs {
-    /// The default subject, `activity`, the L4L5 disc, into `output`, without the ccx run.
+    /// The default subject, `activity`, the L4L5 disc, into `output`, with our FE solve and without the ccx run.
     pub fn new(activity: &str, output: &std::path::Path) -> Self {
         PipelineArgs {
             subject: None,
@@ -45,6 +47,7 @@ impl PipelineArgs {
             tissue: TissueName::L4L5Disc,
             output: output.to_path_buf(),
             ccx: false,
+            solve: true,
         }
     }
 }
@@ -222,8 +225,12 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     // 4. Our reduced FE solve of the abaqus deck (the full model: Yeoh + fibre annulus, fluid-cavity nucleus).
     let mut solve_failed = false;
     let mut ours = Vec::new();
-    if let (Some(deck), false) = (&abaqus_deck, matches!(tissue, Tissue::None) || checked_errors > 0) {
-        (solve_failed, ours) = solve_stage(deck, &h, &mut s, &mut json)?;
+    match (&abaqus_deck, matches!(tissue, Tissue::None) || checked_errors > 0, args.solve) {
+        (Some(deck), false, true) => (solve_failed, ours) = solve_stage(deck, &h, &mut s, &mut json)?,
+        (Some(deck), false, false) => {
+            let _ = writeln!(s, "  FE solve: not run (--no-solve; `kdfem check {} --solve` runs it)", deck.display());
+        }
+        _ => {}
     }
     // A ccx run of the 31-frame deck takes minutes on a shared 2-core machine, so it is opt-in.
     let run_ccx = args.ccx || std::env::var("KDFEM_PIPELINE_CCX").as_deref() == Ok("1");

@@ -30,7 +30,8 @@ fn every_load_posture_writes_both_decks_the_fortran_and_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let standing = esn_standing_pressure();
     for act in ["chest", "extended", "squat"] {
-        let r = run(&args(act, dir.path())).unwrap();
+        // The FE solve of one load posture is enough here; the others write their decks only.
+        let r = run(&PipelineArgs { solve: act == "chest", ..args(act, dir.path()) }).unwrap();
         assert_eq!(r.exit, 0, "{}", r.text);
         assert!(
             r.text.contains("kinematics: the ESN musculoskeletal model") && r.text.contains("every frame converged"),
@@ -60,6 +61,11 @@ fn every_load_posture_writes_both_decks_the_fortran_and_the_report() {
         let p0 = report["initial_pressure_mpa"].as_f64().unwrap();
         assert!((p0 - standing).abs() < 1e-6 * standing, "{act}: {p0} vs {standing} MPa");
         assert!(report["pressure_source"].as_str().unwrap().contains("standing"));
+        if act == "chest" {
+            assert_eq!(report["fe_solve"]["reached_end"], true, "{act}: {}", report["fe_solve"]);
+        } else {
+            assert!(report.get("fe_solve").is_none() && r.text.contains("FE solve: not run (--no-solve"), "{}", r.text);
+        }
     }
 }
 
@@ -70,6 +76,8 @@ fn subject_file_is_solved_and_a_bad_one_is_refused() {
     std::fs::write(&subject, kdfem::anatomy::subject::DEFAULT_SUBJECT_JSON).unwrap();
     let mut a = args("standing", dir.path());
     a.subject = Some(subject.clone());
+    // Reading the subject is what is tested; the decks need no FE solve for it.
+    a.solve = false;
     let r = run(&a).unwrap();
     assert_eq!(r.exit, 0, "{}", r.text);
     assert!(r.text.contains("subject.json"), "{}", r.text);
