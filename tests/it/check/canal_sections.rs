@@ -3,6 +3,7 @@
 //! move by that field, so the diameters are known by hand.
 
 use std::fmt::Write as _;
+use std::path::Path;
 use std::process::Command;
 
 /// A 2 × 2 × 1 C3D8 slab over [−4, 4]² × [0, 1] mm. The rim nodes get u = (εx·x, εy·y, 0) in one step; the two
@@ -61,17 +62,23 @@ fn slab(ex: f64, ey: f64, rings: bool) -> String {
     s
 }
 
+/// `kdfem check DIR/NAME.inp --solve -o DIR` on `text`: success and the summary.
+fn check_solve(dir: &Path, name: &str, text: &str) -> String {
+    let deck = dir.join(format!("{name}.inp"));
+    std::fs::write(&deck, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_kdfem"))
+        .args(["check", deck.to_str().unwrap(), "--solve", "-o", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let summary = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{summary}{}", String::from_utf8_lossy(&out.stderr));
+    summary
+}
+
 #[test]
 fn solve_writes_the_sections_of_the_named_rings_per_increment() {
     let dir = tempfile::tempdir().unwrap();
-    let deck = dir.path().join("slab.inp");
-    std::fs::write(&deck, slab(-0.1, 0.05, true)).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_kdfem"))
-        .args(["check", deck.to_str().unwrap(), "--solve", "-o", dir.path().to_str().unwrap()])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let text = check_solve(dir.path(), "slab", &slab(-0.1, 0.05, true));
     assert!(text.contains("canal L4 dura: AP 8.000 → 7.200 mm, lateral 8.000 → 8.400 mm"), "{text}");
     let csv = std::fs::read_to_string(dir.path().join("slab.canal.csv")).unwrap();
     let mut lines = csv.lines();
@@ -100,12 +107,6 @@ fn solve_writes_the_sections_of_the_named_rings_per_increment() {
 #[test]
 fn a_deck_without_the_rings_writes_no_canal_file() {
     let dir = tempfile::tempdir().unwrap();
-    let deck = dir.path().join("plain.inp");
-    std::fs::write(&deck, slab(-0.1, 0.05, false)).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_kdfem"))
-        .args(["check", deck.to_str().unwrap(), "--solve", "-o", dir.path().to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
-    assert!(!dir.path().join("plain.canal.csv").exists());
+    let text = check_solve(dir.path(), "plain", &slab(-0.1, 0.05, false));
+    assert!(!text.contains("canal.csv") && !dir.path().join("plain.canal.csv").exists(), "{text}");
 }
