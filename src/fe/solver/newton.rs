@@ -47,6 +47,8 @@ pub(super) fn newton(
         None => assemble(prep, step, sys, st, v_target, Assembly::Full).map_err(inverted)?,
     };
     let mut frozen = opts.reuse_factorisation && sys.pattern.can_resolve();
+    let mut active_set = opts.contact_active_set && !prep.model.contacts.is_empty();
+    let mut stalled = 0;
     let (mut rn_prev, mut eta_prev): (Option<f64>, f64) = (None, 0.0);
     for it in 0..=opts.max_iterations {
         let (err, rn, tol) = error_measure(prep, opts, sys, &a);
@@ -104,10 +106,11 @@ pub(super) fn newton(
         }
         let params = SolveParams::inexact(symmetric(prep, step), eta_prev);
         rn_prev = Some(rn);
-        let mut solved = sys.pattern.solve(&values, &mut rhs, params);
-        if solved.is_ok() && opts.contact_active_set && !prep.model.contacts.is_empty() {
+        let mut solved = sys.pattern.solve(&values, &mut rhs, params).map(|()| 0);
+        if solved.is_ok() && active_set {
             solved = relinearise_closures(prep, sys, st, &a, rn, &mut values, &mut rhs, params);
         }
+        let forced = *solved.as_ref().unwrap_or(&0);
         sys.give(values);
         solved.map_err(|e| Failure {
             reason: e.to_string(),
@@ -125,6 +128,17 @@ pub(super) fn newton(
                     let (xg, wn) = (prep.model.nodes[g], prep.model.node_label(g));
                     let rr: f64 = (0..3).map(|i| trial.r[3 * g + i].powi(2)).sum::<f64>().sqrt();
                     log::debug!("    sl {sl} worst {wn} at {:.1} {:.1} {:.1} |r| {rr:.3e}", xg[0], xg[1], xg[2]);
+                }
+                // A predicted active set that the line search cuts to a short step iteration after iteration
+                // is wrong (the slaves it closes stay open): on the refine-4 disc the same 36 PLL slaves were
+                // predicted at every iteration and Newton crept on at 1/16 steps until the increment was cut.
+                // After a few such iterations in a row, plain Newton for the rest of the increment. (One short
+                // step is no sign: the first iterations of a load step often need the prediction to keep an
+                // element from inverting.)
+                stalled = if forced > 0 && sl <= SHORT_STEP { stalled + 1 } else { 0 };
+                if active_set && stalled >= STALLED_PREDICTIONS {
+                    active_set = false;
+                    log::debug!("    active-set prediction off for this increment ({stalled} short steps in a row)");
                 }
                 apply(prep, sys, st, &base, &rhs, sl, &a);
                 sys.recycle(std::mem::replace(&mut a, trial));
@@ -193,6 +207,12 @@ fn line_search(
     }
     (best, last_bad)
 }
+
+/// Longest line-search step that counts as a failed active-set prediction.
+const SHORT_STEP: f64 = 0.125;
+
+/// Failed active-set predictions in a row after which an increment goes on without them.
+const STALLED_PREDICTIONS: usize = 3;
 
 /// Share of the force tolerance the first correction's linear residual may take.
 const FIRST_SHARE: f64 = 0.1;

@@ -257,7 +257,8 @@ const CLOSURE_ROUNDS: usize = 2;
 /// node moved 0.5 mm into the L4 side and the line search backtracked to 1/16 for three iterations running);
 /// such slaves are linearised as closed (their penalty at the current, positive gap added to the residual and
 /// the tangent) and the step is solved again, as a semismooth Newton method predicts the active set from the
-/// step. Only slaves whose predicted penalty force exceeds the residual norm `rn` count.
+/// step. Only slaves whose predicted penalty force exceeds the residual norm `rn` count. Returns how many slaves
+/// were linearised as closed.
 #[allow(clippy::too_many_arguments)]
 pub(in crate::fe::solver) fn relinearise_closures(
     prep: &Prepared,
@@ -268,7 +269,7 @@ pub(in crate::fe::solver) fn relinearise_closures(
     values: &mut [f64],
     rhs: &mut Vec<f64>,
     params: SolveParams,
-) -> Result<(), LinalgError> {
+) -> Result<usize, LinalgError> {
     let x = positions(prep.model, &st.u);
     let mut forced: Vec<(usize, usize)> = Vec::new();
     let mut r = a.r.clone();
@@ -288,5 +289,5 @@ pub(in crate::fe::solver) fn relinearise_closures(
         sys.pattern.solve_from(Some(values), &mut b, rhs, params)?;
         *rhs = b;
     }
-    Ok(())
+    Ok(forced.len())
 }
