@@ -7,7 +7,7 @@
 use crate::check::{self, Options};
 use crate::error::{Error, Result};
 use crate::fe::{FeError, FeModel, Solution, SolverOptions};
-use crate::fe_adapter::{model_from_input, DeckOptions};
+use crate::fe_adapter::{model_and_resolved, DeckOptions};
 use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
@@ -227,7 +227,7 @@ pub(crate) fn solve_to_files(
         time: 0.0,
         duration: 0.0,
     };
-    let model = match model_from_input(&parsed, deck_opts) {
+    let (model, resolved) = match model_and_resolved(&parsed, deck_opts) {
         Ok(m) => m,
         Err(e) => return Ok(fail(format!("--solve: the deck cannot be solved: {e}"), 1)),
     };
@@ -259,7 +259,7 @@ pub(crate) fn solve_to_files(
         return Ok(fail(text, 3));
     }
     let source = nucleus_source(&model, NP_SET);
-    let rings = canal_rings(&parsed, &model);
+    let rings = canal_rings(&resolved, &model);
     let opts = SolverOptions {
         keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))) || !rings.is_empty(),
         force_tol,
@@ -323,7 +323,8 @@ pub(crate) fn solve_to_files(
     // Start the summary where the last step begins (the end of the prestress step), not at the first
     // increment of the pressure ramp.
     let last_step = sol.increments.last().map_or(1, |r| r.step);
-    let start = sol.increments.iter().rposition(|r| r.step < last_step).unwrap_or(0);
+    let previous_end = sol.increments.iter().rposition(|r| r.step < last_step);
+    let start = previous_end.unwrap_or(0);
     if let (Some(first), Some(last)) = (points.get(start), points.last()) {
         let _ = writeln!(
             text,
@@ -337,7 +338,7 @@ pub(crate) fn solve_to_files(
     }
     // The canal rings' change over the last step: from its start (the previous step's end, else the undeformed mesh).
     let undeformed: Vec<Section> = rings.iter().map(|r| r.section(|n| Vector3::from(model.nodes[n]))).collect();
-    let before = match sol.increments.iter().rposition(|r| r.step < last_step) {
+    let before = match previous_end {
         Some(k) => sections.get(k),
         None => Some(&undeformed),
     };
@@ -392,8 +393,7 @@ pub(crate) fn solve_to_files(
 }
 
 /// The canal's measurement rings the deck names (one-node sets `<LEVEL>_<RING>_<ANGLE>`), as solver nodes.
-fn canal_rings(deck: &crate::inp::Deck, model: &FeModel) -> Vec<MeasuredRing> {
-    let Ok(m) = crate::inp::resolve(deck) else { return Vec::new() };
+fn canal_rings(m: &crate::inp::Model, model: &FeModel) -> Vec<MeasuredRing> {
     let index: std::collections::HashMap<u64, usize> =
         model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
     measured_rings(|name| match m.nsets.get(name).map(|s| s.ids.as_slice()) {

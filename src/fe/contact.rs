@@ -164,7 +164,8 @@ pub(crate) fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[u
         .collect();
     let &(t0, d0) = dist.iter().min_by(|a, b| a.1.total_cmp(&b.1))?;
     let [a, b, c] = master[t0];
-    let size = [(a, b), (b, c), (c, a)].iter().map(|&(i, j)| dot3(&tri_sub(&x[i], &x[j]))).fold(0.0, f64::max).sqrt();
+    let size =
+        [(a, b), (b, c), (c, a)].iter().map(|&(i, j)| norm_sq(&tri_sub(&x[i], &x[j]))).fold(0.0, f64::max).sqrt();
     let tie = d0 + 1e-6 * size;
     let on_plane = dist
         .iter()
@@ -174,7 +175,7 @@ pub(crate) fn nearest(x: &[[f64; 3]], s: usize, master: &[[usize; 3]], tris: &[u
     Some(on_plane.map_or(t0, |(t, _)| t))
 }
 
-fn dot3(v: &[f64; 3]) -> f64 {
+fn norm_sq(v: &[f64; 3]) -> f64 {
     cavity::dot(v, v)
 }
 

@@ -231,6 +231,12 @@ pub fn model_from_deck(deck: &inp::Model) -> Result<FeModel> {
 
 /// Build the solver model of a whole input deck (parts and instances are flattened first).
 pub fn model_from_input(deck: &Deck, opts: &DeckOptions) -> Result<FeModel> {
+    model_and_resolved(deck, opts).map(|(m, _)| m)
+}
+
+/// [`model_from_input`], with the resolved deck it was built from (for callers that look up the deck's sets by
+/// name afterwards, without resolving it again).
+pub fn model_and_resolved(deck: &Deck, opts: &DeckOptions) -> Result<(FeModel, inp::Model)> {
     let flat;
     let d = if inp::is_hierarchical(deck) {
         flat = deck.flattened()?;
@@ -240,7 +246,7 @@ pub fn model_from_input(deck: &Deck, opts: &DeckOptions) -> Result<FeModel> {
     };
     let model = inp::resolve(d)?;
     let end = d.cards.iter().position(|c| c.is("STEP")).unwrap_or(d.cards.len());
-    build(&model, &d.cards[..end], opts, Some(d))
+    Ok((build(&model, &d.cards[..end], opts, Some(d))?, model))
 }
 
 /// Mapped steps and the rest of the build state the links need.

@@ -41,36 +41,30 @@ impl Contribution for Viscous {
         if d.factor <= 0.0 || d.dt <= 0.0 || d.u0.len() != at.st.u.len() {
             return Ok(0.0);
         }
-        for (n, &m) in at.prep.node_volume.iter().enumerate() {
+        for (g, m) in free_masses(at.prep, at.sys) {
             let k = d.factor * m / d.dt;
-            if k <= 0.0 {
-                continue;
-            }
-            for g in 3 * n..3 * n + 3 {
-                if at.sys.eq[g] == NONE {
-                    continue;
-                }
-                a.r[g] += k * (at.st.u[g] - d.u0[g]);
-                if at.tangent {
-                    at.sys.add(&mut a.values, g, g, k);
-                }
+            a.r[g] += k * (at.st.u[g] - d.u0[g]);
+            if at.tangent {
+                at.sys.add(&mut a.values, g, g, k);
             }
         }
         Ok(0.0)
     }
 }
 
+/// Every free node DOF with a positive lumped mass, and that mass.
+fn free_masses<'a>(prep: &'a Prepared, sys: &'a System) -> impl Iterator<Item = (usize, f64)> + 'a {
+    prep.node_volume
+        .iter()
+        .enumerate()
+        .filter(|(_, &m)| m > 0.0)
+        .flat_map(|(n, &m)| (3 * n..3 * n + 3).map(move |g| (g, m)))
+        .filter(|&(g, _)| sys.eq[g] != NONE)
+}
+
 /// Σ m |u − u₀|² over the free node DOFs: the dissipated energy of a unit factor over a unit time.
 pub(in crate::fe::solver) fn motion_norm(prep: &Prepared, sys: &System, u: &[f64], u0: &[f64]) -> f64 {
-    let mut sum = 0.0;
-    for (n, &m) in prep.node_volume.iter().enumerate() {
-        for g in 3 * n..3 * n + 3 {
-            if sys.eq[g] != NONE {
-                sum += m * (u[g] - u0[g]).powi(2);
-            }
-        }
-    }
-    sum
+    free_masses(prep, sys).map(|(g, m)| m * (u[g] - u0[g]).powi(2)).sum()
 }
 
 /// The strain energy stored in the elements at state `st` (C3D8I elements at their corner displacements, their
