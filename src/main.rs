@@ -44,8 +44,56 @@ enum Tissue {
     None,
     /// The L4L5 intervertebral disc of the dissertation (annulus with fibres, nucleus, endplates, ligaments).
     L4l5Disc,
-    /// The lumbar canal (not yet available).
+    /// The lumbar canal with progressive L4 stenosis (abaqus dialect; one deck per grade).
     Canal,
+}
+
+/// Stenosis grade of the canal decks.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum GradeArg {
+    /// Non-stenotic.
+    #[value(name = "0")]
+    G0,
+    /// AP canal depth at L4 reduced by 1.57 mm (to the critical 11.18 mm).
+    #[value(name = "1")]
+    G1,
+    /// Reduced by 2.80 mm.
+    #[value(name = "2")]
+    G2,
+    /// All three, one deck each (`<stem>_grade<g>.inp`).
+    All,
+}
+
+impl From<GradeArg> for cli::canal::Grades {
+    fn from(g: GradeArg) -> Self {
+        match g {
+            GradeArg::G0 => Self::One(0),
+            GradeArg::G1 => Self::One(1),
+            GradeArg::G2 => Self::One(2),
+            GradeArg::All => Self::All,
+        }
+    }
+}
+
+/// Canal mesh density.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum CanalMeshArg {
+    /// 16 elements round, 10 mm along (5 mm over the L3L4-L4L5 segment), one layer per part.
+    Coarse,
+    /// 16 round, 2 mm along (1 mm over the segment), two layers in the cauda equina and fat.
+    Default,
+    /// The default refined by two.
+    Fine,
+}
+
+impl From<CanalMeshArg> for cli::canal::CanalMesh {
+    fn from(m: CanalMeshArg) -> Self {
+        match m {
+            CanalMeshArg::Coarse => Self::Coarse,
+            CanalMeshArg::Default => Self::Default,
+            CanalMeshArg::Fine => Self::Fine,
+        }
+    }
 }
 
 impl From<Tissue> for cli::TissueName {
@@ -577,6 +625,12 @@ Exit codes:
         /// Use `force` when the musculoskeletal model's disc is stiffer or softer than the FE disc.
         #[arg(long, value_enum, default_value = "kinematic")]
         axial: Axial,
+        /// `--tissue canal`: the stenosis grade (each grade's ring temperature is calibrated first).
+        #[arg(long, value_enum, default_value = "all")]
+        grade: GradeArg,
+        /// `--tissue canal`: the canal mesh.
+        #[arg(long, value_enum, default_value = "default")]
+        canal_mesh: CanalMeshArg,
         /// How the MSD file is read.
         #[command(flatten)]
         read: MsdReadCli,
@@ -745,11 +799,20 @@ fn main() -> ExitCode {
     kdfem::init_logging();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Translate { input, format, mesh, stl_units, tissue, dialect, ccx_calibrate, axial, read, output } => {
-            if tissue == Tissue::Canal {
-                eprintln!("kdfem: --tissue canal is not available yet; use --tissue none or l4l5-disc");
-                return ExitCode::from(2);
-            }
+        Command::Translate {
+            input,
+            format,
+            mesh,
+            stl_units,
+            tissue,
+            dialect,
+            ccx_calibrate,
+            axial,
+            grade,
+            canal_mesh,
+            read,
+            output,
+        } => {
             let scale = match stl_units {
                 StlUnits::M => 1000.0,
                 StlUnits::Mm => 1.0,
@@ -765,7 +828,11 @@ fn main() -> ExitCode {
             };
             let (format, dialect) = (format.into(), dialect.into());
             let args = cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, axial, output };
-            cli::translate_tissue_read(&args, &t, ccx_calibrate, &read.into()).map(Report::from)
+            if tissue == Tissue::Canal {
+                cli::canal::translate(&args, grade.into(), canal_mesh.into(), &read.into()).map(Report::from)
+            } else {
+                cli::translate_tissue_read(&args, &t, ccx_calibrate, &read.into()).map(Report::from)
+            }
         }
         Command::Kinematics { from, to, step, output } => cli::kinematics(from, to, step, &output).map(Report::from),
         Command::Replay { deck, vks, read } => cli::replay_read(&deck, vks.as_deref(), &read.into()).map(Report::from),

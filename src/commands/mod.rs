@@ -1,5 +1,6 @@
 //! What each `kdfem` subcommand does, as library functions returning the summary to print.
 
+pub mod canal;
 pub mod check;
 pub mod esn;
 pub mod harness;
@@ -135,7 +136,7 @@ fn load_mesh(paths: &[PathBuf], stl_scale: f64, dialect: Dialect) -> Result<Opti
     Ok(Some(for_dialect(read_prelim(&deck, first)?, dialect)))
 }
 
-fn summary_of(deck: &Deck, h: &VksHistory, out: &Path, dialect: Dialect) -> String {
+pub(crate) fn summary_of(deck: &Deck, h: &VksHistory, out: &Path, dialect: Dialect) -> String {
     let count = |kw: &str| deck.cards_named(kw).count();
     let elements: usize = deck.cards_named("ELEMENT").map(|c| c.data.len()).sum();
     let mut s = String::new();

@@ -197,7 +197,7 @@ fn execute(c: &CaseFile, cdir: &Path, threads: usize, log: &mut String) -> Resul
     let p = &c.params;
     if p.tissue == "canal" {
         return Err(Error::failed(
-            "tissue `canal` is not available yet in kdfem (`kdfem translate --tissue canal` refuses it too); use none or l4l5-disc",
+            "tissue `canal` is not available yet in `kdfem sweep` (`kdfem translate --tissue canal` writes its decks); use none or l4l5-disc",
         ));
     }
     let subject = match &c.subject_path {

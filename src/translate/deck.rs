@@ -148,6 +148,8 @@ pub enum Tissue {
     None,
     /// The L4L5 disc of docs/theory/disc.md.
     L4L5Disc(DiscOptions),
+    /// The lumbar canal with one grade of L4 stenosis (docs/theory/canal.md; abaqus dialect).
+    Canal(super::canal::CanalOptions),
 }
 
 /// Translate a VKS history into a kinematics-driven deck (rigid vertebrae, no soft tissue).
@@ -218,11 +220,31 @@ pub fn translate_with_tissue(
         opts_here = std::borrow::Cow::Owned(o);
         with_disc = Some((model, cards));
     }
-    let extra = with_disc.as_ref().map(|(_, c)| c.rigid_nsets.clone()).unwrap_or_default();
+    let mut with_canal = None;
+    if let Tissue::Canal(o) = tissue {
+        if opts.dialect != Dialect::Abaqus {
+            return Err(crate::Error::usage(
+                "--tissue canal writes the abaqus dialect only (the calculix variant is not built yet)",
+            ));
+        }
+        let b = super::canal::canal_for_deck(&chain, &reference, &opts.endplates, &ids, &opts.source, o)?;
+        if let Some(heading) = deck.cards.first_mut() {
+            for l in super::canal::heading_lines(&b) {
+                heading.push_line([l.replace(',', ";")]);
+            }
+        }
+        deck.cards.extend(b.cards.mesh.iter().cloned());
+        with_canal = Some(b);
+    }
+    let mut extra = with_disc.as_ref().map(|(_, c)| c.rigid_nsets.clone()).unwrap_or_default();
+    extra.extend(with_canal.iter().flat_map(|b| b.rigid_nsets.iter().cloned()));
     let mesh = opts_here.mesh.as_ref().map(|m| mesh_at_reference(m, &chain, &chain.place_initial(h), &reference));
     geometry(&mut deck, &chain, &reference, &opts_here, mesh.as_ref(), &ids, &extra);
     if let Some((_, cards)) = &with_disc {
         deck.cards.extend(cards.model.iter().cloned());
+    }
+    if let Some(b) = &with_canal {
+        deck.cards.extend(b.cards.model.iter().cloned());
     }
     for m in &motions {
         for dof in 1..=6 {
@@ -241,7 +263,10 @@ pub fn translate_with_tissue(
         deck.push(amplitude(AXIAL_FORCE_AMPLITUDE, &times, &a.force));
     }
     let tissue_cards = with_disc.as_ref().map(|(_, c)| c);
-    steps(&mut deck, &chain, &times, opts.dialect, single, &ids, tissue_cards, axial_force.as_ref());
+    match &with_canal {
+        Some(b) => super::canal::steps(&mut deck, &chain, &times, &ids, b),
+        None => steps(&mut deck, &chain, &times, opts.dialect, single, &ids, tissue_cards, axial_force.as_ref()),
+    }
     Ok((deck, with_disc.map(|(m, _)| m)))
 }
 
@@ -671,9 +696,21 @@ fn geometry(
                 .param("ROT NODE", ids.rot(seg))
         } else {
             let c = Card::new("RIGID BODY").param("REF NODE", ids.rp(seg)).param("ELSET", elset);
-            match sup {
-                Some(n) => c.param("TIE NSET", n),
-                None => c,
+            // TIE NSET takes one set: the superior surface node and the tissue nodes the body holds.
+            let held: Vec<&String> =
+                sup.iter().chain(extra.iter().filter(|(s, _)| *s == seg).map(|(_, n)| n)).collect();
+            match held.as_slice() {
+                [] => c,
+                [one] => c.param("TIE NSET", one.as_str()),
+                many => {
+                    let name = format!("TIE_{lbl}");
+                    let mut set = Card::new("NSET").param("NSET", &name);
+                    for n in many {
+                        set.push_line([n.as_str()]);
+                    }
+                    deck.push(set);
+                    c.param("TIE NSET", name)
+                }
             }
         };
         deck.push(card);

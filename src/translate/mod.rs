@@ -3,6 +3,7 @@
 //! Units: the history is SI (m, rad); the deck is mm-N-MPa-s. This module is the only place where
 //! lengths are converted (×1000).
 
+pub mod canal;
 pub mod chain;
 pub mod deck;
 pub mod mesh;

@@ -39,6 +39,11 @@ pub struct CanalCards {
     pub model: Vec<Card>,
     /// Cards of the pressurising step (the CSF cavity to 1.76 kPa).
     pub step1: Vec<Card>,
+    /// Mesh nodes (0-based) the bony canal wall holds: the fat and the PLL where they lie on bone outside the
+    /// L4 ring.
+    pub on_bone: Vec<usize>,
+    /// Mesh nodes (0-based) of the L4 ring's outer wall, which belongs to L4.
+    pub on_l4: Vec<usize>,
 }
 
 /// Element set name of a part.
@@ -51,6 +56,7 @@ pub fn part_name(p: CanalPart) -> &'static str {
         CanalPart::FatPosterior => "FAT_POST",
         CanalPart::Pll => "CANAL_PLL",
         CanalPart::L4Ring => "L4_RING",
+        CanalPart::Root => "CE_ROOT",
     }
 }
 
@@ -65,7 +71,7 @@ fn element_type(p: CanalPart) -> &'static str {
 /// Material name of a part.
 fn material(p: CanalPart) -> &'static str {
     match p {
-        CanalPart::CaudaEquina => "CE",
+        CanalPart::CaudaEquina | CanalPart::Root => "CE",
         CanalPart::Dura | CanalPart::DuraCap => "DURA",
         CanalPart::FatAnterior | CanalPart::FatPosterior => "FAT",
         CanalPart::Pll => "CANAL_PLL",
@@ -74,8 +80,9 @@ fn material(p: CanalPart) -> &'static str {
 }
 
 /// Every part, in deck order.
-pub const PARTS: [CanalPart; 7] = [
+pub const PARTS: [CanalPart; 8] = [
     CanalPart::CaudaEquina,
+    CanalPart::Root,
     CanalPart::Dura,
     CanalPart::DuraCap,
     CanalPart::FatAnterior,
@@ -139,9 +146,10 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     }
     out.mesh.push(nset("L4_SCD_ANTERIOR", [id(mesh.scd_pair[0])]));
     out.mesh.push(nset("L4_SCD_POSTERIOR", [id(mesh.scd_pair[1])]));
-    let ring_nodes: BTreeSet<u64> =
-        mesh.ring_outer.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).map(id).collect();
-    out.mesh.push(nset("L4_RING_ON_L4", ring_nodes));
+    let ring_nodes: BTreeSet<usize> =
+        mesh.ring_outer.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).collect();
+    out.mesh.push(nset("L4_RING_ON_L4", ring_nodes.iter().map(|&n| id(n))));
+    out.on_l4 = ring_nodes.into_iter().collect();
     let ring_all: BTreeSet<u64> = mesh
         .hexes
         .iter()
@@ -155,11 +163,13 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     // bones' canal walls elsewhere.
     let at_ring = |&(e, _): &Face| (mesh.ring_span.0..=mesh.ring_span.1).contains(&mesh.element_arc[e]);
     let (fat_ring, fat_bone): (Vec<Face>, Vec<Face>) = mesh.fat_outer.iter().partition(|f| at_ring(f));
-    let nodes_of = |faces: &[Face]| -> BTreeSet<u64> {
-        faces.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).map(id).collect()
+    let nodes_of = |faces: &[Face]| -> BTreeSet<usize> {
+        faces.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).collect()
     };
-    out.mesh.push(nset("FAT_ON_BONE_NODES", nodes_of(&fat_bone)));
-    out.mesh.push(nset("CANAL_PLL_ON_BONE_NODES", nodes_of(&mesh.pll_outer)));
+    let (fat_nodes, pll_nodes) = (nodes_of(&fat_bone), nodes_of(&mesh.pll_outer));
+    out.mesh.push(nset("FAT_ON_BONE_NODES", fat_nodes.iter().map(|&n| id(n))));
+    out.mesh.push(nset("CANAL_PLL_ON_BONE_NODES", pll_nodes.iter().map(|&n| id(n))));
+    out.on_bone = fat_nodes.union(&pll_nodes).copied().collect();
 
     let m = &mut out.model;
     m.push(surface("FAT_AT_L4_RING", &fat_ring, base));

@@ -281,6 +281,13 @@ impl Centreline {
         SectionFrame { origin: self.point(s), anterior, lateral, tangent }
     }
 
+    /// Arc length of the curve sample nearest to `p` (to the 400-per-span sampling).
+    pub fn nearest_arc(&self, p: &Vector3<f64>) -> f64 {
+        let d = |i: usize| (self.points[i] - p).norm_squared();
+        let i = (0..self.points.len()).min_by(|&a, &b| d(a).total_cmp(&d(b))).unwrap_or(0);
+        self.arc[i]
+    }
+
     /// Arc length of the first crossing of the plane through `p` with normal `n`, if the curve crosses it.
     pub fn plane_crossing(&self, p: &Vector3<f64>, n: &Vector3<f64>) -> Option<f64> {
         let side = |q: &Vector3<f64>| (q - p).dot(n);

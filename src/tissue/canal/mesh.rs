@@ -21,6 +21,11 @@ const DURA_OUT: f64 = super::DURA_OD_MM / 2.0;
 const DURA_IN: f64 = DURA_OUT - super::DURA_WALL_MM;
 /// End cap thickness (mm; choice).
 pub const CAP_MM: f64 = 0.5;
+/// Axial length and width of a nerve root's passage through the CSF (mm; choice: the CE root's diameter).
+pub const ROOT_MM: f64 = 2.0;
+/// Where a root leaves the sac between two canal centres, as a fraction of the way down (choice: the upper
+/// third of the disc below the vertebra, canal-model §2.1).
+pub const ROOT_FRACTION: f64 = 0.4;
 /// Half-size of the CE's core square as a fraction of its radius: near 0.5 keeps the corner elements of
 /// the transition rings close to square.
 const CORE_FRACTION: f64 = 0.45;
@@ -50,6 +55,9 @@ pub struct CanalMeshOptions {
     pub ring_width_mm: f64,
     /// Height of the ring (choice: the L4 pedicle height, `ring::FORAMEN_HEIGHT_MM`; docs/theory/canal.md).
     pub ring_height_mm: f64,
+    /// Axial length of each nerve root's passage through the CSF (choice: the CE root's 2 mm diameter; 0 = no
+    /// roots).
+    pub root_mm: f64,
 }
 
 impl Default for CanalMeshOptions {
@@ -66,11 +74,26 @@ impl Default for CanalMeshOptions {
             pll_thickness_mm: 1.0,
             ring_width_mm: super::RING_WIDTH_MM,
             ring_height_mm: super::ring::FORAMEN_HEIGHT_MM,
+            root_mm: ROOT_MM,
         }
     }
 }
 
 impl CanalMeshOptions {
+    /// The coarse mesh of the tests and first looks: 16 elements round, 10 mm stations (5 mm over the
+    /// segment), one radial layer per part.
+    pub fn coarse() -> Self {
+        CanalMeshOptions {
+            quadrant: 4,
+            ce_layers: 1,
+            fat_layers: 1,
+            ring_layers: 1,
+            axial_mm: 10.0,
+            segment_axial_mm: 5.0,
+            ..CanalMeshOptions::default()
+        }
+    }
+
     /// The options refined by an integer factor (sizes divided, layer counts multiplied).
     pub fn refined(&self, factor: usize) -> Self {
         let f = factor.max(1);
@@ -104,6 +127,8 @@ pub enum CanalPart {
     Pll,
     /// The deformable L4 foramen ring (bone).
     L4Ring,
+    /// A nerve root's passage through the CSF, joining the CE to the dura (CE material).
+    Root,
 }
 
 /// An element face: element index and ABAQUS C3D8 face id (1-6).
@@ -155,6 +180,8 @@ pub struct CanalMesh {
     pub ring_inner: Vec<Face>,
     /// L4 ring outer wall (on L4's rigid body).
     pub ring_outer: Vec<Face>,
+    /// Arc length of each nerve root's exit, L1 … L5 (mm).
+    pub root_arcs: Vec<f64>,
     /// Measurement rings at the L4 foramen plane.
     pub l4: LevelRings,
     /// Measurement rings at the L4L5 mid-disc plane.
@@ -318,6 +345,11 @@ fn stations(mandatory: &mut Vec<f64>, segment: (f64, f64), o: &CanalMeshOptions)
     out
 }
 
+/// Index of the last slice (between the last two stations).
+fn last_slice(st: &[f64]) -> usize {
+    st.len().saturating_sub(1)
+}
+
 /// Nodes created on first use, per station and template slot.
 struct Nodes<'a> {
     frames: &'a [SectionFrame],
@@ -353,12 +385,32 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         ring_span.0,
         ring_span.1,
     ];
+    // One left and one right root below each vertebra L1 … L5, on their own slices.
+    let root_arcs: Vec<f64> = if o.root_mm > 0.0 {
+        canal.centre_arcs.windows(2).map(|w| w[0].1 + ROOT_FRACTION * (w[1].1 - w[0].1)).collect()
+    } else {
+        Vec::new()
+    };
+    for &r in &root_arcs {
+        mandatory.extend([r - o.root_mm / 2.0, r + o.root_mm / 2.0]);
+    }
     let st = stations(&mut mandatory, canal.segment_arcs, o);
     let frames: Vec<SectionFrame> = st.iter().map(|&s| canal.centreline.frame(s)).collect();
     let index_of = |s: f64| st.iter().position(|&x| (x - s).abs() < 1e-6).unwrap_or(0);
 
     let mut nodes = Nodes { frames: &frames, ids: vec![vec![usize::MAX; t.slots.len()]; st.len()], coords: Vec::new() };
     let mut m = CanalMesh { stations: st.clone(), segment_arcs: canal.segment_arcs, ..Default::default() };
+    let root_slice = |k: usize| {
+        k < last_slice(&st)
+            && root_arcs.iter().any(|&r| st[k] >= r - o.root_mm / 2.0 - 1e-6 && st[k + 1] <= r + o.root_mm / 2.0 + 1e-6)
+    };
+    // The root's sectors: the elements within half the root's width of ±90°, at least one each side.
+    let half = ((o.root_mm / 2.0) / (2.0 * PI * (CE_R + DURA_IN) / 2.0 / t.nc as f64)).round().max(1.0) as usize;
+    let root_sector = |j: usize| {
+        let j = j % t.nc;
+        [t.q, 3 * t.q].iter().any(|&c| (j + t.nc - c) % t.nc < half || (c + t.nc - 1 - j) % t.nc < half)
+    };
+    m.root_arcs.clone_from(&root_arcs);
     let slot_uv = |s: usize| (t.slots[s].u, t.slots[s].v);
     // One hex from a ccw section quad (slots) between stations k and k + 1.
     let hex = |m: &mut CanalMesh, nodes: &mut Nodes, k: usize, quad: [usize; 4], part: CanalPart| -> usize {
@@ -400,7 +452,9 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
                 );
                 if !in_cap && r + 1 == t.ce_surface() {
                     m.ce_surface.push((e, 4));
-                    m.csf_cavity.push((e, 4));
+                    if !(root_slice(k) && root_sector(j)) {
+                        m.csf_cavity.push((e, 4));
+                    }
                 }
             }
         }
@@ -422,6 +476,31 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
                 }
             }
         }
+        if !in_cap && root_slice(k) {
+            // The roots cross the CSF: their faces that look into it bound the cavity.
+            for j in (0..t.nc).filter(|&j| root_sector(j)) {
+                let (ri, ro) = (t.ce_surface(), t.dura_inner());
+                let e = hex(
+                    &mut m,
+                    &mut nodes,
+                    k,
+                    [t.at(ri, j), t.at(ro, j), t.at(ro, j + 1), t.at(ri, j + 1)],
+                    CanalPart::Root,
+                );
+                if k == 0 || !root_slice(k - 1) {
+                    m.csf_cavity.push((e, 1));
+                }
+                if !root_slice(k + 1) {
+                    m.csf_cavity.push((e, 2));
+                }
+                if !root_sector(j + t.nc - 1) {
+                    m.csf_cavity.push((e, 3));
+                }
+                if !root_sector(j + 1) {
+                    m.csf_cavity.push((e, 5));
+                }
+            }
+        }
         let dura_part = if in_cap { CanalPart::DuraCap } else { CanalPart::Dura };
         for r in t.dura_inner()..t.dura_outer() {
             for j in 0..t.nc {
@@ -434,7 +513,9 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
                 );
                 if !in_cap && r == t.dura_inner() {
                     m.dura_inner.push((e, 6));
-                    m.csf_cavity.push((e, 6));
+                    if !(root_slice(k) && root_sector(j)) {
+                        m.csf_cavity.push((e, 6));
+                    }
                 }
             }
         }

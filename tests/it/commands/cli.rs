@@ -87,7 +87,10 @@ fn usage_errors_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let (code, _, _) = kdfem(&["translate"], dir.path());
     assert_eq!(code, 2);
-    let (code, _, err) = kdfem(&["translate", "x.txt", "--tissue", "canal", "-o", "d.inp"], dir.path());
+    let (code, _, err) =
+        kdfem(&["translate", "x.txt", "--tissue", "canal", "--dialect", "calculix", "-o", "d.inp"], dir.path());
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = kdfem(&["translate", "x.txt", "--tissue", "canal", "--grade", "3", "-o", "d.inp"], dir.path());
     assert_eq!(code, 2, "{err}");
 }
 

@@ -1,5 +1,5 @@
 //! The canal tissues' deck, written and read back: the checker finds no error, measures the CSF cavity closed,
-//! consistently oriented and of the swept polygonal annulus's volume; the reference dimensions come out of
+//! consistently oriented and of the swept polygonal annulus's volume less the nerve roots'; the reference dimensions come out of
 //! the written node coordinates by set name (canal-model §10.1); the materials are table 4.1's with
 //! K/μ = 1000 for the ν = 0.5 tissues (§10.9: μ = E/3).
 
@@ -61,7 +61,10 @@ fn written_deck_checks_clean_and_holds_the_reference_geometry() {
     assert!(errors.is_empty(), "{errors:#?}");
     let csf = report.cavities.iter().find(|c| c.name == "CSF").expect("the CSF cavity is measured");
     assert!(csf.closed && csf.oriented, "{csf:?}");
-    let want = nc as f64 / 2.0 * (2.0 * PI / nc as f64).sin() * (2.75f64.powi(2) - 4.0) * tube;
+    // The swept polygonal annulus less the ten nerve roots' passages (five levels, left and right), each two
+    // elements of the 16 round (1.87 mm at mid-gap) by 2 mm along.
+    let element = 0.5 * (2.0 * PI / nc as f64).sin() * (2.75f64.powi(2) - 4.0);
+    let want = element * (nc as f64 * tube - 10.0 * 2.0 * 2.0);
     assert!((csf.volume - want).abs() < 2e-3 * want, "CSF {} mm³ against {want}", csf.volume);
 
     let (nodes, sets) = nodes_and_sets(&text);

@@ -110,8 +110,18 @@ fn csf_cavity_is_closed_and_holds_the_swept_annulus() {
     let nc = 4 * o.quadrant;
     let factor = nc as f64 / 2.0 * (2.0 * PI / nc as f64).sin();
     let tube = canal.centreline.length() - 2.0 * CAP_MM;
-    let want = factor * (2.75f64.powi(2) - 2.0f64.powi(2)) * tube;
+    // Less the ten nerve roots' passages (five levels, left and right), each two of the 16 gap elements round
+    // by 2 mm along.
+    let want = factor * (2.75f64.powi(2) - 2.0f64.powi(2)) * (tube - 5.0 * 2.0 * 2.0 * 2.0 / nc as f64);
     assert!((volume - want).abs() < 2e-3 * want, "CSF volume {volume} against {want} mm³");
+    assert_eq!(m.root_arcs.len(), 5);
+    let roots = m.parts.iter().filter(|p| **p == kdfem::tissue::canal::mesh::CanalPart::Root).count();
+    let slices = m
+        .stations
+        .windows(2)
+        .filter(|w| m.root_arcs.iter().any(|r| w[0] >= r - 1.0 - 1e-6 && w[1] <= r + 1.0 + 1e-6))
+        .count();
+    assert_eq!(roots, 2 * 2 * slices, "two elements each side per root slice");
     // The exact circles give 11.192 mm² of annulus; the 16-gon holds the factor of it.
     assert!((PI * (2.75f64.powi(2) - 4.0) - 11.192).abs() < 5e-4);
 }

@@ -1,0 +1,228 @@
+//! `--tissue canal`: the lumbar canal with progressive L4 stenosis in the kinematics-driven deck (canal-model
+//! §1, §5-6; docs/theory/canal.md). The canal is placed on the deck's reference vertebrae, its tissues are held
+//! by the rigid bodies of the bones they lie on, and the deck runs one grade's three steps: pressurise, stenose,
+//! flex.
+
+use super::chain::{Chain, VertebraPose};
+use super::deck::{amplitude_name, Numbering, DEFAULT_ENDPLATE};
+use super::MM_PER_M;
+use crate::anatomy::Segment;
+use crate::error::{Error, Location, Result};
+use crate::inp::writer::num;
+use crate::inp::{Card, Deck};
+use crate::kinematics::Pose;
+use crate::tissue::canal::cards::{canal_cards, CanalCards};
+use crate::tissue::canal::geometry::{Canal, CanalBone, CanalShape, CANAL_SEGMENTS};
+use crate::tissue::canal::mesh::{canal_mesh, CanalMeshOptions};
+use crate::tissue::canal::ring::RingGeometry;
+use crate::tissue::canal::{GRADE_REDUCTION_MM, VBD_MM};
+use crate::tissue::disc::cards::nset;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// How to build the canal deck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CanalOptions {
+    /// Mesh density and the sizes the specification leaves open.
+    pub mesh: CanalMeshOptions,
+    /// Canal cross-section (SCD × ICD).
+    pub shape: CanalShape,
+    /// Stenosis grade (0, 1 or 2).
+    pub grade: u8,
+    /// Temperature of the L4 foramen ring in step 2 (= its free thermal strain, α = 1).
+    pub temperature: f64,
+}
+
+impl Default for CanalOptions {
+    /// Grade 0 (the ring stays at T = 0) on the default mesh and section.
+    fn default() -> Self {
+        CanalOptions { mesh: CanalMeshOptions::default(), shape: CanalShape::default(), grade: 0, temperature: 0.0 }
+    }
+}
+
+impl CanalOptions {
+    /// The heated ring the grade temperatures are calibrated on: the mesh's ring round the canal's section.
+    pub fn ring(&self) -> RingGeometry {
+        RingGeometry {
+            ap_semi: self.shape.scd_mm / 2.0,
+            lat_semi: self.shape.icd_mm / 2.0,
+            width: self.mesh.ring_width_mm,
+            height: self.mesh.ring_height_mm,
+        }
+    }
+}
+
+/// The canal as built into a deck.
+#[derive(Debug, Clone)]
+pub struct CanalBuild {
+    /// The canal placed on the reference vertebrae.
+    pub canal: Canal,
+    /// Its cards.
+    pub cards: CanalCards,
+    /// The node set each bone's rigid body holds.
+    pub rigid_nsets: Vec<(Segment, String)>,
+    /// Elements per part.
+    pub elements: BTreeMap<&'static str, usize>,
+    /// Nodes of the canal mesh.
+    pub nodes: usize,
+    /// The options it was built with.
+    pub options: CanalOptions,
+}
+
+/// Name of the node set of canal nodes a bone holds (`CANAL_ON_L4`, …).
+pub fn on_bone_set(segment: Segment) -> String {
+    format!("CANAL_ON_{}", segment.label())
+}
+
+/// Place, mesh and write the canal on the deck's reference vertebrae (m), numbering from `ids`'s free range.
+pub fn canal_for_deck(
+    chain: &Chain,
+    reference: &[VertebraPose],
+    endplates: &BTreeMap<Segment, (f64, f64)>,
+    ids: &Numbering,
+    source: &Path,
+    o: &CanalOptions,
+) -> Result<CanalBuild> {
+    let at = || Location::new(source, 0, 0);
+    let mm = |p: &Pose| Pose { r: p.r * MM_PER_M, axes: p.axes };
+    let bones: Vec<CanalBone> = CANAL_SEGMENTS
+        .iter()
+        .filter_map(|&segment| {
+            let i = chain.vertebrae.iter().position(|v| v.segment == segment)?;
+            let pose = &reference[i];
+            let depth = endplates.get(&segment).copied().unwrap_or(DEFAULT_ENDPLATE).1;
+            Some(CanalBone {
+                segment,
+                inferior: pose.inferior.as_ref().map(mm),
+                superior: pose.superior.as_ref().map(mm),
+                depth_mm: depth * MM_PER_M,
+            })
+        })
+        .collect();
+    let canal = Canal::place(&bones, o.shape).map_err(|e| {
+        Error::invalid(at(), format!("--tissue canal needs the lumbar units L1L2 … L5S1 in the history: {e}"))
+    })?;
+    let mesh = canal_mesh(&canal, &o.mesh);
+    let cards = canal_cards(&mesh, ids.rp_base + 1000);
+    let id = |n: usize| ids.rp_base + 1001 + n as u64;
+    // Each bone holds the wall nodes nearest its canal centre: the zones meet half way between two centres,
+    // about mid-disc.
+    let arcs = &canal.centre_arcs;
+    let zone = |s: f64| {
+        let k = arcs.windows(2).position(|w| s < 0.5 * (w[0].1 + w[1].1)).unwrap_or(arcs.len() - 1);
+        arcs[k].0
+    };
+    let mut held: BTreeMap<Segment, Vec<u64>> = BTreeMap::new();
+    for &n in &cards.on_bone {
+        held.entry(zone(canal.centreline.nearest_arc(&mesh.nodes[n]))).or_default().push(id(n));
+    }
+    held.entry(Segment::L4).or_default().extend(cards.on_l4.iter().map(|&n| id(n)));
+    let mut cards = cards;
+    let mut rigid_nsets = Vec::new();
+    for (segment, mut nodes) in held {
+        nodes.sort_unstable();
+        nodes.dedup();
+        cards.mesh.push(nset(&on_bone_set(segment), nodes));
+        rigid_nsets.push((segment, on_bone_set(segment)));
+    }
+    let mut elements = BTreeMap::new();
+    for p in &mesh.parts {
+        *elements.entry(crate::tissue::canal::cards::part_name(*p)).or_insert(0) += 1;
+    }
+    Ok(CanalBuild { canal, nodes: mesh.nodes.len(), cards, rigid_nsets, elements, options: *o })
+}
+
+/// The deck heading's lines on the canal.
+pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
+    let o = &b.options;
+    let total: usize = b.elements.values().sum();
+    let parts: Vec<String> = b.elements.iter().map(|(k, v)| format!("{k} {v}")).collect();
+    let reduction = GRADE_REDUCTION_MM.get(o.grade as usize).copied().unwrap_or(f64::NAN);
+    let report = crate::tissue::canal::ring::GradeReport::of(o.shape.scd_mm, VBD_MM, reduction);
+    vec![
+        format!(
+            "tissue: lumbar canal with progressive L4 stenosis (Jaradat 2022 ch. 4; docs/theory/canal.md) built on \
+             the reference vertebrae: {total} hexahedra ({}) on {} nodes; centreline {:.1} mm",
+            parts.join(" "),
+            b.nodes,
+            b.canal.centreline.length()
+        ),
+        format!(
+            "grade {}: L4 foramen ring heated to T = {:.5} in step Stenose (alpha = 1); target AP reduction {:.2} mm \
+             (SCD {:.2} mm; VBD {:.2} mm; Torg-Pavlov ratio {:.3}{})",
+            o.grade,
+            o.temperature,
+            reduction,
+            report.scd_mm,
+            report.vbd_mm,
+            report.tpr,
+            if report.stenotic { "; below 0.31: stenotic" } else { "" }
+        ),
+        "steps: Pressurise (CSF cavity to 1.76 kPa; vertebrae held at standing); Stenose (CSF holds its mass; ring \
+         heated); Flexion (the VKS on the reference points; temperature held)"
+            .to_string(),
+        "choices: the fat and the PLL on the bony canal wall are held by the rigid body of the bone they lie on \
+         (zones meet half way between canal centres); the L4 ring's outer wall is on L4; not yet modelled: the five \
+         discs; the ligamentum flavum; the nerve roots"
+            .to_string(),
+    ]
+}
+
+/// The three steps of one grade: pressurise and stenose with every vertebra held, then flex along the VKS
+/// amplitudes (step time = amplitude time).
+pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: &CanalBuild) {
+    let period = times.last().copied().unwrap_or(1.0).max(1e-9);
+    let dt = times.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(period);
+    let step = |name: &str| Card::new("STEP").param("NAME", name).param("NLGEOM", "YES").param("INC", 10000);
+    let held = |op_new: bool| {
+        let mut c = Card::new("BOUNDARY");
+        if op_new {
+            c = c.param("OP", "NEW");
+        }
+        for v in &chain.vertebrae {
+            c.push_line([ids.rp(v.segment).to_string(), "1".into(), "6".into(), "0.".into()]);
+        }
+        c
+    };
+    let temperature = |t: f64| Card::new("TEMPERATURE").line(["L4_RING_NODES".to_string(), num(t)]);
+    let outputs = |deck: &mut Deck| {
+        deck.push(
+            Card::new("NODE PRINT").param("NSET", "SURFACE_NODES").param("GLOBAL", "YES").line(["U", "UR", "RF", "RM"]),
+        );
+        deck.push(Card::new("OUTPUT").flag("FIELD").param("VARIABLE", "PRESELECT"));
+        deck.push(Card::new("OUTPUT").flag("HISTORY").param("VARIABLE", "PRESELECT"));
+    };
+    deck.push(step("Pressurise"));
+    deck.push(Card::new("STATIC").line(["0.25", "1.", "1.e-5", "0.25"]));
+    deck.push(held(false));
+    deck.cards.extend(b.cards.step1.iter().cloned());
+    outputs(deck);
+    deck.push(Card::new("END STEP"));
+    // OP=NEW without the cavity's DOF 8: the CSF keeps its mass from here on.
+    deck.push(step("Stenose"));
+    deck.push(Card::new("STATIC").line(["0.1", "1.", "1.e-5", "0.25"]));
+    deck.push(held(true));
+    deck.push(temperature(b.options.temperature));
+    outputs(deck);
+    deck.push(Card::new("END STEP"));
+    deck.push(step("Flexion"));
+    deck.push(Card::new("STATIC").line([num(dt / 10.0), num(period), num(dt * 1e-5), num(dt / 4.0)]));
+    let mut base = Card::new("BOUNDARY").param("OP", "NEW");
+    if let Some(v) = chain.vertebrae.first() {
+        base.push_line([ids.rp(v.segment).to_string(), "1".into(), "6".into(), "0.".into()]);
+    }
+    deck.push(base);
+    for v in &chain.vertebrae[1..] {
+        for dof in 1..=6 {
+            deck.push(Card::new("BOUNDARY").param("AMPLITUDE", amplitude_name(v.segment, dof)).line([
+                ids.rp(v.segment).to_string(),
+                dof.to_string(),
+                dof.to_string(),
+                "1.".into(),
+            ]));
+        }
+    }
+    deck.push(temperature(b.options.temperature));
+    outputs(deck);
+    deck.push(Card::new("END STEP"));
+}

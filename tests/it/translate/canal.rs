@@ -1,0 +1,134 @@
+//! `translate --tissue canal`: the whole-lumbar canal deck. It checks clean; every canal-wall node is held by
+//! exactly one bone's rigid body (the fat and PLL by the bone they lie on, the L4 ring's outer wall by L4); the
+//! three steps pressurise the CSF, heat the ring to the grade's temperature with the CSF holding its mass, and
+//! flex along the VKS; the grade temperatures written are the ones that narrow the ring by the grade's reduction.
+
+use crate::common::flexion_history;
+use kdfem::anatomy::Segment;
+use kdfem::check::{check_str, Options, Severity};
+use kdfem::fe_adapter::{model_from_input, DeckOptions};
+use kdfem::inp::Dialect;
+use kdfem::tissue::canal::mesh::CanalMeshOptions;
+use kdfem::translate::canal::{on_bone_set, CanalOptions};
+use kdfem::translate::{translate_with_tissue, Tissue, TranslateOptions};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::process::Command;
+
+fn deck(temperature: f64) -> String {
+    let h = flexion_history(4);
+    let o = CanalOptions { mesh: CanalMeshOptions::coarse(), grade: 1, temperature, ..CanalOptions::default() };
+    let (d, _) = translate_with_tissue(&h, &TranslateOptions::default(), &Tissue::Canal(o)).unwrap();
+    kdfem::inp::writer::write(&d, Dialect::Abaqus).unwrap()
+}
+
+/// Node sets of the text: name → labels (lists of labels only).
+fn sets(text: &str) -> BTreeMap<String, BTreeSet<u64>> {
+    let mut out: BTreeMap<String, BTreeSet<u64>> = BTreeMap::new();
+    let mut current: Option<String> = None;
+    for line in text.lines() {
+        if let Some(k) = line.strip_prefix('*') {
+            current = k.strip_prefix("NSET, NSET=").map(str::to_string);
+            continue;
+        }
+        if let Some(name) = &current {
+            let ids = line.split(',').filter_map(|f| f.trim().parse::<u64>().ok());
+            out.entry(name.clone()).or_default().extend(ids);
+        }
+    }
+    out
+}
+
+#[test]
+fn every_canal_wall_node_is_held_by_exactly_one_bone() {
+    let text = deck(0.1);
+    let report = check_str(&text, Path::new("canal.inp"), &Options { dialect: Dialect::Abaqus });
+    let errors: Vec<_> = report.diagnostics.iter().filter(|d| d.severity == Severity::Error).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    let csf = report.cavities.iter().find(|c| c.name == "CSF").expect("the CSF cavity is measured");
+    assert!(csf.closed && csf.oriented, "{csf:?}");
+
+    let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
+    let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
+    let mut holders: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
+    for rb in &model.rigid_bodies {
+        for &n in &rb.nodes {
+            holders.entry(model.node_label(n)).or_default().push(&rb.name);
+        }
+    }
+    let s = sets(&text);
+    let wall: BTreeSet<u64> = ["FAT_ON_BONE_NODES", "CANAL_PLL_ON_BONE_NODES", "L4_RING_ON_L4"]
+        .iter()
+        .flat_map(|n| s[*n].iter().copied())
+        .collect();
+    assert!(wall.len() > 500, "{} wall nodes", wall.len());
+    for n in &wall {
+        assert_eq!(holders.get(n).map(Vec::len), Some(1), "node {n} held by {:?}", holders.get(n));
+    }
+    // Every bone holds part of the wall, and L4 holds its ring's outer wall.
+    for seg in [Segment::L1, Segment::L2, Segment::L3, Segment::L4, Segment::L5, Segment::Sacrum] {
+        assert!(!s[&on_bone_set(seg)].is_empty(), "{seg:?} holds nothing");
+    }
+    assert!(s["L4_RING_ON_L4"].is_subset(&s[&on_bone_set(Segment::L4)]));
+    // The CE nodes are free: no rigid body holds the tissue inside the sac.
+    let ce: BTreeSet<u64> = ["L4_CE_0", "L4_CE_90", "IVD_CE_180"].iter().flat_map(|n| s[*n].iter().copied()).collect();
+    assert!(ce.iter().all(|n| !holders.contains_key(n)));
+}
+
+#[test]
+fn the_three_steps_pressurise_stenose_and_flex() {
+    let text = deck(0.125);
+    let steps: Vec<&str> = text.lines().filter_map(|l| l.strip_prefix("*STEP, NAME=")).collect();
+    let names: Vec<&str> = steps.iter().map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(names, ["Pressurise", "Stenose", "Flexion"]);
+    let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
+    let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
+    assert_eq!(model.steps.len(), 3);
+    // The ring: T = 0 in step 1 (its initial condition), the grade's T in steps 2 and 3 on every ring node.
+    let ring = sets(&text)["L4_RING_NODES"].len();
+    for k in [1, 2] {
+        let t: Vec<f64> = model.steps[k].temperatures.iter().map(|t| t.value).collect();
+        assert_eq!(t.len(), ring, "step {k}");
+        assert!(t.iter().all(|&v| v == 0.125), "step {k}");
+    }
+    assert!(model.steps[0].temperatures.is_empty());
+    // The CSF: prescribed to 1.76 kPa in step 1 only (a BC on its DOF 8), so it holds its mass from step 2 on.
+    let pressurise = text.split("*STEP, NAME=Stenose").next().unwrap();
+    assert!(pressurise.contains("CSF_REF, 8, 8, 0.00176"));
+    assert!(!text.split("*STEP, NAME=Stenose").nth(1).unwrap().contains("CSF_REF"));
+    // Step 3 drives every vertebra above the base by its six amplitudes.
+    let flexion = text.split("*STEP, NAME=Flexion").nth(1).unwrap();
+    assert_eq!(flexion.matches("*BOUNDARY, AMPLITUDE=").count(), 6 * 6);
+}
+
+#[test]
+fn grade_decks_carry_the_ring_temperatures_and_calculix_is_refused() {
+    use kdfem::tissue::canal::ring::{solve_ring, RingMesh, Support};
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("flexion.txt");
+    kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(dir.path()).output();
+    let out = run(&["translate", "flexion.txt", "--tissue", "canal", "--canal-mesh", "coarse", "-o", "c.inp"]).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ring = CanalOptions::default().ring();
+    for (g, reduction) in [(0, 0.0), (1, 1.57), (2, 2.80)] {
+        let text = std::fs::read_to_string(dir.path().join(format!("c_grade{g}.inp"))).unwrap();
+        let mut lines = text.lines().skip_while(|l| !l.starts_with("*STEP, NAME=Stenose"));
+        let t: f64 = lines
+            .find(|l| l.starts_with("*TEMPERATURE"))
+            .and_then(|_| lines.next())
+            .and_then(|l| l.split(',').nth(1))
+            .and_then(|v| v.trim().parse().ok())
+            .expect("a temperature in step Stenose");
+        if g == 0 {
+            assert_eq!(t, 0.0);
+            continue;
+        }
+        // The ring alone at the written T narrows by the grade's reduction within the calibration tolerance.
+        let r = solve_ring(&ring, &RingMesh::default(), Support::OuterHeld, t).unwrap();
+        assert!((-r.ap_change_mm - reduction).abs() <= 0.011, "grade {g}: T {t}, {} mm", -r.ap_change_mm);
+    }
+    let out = run(&["translate", "flexion.txt", "--tissue", "canal", "--dialect", "calculix", "-o", "x.inp"]).unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!dir.path().join("x_grade0.inp").exists() && !dir.path().join("x.inp").exists());
+}
