@@ -452,6 +452,12 @@ struct PipelineCli {
     /// only (for decks meant for ABAQUS; `kdfem check DECK --solve` solves one later).
     #[arg(long)]
     no_solve: bool,
+    /// `--tissue canal`: the stenosis grade (each grade's ring temperature is calibrated first).
+    #[arg(long, value_enum, default_value = "all")]
+    grade: GradeArg,
+    /// `--tissue canal`: the canal mesh.
+    #[arg(long, value_enum, default_value = "default")]
+    canal_mesh: CanalMeshArg,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -463,6 +469,7 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
             output: a.output,
             ccx: a.ccx,
             solve: !a.no_solve,
+            canal: cli::canal::CanalRun { grades: a.grade.into(), mesh: a.canal_mesh.into() },
         }
     }
 }

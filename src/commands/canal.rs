@@ -112,3 +112,201 @@ pub fn translate(
     }
     Ok(s)
 }
+
+/// What the pipeline's canal stage did: checker errors in the decks, and whether a grade's solve failed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct StageOutcome {
+    /// Errors the checker found in the written decks.
+    pub check_errors: usize,
+    /// A grade's FE solve did not reach the end of the flexion.
+    pub solve_failed: bool,
+}
+
+/// How the pipeline runs the canal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CanalRun {
+    /// The grades.
+    pub grades: Grades,
+    /// The mesh.
+    pub mesh: CanalMesh,
+}
+
+/// `kdfem pipeline --tissue canal`: one abaqus deck per grade from the MSD text, each checked, solved with our
+/// FE solver unless `solve` is off, then the grades' measures at the MSD frames against grade 0's start of
+/// flexion: a per-frame CSV per grade, `canal_summary.csv` / `.json` (table 4.3's layout) and one SVG per measure
+/// with every solved grade on it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pipeline_stage(
+    h: &crate::kinematics::VksHistory,
+    msd: &Path,
+    dir: &Path,
+    act: &str,
+    run: CanalRun,
+    solve: bool,
+    s: &mut String,
+    json: &mut serde_json::Map<String, serde_json::Value>,
+) -> Result<StageOutcome> {
+    use crate::tissue::canal::measures::{summary_csv, summary_json, summary_rows, Baseline, GradeHistory};
+    use crate::translate::{translate_with_tissue, Tissue, TranslateOptions};
+    use std::fmt::Write as _;
+    let mut out = StageOutcome::default();
+    let mut histories: Vec<(u8, GradeHistory)> = Vec::new();
+    let mut decks_json = Vec::new();
+    for o in grade_options(run.grades, run.mesh.options())? {
+        let g = o.grade;
+        let deck_path = dir.join(format!("canal_grade{g}_{act}_abaqus.inp"));
+        let opts = TranslateOptions {
+            dialect: crate::inp::Dialect::Abaqus,
+            source: msd.to_path_buf(),
+            endplates: super::default_endplates(),
+            ..Default::default()
+        };
+        let (deck, _) = translate_with_tissue(h, &opts, &Tissue::Canal(o))?;
+        super::write_deck(&deck, crate::inp::Dialect::Abaqus, &deck_path)?;
+        let report =
+            crate::check::check_file(&deck_path, &crate::check::Options { dialect: crate::inp::Dialect::Abaqus });
+        let errors = report.count(crate::check::Severity::Error);
+        out.check_errors += errors;
+        let _ = writeln!(
+            s,
+            "  canal grade {g} deck: {} (ring T = {:.5}); check: {errors} error(s), {} warning(s)",
+            deck_path.display(),
+            o.temperature,
+            report.count(crate::check::Severity::Warning)
+        );
+        let mut entry = serde_json::json!({
+            "grade": g, "deck": deck_path.display().to_string(), "ring_temperature": o.temperature,
+            "check_errors": errors,
+        });
+        if solve && errors == 0 {
+            let stem = deck_path.file_stem().and_then(|x| x.to_str()).unwrap_or("canal");
+            let t = std::time::Instant::now();
+            let r = super::check::solve_to_files(
+                &deck_path,
+                Some(h),
+                dir,
+                stem,
+                "CSF pressure (kdfem pipeline, canal)",
+                false,
+                &crate::fe_adapter::DeckOptions::default(),
+                crate::fe::SolverOptions::default().force_tol,
+                false,
+            )?;
+            let secs = t.elapsed().as_secs_f64();
+            let reached = r.exit == 0 && (r.time - r.duration).abs() <= 1e-9 * r.duration.max(1.0);
+            out.solve_failed |= !reached;
+            let last = r.text.lines().rfind(|l| l.starts_with("--solve:")).unwrap_or("").to_string();
+            let _ = writeln!(s, "    FE solve ({secs:.1} s): {}", last.trim_start_matches("--solve: "));
+            entry["solve_seconds"] = secs.into();
+            entry["reached_end"] = reached.into();
+            entry["solve"] = last.into();
+            if let (true, Some(c)) = (reached, r.canal) {
+                histories.push((g, c));
+            }
+        } else if !solve {
+            let _ = writeln!(
+                s,
+                "    FE solve: not run (--no-solve; `kdfem check {} --solve` runs it)",
+                deck_path.display()
+            );
+        }
+        decks_json.push(entry);
+    }
+    json.insert("canal_grades".into(), decks_json.into());
+    let Some(baseline) = histories.iter().find(|(g, _)| *g == 0).map(|(_, h)| Baseline::of_grade0(h)) else {
+        if solve && !histories.is_empty() {
+            let _ = writeln!(s, "  canal measures: grade 0 did not solve, so no grade has its baseline");
+        }
+        return Ok(out);
+    };
+    let mut rows = Vec::new();
+    for (g, gh) in &histories {
+        let frames = dir.join(format!("canal_grade{g}_{act}_frames.csv"));
+        crate::fsio::write_atomic(&frames, crate::output::solve::canal_frames_csv(gh, &baseline).as_bytes())?;
+        let _ =
+            writeln!(s, "  canal grade {g} measures per frame ({} frames): {}", gh.angles_deg.len(), frames.display());
+        rows.extend(summary_rows(gh, &baseline, *g));
+    }
+    let csv = dir.join("canal_summary.csv");
+    crate::fsio::write_atomic(&csv, summary_csv(&rows).as_bytes())?;
+    let js = dir.join("canal_summary.json");
+    let text = serde_json::to_string_pretty(&summary_json(&rows)).unwrap_or_default();
+    crate::fsio::write_atomic(&js, text.as_bytes())?;
+    let _ = writeln!(s, "  canal table 4.3 (change −30° minus 0°, R²): {} (and {})", csv.display(), js.display());
+    for r in rows.iter().filter(|r| r.grade == 0 && r.level.is_some()) {
+        let _ = writeln!(
+            s,
+            "    grade {} {} {} {}: {:+.3} {}{}",
+            r.grade,
+            r.level.map_or("", |l| l.as_str()),
+            r.tissue.as_str(),
+            r.measure.as_str(),
+            r.change,
+            if r.measure == crate::tissue::canal::measures::Measure::MaxLogStrain { "" } else { "pp" },
+            r.r2.map(|v| format!(" (R² {v:.3})")).unwrap_or_default()
+        );
+    }
+    let plots = canal_plots(dir, act, &histories, &baseline)?;
+    let _ = writeln!(
+        s,
+        "  canal plots ({}): {}",
+        plots.len(),
+        plots.first().map(|p| p.display().to_string()).unwrap_or_default()
+    );
+    json.insert("canal_summary_csv".into(), csv.display().to_string().into());
+    json.insert("canal_summary".into(), summary_json(&rows));
+    Ok(out)
+}
+
+/// One SVG per level, tissue and section measure (its % curve), and one for the segment strain, every grade
+/// on each chart; returns the files written.
+fn canal_plots(
+    dir: &Path,
+    act: &str,
+    histories: &[(u8, crate::tissue::canal::measures::GradeHistory)],
+    baseline: &crate::tissue::canal::measures::Baseline,
+) -> Result<Vec<PathBuf>> {
+    use crate::output::svg::{line_chart, Series};
+    use crate::tissue::canal::measures::{percent_curve, Level, Measure, Tissue};
+    let mut files = Vec::new();
+    let x = "thorax-pelvis angle (deg)";
+    for level in Level::ALL {
+        for tissue in Tissue::ALL {
+            for m in Measure::SECTION {
+                let series: Vec<Series> = histories
+                    .iter()
+                    .filter_map(|(g, h)| {
+                        let c = percent_curve(h, baseline, level, tissue, m)?;
+                        Some(Series {
+                            label: format!("grade {g}"),
+                            points: h.angles_deg.iter().copied().zip(c).collect(),
+                        })
+                    })
+                    .collect();
+                if series.is_empty() {
+                    continue;
+                }
+                let title = format!("{} {} {} (% of grade 0 at 0°)", level.as_str(), tissue.as_str(), m.as_str());
+                let path = dir.join(format!("canal_{act}_{}_{}_{}.svg", level.as_str(), tissue.as_str(), m.as_str()));
+                crate::fsio::write_atomic(&path, line_chart(&title, x, "change (%)", &series).as_bytes())?;
+                files.push(path);
+            }
+        }
+    }
+    let series: Vec<Series> = histories
+        .iter()
+        .flat_map(|(g, h)| {
+            h.max_log_strain.iter().map(move |(t, e)| Series {
+                label: format!("grade {g} {}", t.as_str()),
+                points: h.angles_deg.iter().copied().zip(e.iter().copied()).collect(),
+            })
+        })
+        .collect();
+    if !series.is_empty() {
+        let path = dir.join(format!("canal_{act}_max_log_strain.svg"));
+        let chart = line_chart("max |principal log strain|, L3L4-L4L5 segment", x, "strain", &series);
+        crate::fsio::write_atomic(&path, chart.as_bytes())?;
+        files.push(path);
+    }
+    Ok(files)
+}

@@ -11,7 +11,7 @@ use crate::fe_adapter::{model_and_resolved, DeckOptions};
 use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
-use crate::output::solve::{canal_csv, canal_sections, cavity_csv, increments_csv, solve_json};
+use crate::output::solve::{canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, solve_json};
 use crate::output::svg::{line_chart, Series};
 use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section};
 use crate::tissue::disc::nucleus::{nucleus_pressure, nucleus_source, NucleusSource};
@@ -185,6 +185,8 @@ pub(crate) struct SolveOutcome {
     pub time: f64,
     /// Sum of the step durations.
     pub duration: f64,
+    /// The canal measures at the MSD frames, when the deck names the canal rings and the history is known.
+    pub canal: Option<crate::tissue::canal::measures::GradeHistory>,
 }
 
 /// One converged increment of [`SolveOutcome::curve`].
@@ -226,6 +228,7 @@ pub(crate) fn solve_to_files(
         increments: 0,
         time: 0.0,
         duration: 0.0,
+        canal: None,
     };
     let (model, resolved) = match model_and_resolved(&parsed, deck_opts) {
         Ok(m) => m,
@@ -301,6 +304,14 @@ pub(crate) fn solve_to_files(
     if !rings.is_empty() {
         fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, &sections, &angle).as_bytes())?;
     }
+    let canal = match (h, rings.is_empty()) {
+        (Some(h), false) => h.input_angle_deg.as_ref().map(|angles| {
+            let t0 = h.times.first().copied().unwrap_or(0.0);
+            let times: Vec<f64> = h.times.iter().map(|t| t - t0).collect();
+            canal_history(&sol, &rings, &sections, &times, angles)
+        }),
+        _ => None,
+    };
     let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
     for s in &sol.stabilised {
         let ratio = if s.strain_energy.abs() > 0.0 { s.dissipated / s.strain_energy.abs() } else { f64::NAN };
@@ -336,6 +347,21 @@ pub(crate) fn solve_to_files(
             last.0
         );
     }
+    // Every other cavity (the canal's CSF) by name, over the last step.
+    let nucleus_cavity = match source {
+        Some(NucleusSource::Cavity(c)) => Some(c),
+        _ => None,
+    };
+    for (c, cav) in model.cavities.iter().enumerate().filter(|(c, _)| Some(*c) != nucleus_cavity) {
+        let at = |k: usize| sol.increments.get(k).and_then(|r| r.cavities.get(c)).map(|r| (r.pressure, r.volume));
+        if let (Some(a), Some(b)) = (at(start), sol.increments.len().checked_sub(1).and_then(at)) {
+            let _ = writeln!(
+                text,
+                "  cavity {} pressure {:.4} MPa → {:.4} MPa, volume {:.6e} → {:.6e} mm³ (over the last step)",
+                cav.name, a.0, b.0, a.1, b.1
+            );
+        }
+    }
     // The canal rings' change over the last step: from its start (the previous step's end, else the undeformed mesh).
     let undeformed: Vec<Section> = rings.iter().map(|r| r.section(|n| Vector3::from(model.nodes[n]))).collect();
     let before = match previous_end {
@@ -367,10 +393,10 @@ pub(crate) fn solve_to_files(
             );
         }
     }
-    let canal = if rings.is_empty() { "" } else { ",canal.csv" };
+    let canal_file = if rings.is_empty() { "" } else { ",canal.csv" };
     let _ = writeln!(
         text,
-        "  wrote {}.{{solve.json,increments.csv,cavity.csv,pressure.svg{canal}}} in {}",
+        "  wrote {}.{{solve.json,increments.csv,cavity.csv,pressure.svg{canal_file}}} in {}",
         stem,
         dir.display()
     );
@@ -389,6 +415,7 @@ pub(crate) fn solve_to_files(
         increments: sol.increments.len(),
         time: sol.increments.last().map(|r| r.total_time).unwrap_or(0.0),
         duration: model.steps.iter().map(|s| s.duration).sum(),
+        canal,
     })
 }
 

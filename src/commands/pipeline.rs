@@ -36,6 +36,8 @@ pub struct PipelineArgs {
     pub ccx: bool,
     /// Solve the abaqus deck with the reduced FE solver (on by default).
     pub solve: bool,
+    /// `--tissue canal`: the grades and the mesh.
+    pub canal: super::canal::CanalRun,
 }
 
 impl PipelineArgs {
@@ -48,6 +50,7 @@ impl PipelineArgs {
             output: output.to_path_buf(),
             ccx: false,
             solve: true,
+            canal: super::canal::CanalRun::default(),
         }
     }
 }
@@ -137,9 +140,7 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let tissue = match args.tissue {
         TissueName::L4L5Disc => Tissue::L4L5Disc(DiscOptions::default()),
         TissueName::None => Tissue::None,
-        TissueName::Canal => {
-            return Ok(Report { text: "kdfem pipeline: --tissue canal is not available yet".into(), exit: 2 });
-        }
+        TissueName::Canal => Tissue::None,
     };
     let dir = &args.output;
     let act = args.activity.as_str();
@@ -181,6 +182,10 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let tag = if matches!(tissue, Tissue::None) { "kinematics" } else { "l4l5" };
     json.insert("activity".into(), act.into());
     json.insert("msd_output".into(), msd.display().to_string().into());
+    if args.tissue == TissueName::Canal {
+        let o = super::canal::pipeline_stage(&h, &msd, dir, act, args.canal, args.solve, &mut s, &mut json)?;
+        return finish(dir, s, json, &h, o.check_errors > 0 || o.solve_failed);
+    }
     let mut ccx_deck = None;
     let mut abaqus_deck = None;
     let mut checked_errors = 0;
@@ -298,6 +303,18 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
         fsio::write_atomic(&svg, pressure_chart(&h, &ours, &ccx_frames).as_bytes())?;
         let _ = writeln!(s, "  pressure plot (FE, ESN, ccx, in vivo): {}", svg.display());
     }
+    finish(dir, s, json, &h, checked_errors > 0 || solve_failed)
+}
+
+/// The notes, the report JSON and the summary text; exit 3 when `failed` (a deck the checker finds errors in,
+/// or a solve that did not reach the end, is a failed pipeline: README).
+fn finish(
+    dir: &std::path::Path,
+    mut s: String,
+    json: serde_json::Map<String, serde_json::Value>,
+    h: &VksHistory,
+    failed: bool,
+) -> Result<Report> {
     for n in &h.notes {
         let _ = writeln!(s, "  note: {n}");
     }
@@ -307,8 +324,7 @@ pub fn run(args: &PipelineArgs) -> Result<Report> {
     let summary = dir.join("pipeline_summary.txt");
     let _ = write!(s, "  report: {} (summary: {})", report.display(), summary.display());
     fsio::write_atomic(&summary, s.as_bytes())?;
-    // A deck the checker finds errors in is a failed pipeline (exit 3, README).
-    Ok(Report { text: s, exit: if checked_errors > 0 || solve_failed { 3 } else { 0 } })
+    Ok(Report { text: s, exit: if failed { 3 } else { 0 } })
 }
 
 /// Nucleus pressure at each MSD frame (angle, MPa): the motion (last) step's time runs over the frames from

@@ -161,3 +161,147 @@ pub(crate) fn solve_json(
         "stabilised": sol.stabilised,
     })
 }
+
+/// Element sets whose largest absolute principal log strain is the canal's segment strain (canal-model §8.6).
+pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
+    ("DURA_SEG", crate::tissue::canal::measures::Tissue::Dura),
+    ("CE_SEG", crate::tissue::canal::measures::Tissue::CaudaEquina),
+];
+
+/// One grade's history at the MSD frames: frame k sits at time `frame_times[k]` of the last step (the flexion),
+/// frame 0 at the end of the step before it; every measure is linear between the converged increments that
+/// bracket a frame. Only the frames the solve reached.
+pub(crate) fn canal_history(
+    sol: &Solution,
+    rings: &[MeasuredRing],
+    sections: &[Vec<Section>],
+    frame_times: &[f64],
+    angles_deg: &[f64],
+) -> crate::tissue::canal::measures::GradeHistory {
+    use crate::tissue::canal::measures::GradeHistory;
+    let last = sol.increments.last().map_or(0, |r| r.step);
+    // (step time, increment index) of the flexion's points, the previous step's end first.
+    let mut points: Vec<(f64, usize)> = Vec::new();
+    if let Some(k) = sol.increments.iter().rposition(|r| r.step + 1 == last) {
+        points.push((0.0, k));
+    }
+    points.extend(sol.increments.iter().enumerate().filter(|(_, r)| r.step == last).map(|(k, r)| (r.time, k)));
+    let at = |t: f64| -> Option<(usize, usize, f64)> {
+        let j = points.iter().position(|p| p.0 >= t - 1e-9)?;
+        if j == 0 || (points[j].0 - t).abs() <= 1e-9 {
+            return Some((points[j].1, points[j].1, 0.0));
+        }
+        let (a, b) = (points[j - 1], points[j]);
+        Some((a.1, b.1, (t - a.0) / (b.0 - a.0)))
+    };
+    let reached: Vec<(usize, usize, f64)> = frame_times.iter().map_while(|&t| at(t)).collect();
+    let lerp = |x: f64, y: f64, f: f64| x + (y - x) * f;
+    let mut h =
+        GradeHistory { angles_deg: angles_deg.iter().take(reached.len()).copied().collect(), ..Default::default() };
+    for (i, ring) in rings.iter().enumerate() {
+        let s = reached
+            .iter()
+            .map(|&(a, b, f)| {
+                let (x, y) = (sections[a][i], sections[b][i]);
+                Section { ap: lerp(x.ap, y.ap, f), lat: lerp(x.lat, y.lat, f) }
+            })
+            .collect();
+        h.sections.push(((ring.level, ring.tissue), s));
+    }
+    for (set, tissue) in SEGMENT_SETS {
+        let strain = |k: usize| {
+            sol.increments[k]
+                .strains
+                .iter()
+                .find(|s| s.name.eq_ignore_ascii_case(set))
+                .map(|s| s.max_abs_principal_log_strain)
+        };
+        let e: Option<Vec<f64>> = reached.iter().map(|&(a, b, f)| Some(lerp(strain(a)?, strain(b)?, f))).collect();
+        if let Some(e) = e.filter(|e| !e.is_empty()) {
+            h.max_log_strain.push((tissue, e));
+        }
+    }
+    h
+}
+
+/// One grade's per-frame CSV: `angle_deg,level,tissue,measure,value,percent` (measures `ap`, `lateral`, `area`,
+/// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the segment's
+/// `max_log_strain`, level `segment`, with no percent).
+pub(crate) fn canal_frames_csv(
+    h: &crate::tissue::canal::measures::GradeHistory,
+    b: &crate::tissue::canal::measures::Baseline,
+) -> String {
+    use crate::tissue::canal::measures::{percent_change, Measure};
+    let mut s = String::from("angle_deg,level,tissue,measure,value,percent\n");
+    for (k, a) in h.angles_deg.iter().enumerate() {
+        for ((level, tissue), secs) in &h.sections {
+            let sec = secs[k];
+            let lat0 = b.sections.iter().find(|(key, _)| key == &(*level, *tissue)).map(|(_, s)| s.lat);
+            let rows = [
+                ("ap", sec.ap, b.value(*level, *tissue, Measure::Ap)),
+                ("lateral", sec.lat, lat0),
+                ("area", sec.area(), b.value(*level, *tissue, Measure::Area)),
+                ("aspect_ratio", sec.aspect_ratio(), b.value(*level, *tissue, Measure::AspectRatio)),
+            ];
+            for (m, v, x0) in rows {
+                let pct = x0.map(|x0| format!("{:.6}", percent_change(v, x0))).unwrap_or_default();
+                let _ = writeln!(s, "{a},{},{},{m},{v:.9e},{pct}", level.as_str(), tissue.as_str());
+            }
+        }
+        for (tissue, e) in &h.max_log_strain {
+            let _ = writeln!(s, "{a},segment,{},max_log_strain,{:.9e},", tissue.as_str(), e[k]);
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::results::{IncrementResult, SetStrain};
+    use crate::tissue::canal::measures::{Level, Tissue};
+
+    fn inc(step: usize, time: f64, strain: f64) -> IncrementResult {
+        IncrementResult {
+            step,
+            step_name: String::new(),
+            increment: 1,
+            time,
+            total_time: time,
+            iterations: 1,
+            cavities: vec![],
+            reactions: vec![],
+            strains: vec![SetStrain {
+                name: "CE_SEG".into(),
+                max_principal_log_strain: strain,
+                max_abs_principal_log_strain: strain,
+                p99_abs_principal_log_strain: strain,
+            }],
+            contacts: vec![],
+        }
+    }
+
+    /// Frames between increments are linear interpolations; frame 0 is the previous step's end; frames the
+    /// solve did not reach are left out.
+    #[test]
+    fn canal_history_interpolates_at_the_frames() {
+        let sol = Solution {
+            increments: vec![inc(1, 1.0, 9.0), inc(2, 1.0, 0.1), inc(3, 0.5, 0.2), inc(3, 2.0, 0.5)],
+            ..Default::default()
+        };
+        let ring = MeasuredRing { level: Level::L4, tissue: Tissue::CaudaEquina, nodes: [0; 4] };
+        // AP 4 + t and lateral 4 − t/2 in step 3's time (4 at the end of step 2).
+        let sec = |t: f64| vec![Section { ap: 4.0 + t, lat: 4.0 - t / 2.0 }];
+        let sections = vec![sec(-9.0), sec(0.0), sec(0.5), sec(2.0)];
+        let h = canal_history(&sol, &[ring], &sections, &[0.0, 1.0, 2.0, 3.0], &[0.0, -1.0, -2.0, -3.0]);
+        assert_eq!(h.angles_deg, [0.0, -1.0, -2.0]);
+        let s = h.sections_of(Level::L4, Tissue::CaudaEquina).unwrap();
+        for (k, t) in [0.0, 1.0, 2.0].iter().enumerate() {
+            assert!((s[k].ap - (4.0 + t)).abs() < 1e-12 && (s[k].lat - (4.0 - t / 2.0)).abs() < 1e-12, "{k}");
+        }
+        // Strain 0.1 at frame 0, 0.2 + (0.5 − 0.2)·(1 − 0.5)/1.5 = 0.3 at frame 1, 0.5 at frame 2.
+        let e = h.strain_of(Tissue::CaudaEquina).unwrap();
+        assert!((e[0] - 0.1).abs() < 1e-12 && (e[1] - 0.3).abs() < 1e-12 && (e[2] - 0.5).abs() < 1e-12, "{e:?}");
+        assert!(h.strain_of(Tissue::Dura).is_none());
+    }
+}

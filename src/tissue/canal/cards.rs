@@ -207,7 +207,7 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     m.push(Card::new("FLUID DENSITY").line([num(CSF_DENSITY)]));
     m.push(
         Card::new("FLUID CAVITY")
-            .param("NAME", "CSF")
+            .param("NAME", crate::tissue::disc::nucleus::CSF_CAVITY)
             .param("REF NODE", "CSF_REF")
             .param("SURFACE", "CSF_CAVITY")
             .param("BEHAVIOR", "CSF_FLUID"),

@@ -14,14 +14,20 @@ pub enum NucleusSource {
     Solid(usize),
 }
 
-/// The nucleus of a model: its fluid cavity named `set_name` (else its first fluid cavity that is not a prestress
-/// carrier), else the solid element set carrying an initial stress, else the element set named `set_name`.
+/// Name of the canal's CSF fluid cavity (`tissue::canal::cards`).
+pub const CSF_CAVITY: &str = "CSF";
+
+/// The nucleus of a model: its fluid cavity named `set_name` (else its first fluid cavity that is neither a
+/// prestress carrier nor the CSF), else the solid element set carrying an initial stress, else the element set
+/// named `set_name`.
 pub fn nucleus_source(model: &FeModel, set_name: &str) -> Option<NucleusSource> {
     let carriers: Vec<usize> = model.prestress.iter().map(|p| p.cavity).collect();
     let fluid: Vec<usize> = (0..model.cavities.len()).filter(|c| !carriers.contains(c)).collect();
     // With several fluid cavities (the canal's CSF beside the nucleus) the nucleus is the one named so.
     let named = fluid.iter().copied().find(|&c| model.cavities[c].name.eq_ignore_ascii_case(set_name));
-    if let Some(c) = named.or(fluid.first().copied()) {
+    // The canal's CSF is never the nucleus, even where it is the only cavity.
+    let other = fluid.iter().copied().find(|&c| !model.cavities[c].name.eq_ignore_ascii_case(CSF_CAVITY));
+    if let Some(c) = named.or(other) {
         return Some(NucleusSource::Cavity(c));
     }
     let by_name = |n: &str| model.element_sets.iter().position(|s| s.name.eq_ignore_ascii_case(n));

@@ -5,5 +5,6 @@ mod esn;
 mod help;
 mod no_destroy;
 mod pipeline_activities;
+mod pipeline_canal;
 mod pipeline_ccx;
 mod pipeline_solve;

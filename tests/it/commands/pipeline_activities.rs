@@ -100,10 +100,7 @@ fn subject_file_is_solved_and_a_bad_one_is_refused() {
 }
 
 #[test]
-fn unknown_activity_and_canal_are_refused() {
+fn unknown_activity_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     assert!(run(&args("jumping", dir.path())).is_err());
-    let mut a = args("flexion", dir.path());
-    a.tissue = kdfem::commands::TissueName::Canal;
-    assert_eq!(run(&a).unwrap().exit, 2);
 }
