@@ -179,21 +179,7 @@ pub(crate) fn pipeline_stage(
             "check_errors": errors,
         });
         if solve && errors == 0 {
-            let stem = deck_path.file_stem().and_then(|x| x.to_str()).unwrap_or("canal");
-            let t = std::time::Instant::now();
-            let r = super::check::solve_to_files(
-                &deck_path,
-                Some(h),
-                dir,
-                stem,
-                "CSF pressure (kdfem pipeline, canal)",
-                false,
-                &crate::fe_adapter::DeckOptions::default(),
-                crate::fe::SolverOptions::default().force_tol,
-                false,
-            )?;
-            let secs = t.elapsed().as_secs_f64();
-            let reached = r.exit == 0 && (r.time - r.duration).abs() <= 1e-9 * r.duration.max(1.0);
+            let (r, secs, reached) = super::check::solve_beside(&deck_path, h, "CSF pressure (kdfem pipeline, canal)")?;
             out.solve_failed |= !reached;
             let last = r.text.lines().rfind(|l| l.starts_with("--solve:")).unwrap_or("").to_string();
             let _ = writeln!(s, "    FE solve ({secs:.1} s): {}", last.trim_start_matches("--solve: "));

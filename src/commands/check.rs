@@ -204,6 +204,27 @@ pub(crate) struct CurvePoint {
     pub pressure: f64,
 }
 
+/// The pipeline's solve of a deck it wrote: the default solver and deck options, the result files beside the
+/// deck under its stem, the MSD history for the frames; also the wall time (s) and whether it reached the end.
+pub(crate) fn solve_beside(deck: &Path, h: &VksHistory, title: &str) -> Result<(SolveOutcome, f64, bool)> {
+    let dir = deck.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let stem = deck.file_stem().and_then(|x| x.to_str()).unwrap_or("deck");
+    let t = std::time::Instant::now();
+    let o = solve_to_files(
+        deck,
+        Some(h),
+        dir,
+        stem,
+        title,
+        false,
+        &DeckOptions::default(),
+        SolverOptions::default().force_tol,
+        false,
+    )?;
+    let reached = o.exit == 0 && (o.time - o.duration).abs() <= 1e-9 * o.duration.max(1.0);
+    Ok((o, t.elapsed().as_secs_f64(), reached))
+}
+
 /// Adapt the deck at `deck` with `deck_opts`, solve it, write `<stem>.{solve.json,increments.csv,cavity.csv,pressure.svg}` in
 /// `dir` (nothing on failure), and with `vtu` the VTU series and `<stem>.pvd`; `h` labels the increments with
 /// the MSD thorax-pelvis angle; Newton stops at the relative residual `force_tol`.

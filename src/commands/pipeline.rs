@@ -433,22 +433,9 @@ fn solve_stage(
     s: &mut String,
     json: &mut serde_json::Map<String, serde_json::Value>,
 ) -> Result<(bool, Vec<(f64, f64)>)> {
+    let (o, secs, reached) = super::check::solve_beside(deck, h, "Nucleus pressure (kdfem pipeline)")?;
     let dir = deck.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     let stem = deck.file_stem().and_then(|x| x.to_str()).unwrap_or("deck");
-    let t = std::time::Instant::now();
-    let o = super::check::solve_to_files(
-        deck,
-        Some(h),
-        dir,
-        stem,
-        "Nucleus pressure (kdfem pipeline)",
-        false,
-        &crate::fe_adapter::DeckOptions::default(),
-        crate::fe::SolverOptions::default().force_tol,
-        false,
-    )?;
-    let secs = t.elapsed().as_secs_f64();
-    let reached = o.exit == 0 && (o.time - o.duration).abs() <= 1e-9 * o.duration.max(1.0);
     let _ = writeln!(s, "  FE solve of the abaqus deck ({secs:.1} s):");
     for l in o.text.lines() {
         let _ = writeln!(s, "    {}", l.trim_start());

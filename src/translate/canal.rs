@@ -74,7 +74,8 @@ pub fn on_bone_set(segment: Segment) -> String {
     format!("CANAL_ON_{}", segment.label())
 }
 
-/// Place, mesh and write the canal on the deck's reference vertebrae (m), numbering from `ids`'s free range.
+/// Place, mesh and write the canal on the deck's reference vertebrae (m), numbering from `ids`'s free range; each
+/// bone's rigid body holds its wall, the PLL on it and (L4) the ring's outer wall.
 pub fn canal_for_deck(
     chain: &Chain,
     reference: &[VertebraPose],
@@ -117,6 +118,9 @@ pub fn canal_for_deck(
         held.entry(zone(canal.centreline.nearest_arc(&mesh.nodes[n]))).or_default().push(id(n));
     }
     held.entry(Segment::L4).or_default().extend(cards.on_l4.iter().map(|&n| id(n)));
+    for (z, nodes) in &cards.on_wall {
+        held.entry(arcs[*z].0).or_default().extend(nodes.iter().map(|&n| id(n)));
+    }
     let mut cards = cards;
     let mut rigid_nsets = Vec::new();
     for (segment, mut nodes) in held {
@@ -161,9 +165,10 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
         "steps: Pressurise (CSF cavity to 1.76 kPa; vertebrae held at standing); Stenose (CSF holds its mass; ring \
          heated); Flexion (the VKS on the reference points; temperature held)"
             .to_string(),
-        "choices: the fat and the PLL on the bony canal wall are held by the rigid body of the bone they lie on \
-         (zones meet half way between canal centres); the L4 ring's outer wall is on L4; not yet modelled: the five \
-         discs; the ligamentum flavum; the nerve roots"
+        "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) on \
+         which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's outer \
+         wall is on L4; the nerve roots cross the CSF; not yet modelled: the five discs; the ligamentum flavum; the \
+         root sleeves outside the sac"
             .to_string(),
     ]
 }

@@ -44,6 +44,8 @@ pub struct CanalCards {
     pub on_bone: Vec<usize>,
     /// Mesh nodes (0-based) of the L4 ring's outer wall, which belongs to L4.
     pub on_l4: Vec<usize>,
+    /// Mesh nodes (0-based) of each bone's canal wall, by the bone's index in the canal's centres.
+    pub on_wall: Vec<(usize, Vec<usize>)>,
 }
 
 /// Element set name of a part.
@@ -57,13 +59,14 @@ pub fn part_name(p: CanalPart) -> &'static str {
         CanalPart::Pll => "CANAL_PLL",
         CanalPart::L4Ring => "L4_RING",
         CanalPart::Root => "CE_ROOT",
+        CanalPart::Wall => "CANAL_WALL",
     }
 }
 
 /// Element type: hybrid for the nearly incompressible tissues (ABAQUS needs it at ν → 0.5).
 fn element_type(p: CanalPart) -> &'static str {
     match p {
-        CanalPart::Pll | CanalPart::L4Ring => "C3D8",
+        CanalPart::Pll | CanalPart::L4Ring | CanalPart::Wall => "C3D8",
         _ => "C3D8H",
     }
 }
@@ -76,11 +79,12 @@ fn material(p: CanalPart) -> &'static str {
         CanalPart::FatAnterior | CanalPart::FatPosterior => "FAT",
         CanalPart::Pll => "CANAL_PLL",
         CanalPart::L4Ring => "L4_BONE",
+        CanalPart::Wall => "CANAL_WALL_BONE",
     }
 }
 
 /// Every part, in deck order.
-pub const PARTS: [CanalPart; 8] = [
+pub const PARTS: [CanalPart; 9] = [
     CanalPart::CaudaEquina,
     CanalPart::Root,
     CanalPart::Dura,
@@ -89,6 +93,7 @@ pub const PARTS: [CanalPart; 8] = [
     CanalPart::FatPosterior,
     CanalPart::Pll,
     CanalPart::L4Ring,
+    CanalPart::Wall,
 ];
 
 /// Name suffixes of a ring's four nodes, by section angle.
@@ -169,7 +174,11 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     let (fat_nodes, pll_nodes) = (nodes_of(&fat_bone), nodes_of(&mesh.pll_outer));
     out.mesh.push(nset("FAT_ON_BONE_NODES", fat_nodes.iter().map(|&n| id(n))));
     out.mesh.push(nset("CANAL_PLL_ON_BONE_NODES", pll_nodes.iter().map(|&n| id(n))));
-    out.on_bone = fat_nodes.union(&pll_nodes).copied().collect();
+    // With the bony wall meshed, the fat slides on it (contact); without, the bones hold it where it lies.
+    let walled = !mesh.wall_inner.is_empty();
+    out.on_bone =
+        if walled { pll_nodes.iter().copied().collect() } else { fat_nodes.union(&pll_nodes).copied().collect() };
+    out.on_wall.clone_from(&mesh.wall_nodes);
 
     let m = &mut out.model;
     m.push(surface("FAT_AT_L4_RING", &fat_ring, base));
@@ -182,7 +191,11 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
         ("CANAL_PLL_OUTER", &mesh.pll_outer),
         ("L4_RING_INNER", &mesh.ring_inner),
         ("L4_RING_OUTER", &mesh.ring_outer),
+        ("CANAL_WALL_INNER", &mesh.wall_inner),
     ] {
+        if faces.is_empty() {
+            continue;
+        }
         m.push(surface(name, faces, base));
     }
     for part in PARTS {
@@ -200,6 +213,7 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             .line(PLL_OGDEN[..8].iter().map(|v| num(*v)))
             .line([num(PLL_OGDEN[8])]),
     );
+    m.extend(elastic("CANAL_WALL_BONE", super::BONE_E_MPA, super::BONE_NU));
     m.extend(elastic("L4_BONE", super::BONE_E_MPA, super::BONE_NU));
     m.push(Card::new("EXPANSION").param("ZERO", "0.").line([num(super::BONE_ALPHA)]));
     m.push(Card::new("INITIAL CONDITIONS").param("TYPE", "TEMPERATURE").line(["L4_RING_NODES", "0."]));
@@ -212,10 +226,14 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             .param("SURFACE", "CSF_CAVITY")
             .param("BEHAVIOR", "CSF_FLUID"),
     );
-    for (interaction, penalty, slave, master) in [
+    let mut pairs = vec![
         ("DURA_CE", DURA_CE_PENALTY, "CE_SURFACE", "DURA_INNER"),
         ("CANAL_BONE", BONE_PENALTY, "FAT_AT_L4_RING", "L4_RING_INNER"),
-    ] {
+    ];
+    if walled {
+        pairs.push(("CANAL_WALL", BONE_PENALTY, "FAT_ON_BONE", "CANAL_WALL_INNER"));
+    }
+    for (interaction, penalty, slave, master) in pairs {
         m.push(Card::new("SURFACE INTERACTION").param("NAME", interaction));
         m.push(Card::new("SURFACE BEHAVIOR").param("PRESSURE-OVERCLOSURE", "LINEAR").line([num(penalty)]));
         m.push(

@@ -23,6 +23,8 @@ const DURA_IN: f64 = DURA_OUT - super::DURA_WALL_MM;
 pub const CAP_MM: f64 = 0.5;
 /// Axial length and width of a nerve root's passage through the CSF (mm; choice: the CE root's diameter).
 pub const ROOT_MM: f64 = 2.0;
+/// Thickness of the rigid bony canal wall (mm; choice: only its inner face matters, it is rigid).
+pub const WALL_MM: f64 = 1.0;
 /// Where a root leaves the sac between two canal centres, as a fraction of the way down (choice: the upper
 /// third of the disc below the vertebra, canal-model §2.1).
 pub const ROOT_FRACTION: f64 = 0.4;
@@ -58,6 +60,9 @@ pub struct CanalMeshOptions {
     /// Axial length of each nerve root's passage through the CSF (choice: the CE root's 2 mm diameter; 0 = no
     /// roots).
     pub root_mm: f64,
+    /// Thickness of the bony canal wall outside the L4 ring, one layer on each bone's rigid body (choice; 0 = no
+    /// wall: the fat is then held where it lies).
+    pub wall_mm: f64,
 }
 
 impl Default for CanalMeshOptions {
@@ -75,6 +80,7 @@ impl Default for CanalMeshOptions {
             ring_width_mm: super::RING_WIDTH_MM,
             ring_height_mm: super::ring::FORAMEN_HEIGHT_MM,
             root_mm: ROOT_MM,
+            wall_mm: WALL_MM,
         }
     }
 }
@@ -129,6 +135,8 @@ pub enum CanalPart {
     L4Ring,
     /// A nerve root's passage through the CSF, joining the CE to the dura (CE material).
     Root,
+    /// The bony canal wall of one bone outside the L4 ring (rigid with it).
+    Wall,
 }
 
 /// An element face: element index and ABAQUS C3D8 face id (1-6).
@@ -182,6 +190,10 @@ pub struct CanalMesh {
     pub ring_outer: Vec<Face>,
     /// Arc length of each nerve root's exit, L1 … L5 (mm).
     pub root_arcs: Vec<f64>,
+    /// The bony canal wall's inner faces (the fat-bone contact master).
+    pub wall_inner: Vec<Face>,
+    /// Nodes of each bone's wall, by the bone's index in the canal's centres (L1 … sacrum).
+    pub wall_nodes: Vec<(usize, Vec<usize>)>,
     /// Measurement rings at the L4 foramen plane.
     pub l4: LevelRings,
     /// Measurement rings at the L4L5 mid-disc plane.
@@ -343,6 +355,19 @@ fn stations(mandatory: &mut Vec<f64>, segment: (f64, f64), o: &CanalMeshOptions)
         }
     }
     out
+}
+
+/// Section coordinates of slot `s` (ring `s / nc`, angle `s % nc`) of a layer grown outward from the canal
+/// boundary along the ellipse's normal, `layer_mm` per ring.
+fn offset_slot(shape: &super::geometry::CanalShape, nc: usize, s: usize, layer_mm: f64) -> (f64, f64) {
+    let (sa, sb) = (shape.scd_mm / 2.0, shape.icd_mm / 2.0);
+    let (r, j) = (s / nc, s % nc);
+    let th = 2.0 * PI * j as f64 / nc as f64;
+    let rb = shape.boundary_radius(th);
+    let (u, v) = (rb * th.cos(), rb * th.sin());
+    let n = nalgebra::Vector2::new(u / (sa * sa), v / (sb * sb)).normalize();
+    let d = layer_mm * r as f64;
+    (u + d * n.x, v + d * n.y)
 }
 
 /// Index of the last slice (between the last two stations).
@@ -551,16 +576,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     let ring_slot = |r: usize, j: usize| r * nc + j % nc;
     // The outer wall is the boundary offset along its normal, so the width is the same all round (as the
     // ring the grade temperatures are calibrated on, `ring`).
-    let (sa, sb) = (canal.shape.scd_mm / 2.0, canal.shape.icd_mm / 2.0);
-    let ring_uv = |s: usize| {
-        let (r, j) = (s / nc, s % nc);
-        let th = 2.0 * PI * j as f64 / nc as f64;
-        let rb = canal.shape.boundary_radius(th);
-        let (u, v) = (rb * th.cos(), rb * th.sin());
-        let n = nalgebra::Vector2::new(u / (sa * sa), v / (sb * sb)).normalize();
-        let d = o.ring_width_mm * r as f64 / layers as f64;
-        (u + d * n.x, v + d * n.y)
-    };
+    let ring_uv = |s: usize| offset_slot(&canal.shape, nc, s, o.ring_width_mm / layers as f64);
     let (k0, k1) = (index_of(ring_span.0), index_of(ring_span.1));
     // The tube's nodes are all numbered by now, so the ring's follow them.
     let mut coords = std::mem::take(&mut nodes.coords);
@@ -597,6 +613,36 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     }
     let kl4 = index_of(canal.l4_arc);
     let scd_pair = [ring_node(kl4, ring_slot(0, 0)), ring_node(kl4, ring_slot(0, 2 * t.q))];
+    // The bony wall outside the ring: each slice belongs to the bone whose zone holds its middle (the zones meet
+    // half way between two canal centres), each bone's wall on its own nodes.
+    if o.wall_mm > 0.0 {
+        let arcs = &canal.centre_arcs;
+        let zone = |a: f64| arcs.windows(2).position(|w| a < 0.5 * (w[0].1 + w[1].1)).unwrap_or(arcs.len() - 1);
+        let wall_uv = |s: usize| offset_slot(&canal.shape, nc, s, o.wall_mm);
+        let mut ids: std::collections::HashMap<(usize, usize, usize), usize> = std::collections::HashMap::new();
+        let mut per_zone: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+        for k in (0..last).filter(|&k| k < k0 || k >= k1) {
+            let z = zone(0.5 * (st[k] + st[k + 1]));
+            for j in 0..nc {
+                let quad = [ring_slot(0, j), ring_slot(1, j), ring_slot(1, j + 1), ring_slot(0, j + 1)];
+                let mut e = [0usize; 8];
+                for (i, &sl) in quad.iter().enumerate() {
+                    for (off, kk) in [(0, k), (4, k + 1)] {
+                        e[i + off] = *ids.entry((z, kk, sl)).or_insert_with(|| {
+                            coords.push(frames[kk].at(wall_uv(sl).0, wall_uv(sl).1));
+                            per_zone.entry(z).or_default().push(coords.len() - 1);
+                            coords.len() - 1
+                        });
+                    }
+                }
+                m.hexes.push(e);
+                m.parts.push(CanalPart::Wall);
+                m.element_arc.push(0.5 * (st[k] + st[k + 1]));
+                m.wall_inner.push((m.hexes.len() - 1, 6));
+            }
+        }
+        m.wall_nodes = per_zone.into_iter().collect();
+    }
     m.nodes = coords;
     m.scd_pair = scd_pair;
     m.ring_span = ring_span;

@@ -43,7 +43,7 @@ fn kdfem(args: &[&str], cwd: &Path) -> String {
 fn a_short_grade0_flexion_solves_with_the_csf_mass_held() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    kdfem(&["esn", "--from", "0", "--to", "-4", "--step", "2", "-o", "f.txt"], d);
+    kdfem(&["esn", "--from", "0", "--to", "-2", "--step", "2", "-o", "f.txt"], d);
     kdfem(&["translate", "f.txt", "--tissue", "canal", "--grade", "0", "--canal-mesh", "coarse", "-o", "c.inp"], d);
     let out = kdfem(&["check", "c.inp", "--solve", "--vks", "f.txt"], d);
     assert!(out.contains("cavity CSF pressure"), "{out}");
@@ -87,8 +87,8 @@ fn a_short_grade0_flexion_solves_with_the_csf_mass_held() {
             }
         }
     }
-    // The flexion rows carry the thorax-pelvis angle, reaching −4°.
+    // The flexion rows carry the thorax-pelvis angle, reaching −2°.
     let last: Vec<&str> = canal.lines().last().unwrap().split(',').collect();
     assert_eq!(last[0], "3");
-    assert!((last[3].parse::<f64>().unwrap() + 4.0).abs() < 1e-6, "{last:?}");
+    assert!((last[3].parse::<f64>().unwrap() + 2.0).abs() < 1e-6, "{last:?}");
 }

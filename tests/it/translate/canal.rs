@@ -1,5 +1,6 @@
-//! `translate --tissue canal`: the whole-lumbar canal deck. It checks clean; every canal-wall node is held by
-//! exactly one bone's rigid body (the fat and PLL by the bone they lie on, the L4 ring's outer wall by L4); the
+//! `translate --tissue canal`: the whole-lumbar canal deck. It checks clean; every node of the bony canal wall,
+//! of the PLL on the bodies and of the L4 ring's outer wall is held by exactly one bone's rigid body, and the fat
+//! slides on the wall; the
 //! three steps pressurise the CSF, heat the ring to the grade's temperature with the CSF holding its mass, and
 //! flex along the VKS; the grade temperatures written are the ones that narrow the ring by the grade's reduction.
 
@@ -39,6 +40,17 @@ fn sets(text: &str) -> BTreeMap<String, BTreeSet<u64>> {
     out
 }
 
+/// Node labels of the elements of the `*ELEMENT` card with `ELSET=name`.
+fn element_nodes(text: &str, name: &str) -> BTreeSet<u64> {
+    let head = format!("ELSET={name}");
+    let mut lines = text.lines().skip_while(|l| !(l.starts_with("*ELEMENT") && l.ends_with(&head)));
+    lines.next().expect("the wall's elements");
+    lines
+        .take_while(|l| !l.starts_with('*'))
+        .flat_map(|l| l.split(',').skip(1).map(|f| f.trim().parse::<u64>().unwrap()).collect::<Vec<_>>())
+        .collect()
+}
+
 #[test]
 fn every_canal_wall_node_is_held_by_exactly_one_bone() {
     let text = deck(0.1);
@@ -57,14 +69,17 @@ fn every_canal_wall_node_is_held_by_exactly_one_bone() {
         }
     }
     let s = sets(&text);
-    let wall: BTreeSet<u64> = ["FAT_ON_BONE_NODES", "CANAL_PLL_ON_BONE_NODES", "L4_RING_ON_L4"]
-        .iter()
-        .flat_map(|n| s[*n].iter().copied())
-        .collect();
+    // The bony wall's elements, the PLL on the bodies and the L4 ring's outer wall are held, each node by one
+    // body; the fat on the wall slides on it (frictionless contact), so no body holds it.
+    let mut wall: BTreeSet<u64> =
+        ["CANAL_PLL_ON_BONE_NODES", "L4_RING_ON_L4"].iter().flat_map(|n| s[*n].iter().copied()).collect();
+    wall.extend(element_nodes(&text, "CANAL_WALL"));
     assert!(wall.len() > 500, "{} wall nodes", wall.len());
     for n in &wall {
         assert_eq!(holders.get(n).map(Vec::len), Some(1), "node {n} held by {:?}", holders.get(n));
     }
+    assert!(s["FAT_ON_BONE_NODES"].iter().all(|n| !holders.contains_key(n)), "the fat on the wall is free");
+    assert!(text.contains("*CONTACT PAIR, INTERACTION=CANAL_WALL, TYPE=NODE TO SURFACE\nFAT_ON_BONE, CANAL_WALL_INNER"));
     // Every bone holds part of the wall, and L4 holds its ring's outer wall.
     for seg in [Segment::L1, Segment::L2, Segment::L3, Segment::L4, Segment::L5, Segment::Sacrum] {
         assert!(!s[&on_bone_set(seg)].is_empty(), "{seg:?} holds nothing");
