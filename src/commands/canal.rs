@@ -174,6 +174,14 @@ pub(crate) fn pipeline_stage(
             o.temperature,
             report.count(crate::check::Severity::Warning)
         );
+        let heading: Vec<String> = deck
+            .cards
+            .first()
+            .map(|c| c.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect())
+            .unwrap_or_default();
+        if let Some(l) = heading.iter().find(|l| l.starts_with(crate::translate::canal::ELONGATION_NOTE)) {
+            let _ = writeln!(s, "    {l}");
+        }
         let mut entry = serde_json::json!({
             "grade": g, "deck": deck_path.display().to_string(), "ring_temperature": o.temperature,
             "check_errors": errors,

@@ -3,7 +3,7 @@
 //! by the rigid bodies of the bones they lie on, and the deck runs one grade's three steps: pressurise, stenose,
 //! flex.
 
-use super::chain::{Chain, VertebraPose};
+use super::chain::{rigid_motion, Chain, VertebraPose};
 use super::deck::{amplitude_name, Numbering, DEFAULT_ENDPLATE};
 use super::MM_PER_M;
 use crate::anatomy::Segment;
@@ -67,6 +67,40 @@ pub struct CanalBuild {
     pub nodes: usize,
     /// The options it was built with.
     pub options: CanalOptions,
+    /// Relative change of the centreline's length at each amplitude time, the canal centres carried rigidly by
+    /// their bones (canal-model §10.7), filled by the deck builder.
+    pub elongation: Vec<f64>,
+}
+
+/// Prefix of the deck heading's line on the centreline's elongation (the pipeline prints that line).
+pub const ELONGATION_NOTE: &str = "canal centreline with the centres carried rigidly by their bones";
+
+/// ΔL/L of the centreline at each of `frames` against `reference`: every canal centre (and the sac's top and
+/// bottom ends, with L1 and the sacrum) moved rigidly with its bone, the curve rebuilt through them. A kinematic
+/// figure, no FE: an incompressible tissue stretched with the canal loses about as much section area.
+pub fn elongation(canal: &Canal, chain: &Chain, reference: &[VertebraPose], frames: &[Vec<VertebraPose>]) -> Vec<f64> {
+    use nalgebra::Vector3;
+    let l0 = canal.centreline.length();
+    let index = |s: Segment| chain.vertebrae.iter().position(|v| v.segment == s);
+    let ends = [(Segment::L1, canal.centreline.point(0.0)), (Segment::Sacrum, canal.centreline.point(l0))];
+    frames
+        .iter()
+        .map(|f| {
+            let carry = |s: Segment, p: Vector3<f64>| match index(s) {
+                Some(i) => {
+                    let (rot, shift) = rigid_motion(&reference[i].reference(), &f[i].reference());
+                    rot * p + shift * MM_PER_M
+                }
+                None => p,
+            };
+            let mut knots = vec![carry(ends[0].0, ends[0].1)];
+            knots.extend(canal.centres.iter().map(|(s, c)| carry(*s, *c)));
+            knots.push(carry(ends[1].0, ends[1].1));
+            let dirs = vec![Vector3::x(); knots.len()];
+            let l = crate::tissue::canal::geometry::Centreline::through(&knots, &dirs).length();
+            (l - l0) / l0
+        })
+        .collect()
 }
 
 /// Name of the node set of canal nodes a bone holds (`CANAL_ON_L4`, …).
@@ -133,7 +167,7 @@ pub fn canal_for_deck(
     for p in &mesh.parts {
         *elements.entry(crate::tissue::canal::cards::part_name(*p)).or_insert(0) += 1;
     }
-    Ok(CanalBuild { canal, nodes: mesh.nodes.len(), cards, rigid_nsets, elements, options: *o })
+    Ok(CanalBuild { canal, nodes: mesh.nodes.len(), cards, rigid_nsets, elements, options: *o, elongation: vec![] })
 }
 
 /// The deck heading's lines on the canal.
@@ -143,7 +177,7 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
     let parts: Vec<String> = b.elements.iter().map(|(k, v)| format!("{k} {v}")).collect();
     let reduction = GRADE_REDUCTION_MM.get(o.grade as usize).copied().unwrap_or(f64::NAN);
     let report = crate::tissue::canal::ring::GradeReport::of(o.shape.scd_mm, VBD_MM, reduction);
-    vec![
+    let mut lines = vec![
         format!(
             "tissue: lumbar canal with progressive L4 stenosis (Jaradat 2022 ch. 4; docs/theory/canal.md) built on \
              the reference vertebrae: {total} hexahedra ({}) on {} nodes; centreline {:.1} mm",
@@ -170,7 +204,16 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
          wall is on L4; the nerve roots cross the CSF; not yet modelled: the five discs; the ligamentum flavum; the \
          root sleeves outside the sac"
             .to_string(),
-    ]
+    ];
+    if let (Some(first), Some(last)) = (b.elongation.first(), b.elongation.last()) {
+        lines.push(format!(
+            "{ELONGATION_NOTE}: {:.2} mm at the reference; dL/L {:+.3} % at the first amplitude time and {:+.3} % at the last",
+            b.canal.centreline.length(),
+            100.0 * first,
+            100.0 * last
+        ));
+    }
+    lines
 }
 
 /// The three steps of one grade: pressurise and stenose with every vertebra held, then flex along the VKS

@@ -227,7 +227,8 @@ pub fn translate_with_tissue(
                 "--tissue canal writes the abaqus dialect only (the calculix variant is not built yet)",
             ));
         }
-        let b = super::canal::canal_for_deck(&chain, &reference, &opts.endplates, &ids, &opts.source, o)?;
+        let mut b = super::canal::canal_for_deck(&chain, &reference, &opts.endplates, &ids, &opts.source, o)?;
+        b.elongation = super::canal::elongation(&b.canal, &chain, &reference, &frames);
         if let Some(heading) = deck.cards.first_mut() {
             for l in super::canal::heading_lines(&b) {
                 heading.push_line([l.replace(',', ";")]);

@@ -147,3 +147,34 @@ fn grade_decks_carry_the_ring_temperatures_and_calculix_is_refused() {
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!dir.path().join("x_grade0.inp").exists() && !dir.path().join("x.inp").exists());
 }
+
+/// The centreline's length change in the deck heading (percent at the first and the last amplitude time).
+fn elongation_of(text: &str) -> (f64, f64) {
+    let line = text.lines().find(|l| l.starts_with("canal centreline with the centres carried rigidly")).unwrap();
+    let pct: Vec<f64> = line
+        .split(" % ")
+        .filter_map(|p| p.rsplit(' ').next())
+        .filter_map(|v| v.trim_start_matches('+').parse().ok())
+        .collect();
+    (pct[0], pct[1])
+}
+
+#[test]
+fn the_centreline_keeps_its_length_when_the_bones_do_not_move_and_lengthens_in_flexion() {
+    let o = CanalOptions { mesh: CanalMeshOptions::coarse(), ..CanalOptions::default() };
+    let write = |h: &kdfem::kinematics::VksHistory| {
+        let (d, _) = translate_with_tissue(h, &TranslateOptions::default(), &Tissue::Canal(o)).unwrap();
+        kdfem::inp::writer::write(&d, Dialect::Abaqus).unwrap()
+    };
+    // Every frame at the standing VKS: no bone moves against another, so no canal centre does.
+    let mut still = flexion_history(4);
+    for s in still.units.values_mut() {
+        let v0 = s.vks[0];
+        s.vks.iter_mut().for_each(|v| *v = v0);
+    }
+    let (first, last) = elongation_of(&write(&still));
+    assert!(first.abs() < 1e-9 && last.abs() < 1e-9, "{first} {last}");
+    // Flexion opens the back of every unit: the canal behind the bodies lengthens.
+    let (first, last) = elongation_of(&write(&flexion_history(4)));
+    assert!(first.abs() < 1e-9 && last > 0.5, "{first} {last}");
+}
