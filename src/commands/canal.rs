@@ -84,9 +84,7 @@ pub fn translate(
 ) -> Result<String> {
     use std::fmt::Write as _;
     if a.dialect != crate::inp::Dialect::Abaqus {
-        return Err(crate::Error::usage(
-            "--tissue canal writes the abaqus dialect only (the calculix variant is not built yet)",
-        ));
+        return Err(crate::Error::usage(crate::translate::canal::ABAQUS_ONLY));
     }
     let list = grades.list();
     let several = list.len() > 1;

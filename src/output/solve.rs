@@ -231,19 +231,15 @@ pub(crate) fn canal_frames_csv(
     h: &crate::tissue::canal::measures::GradeHistory,
     b: &crate::tissue::canal::measures::Baseline,
 ) -> String {
-    use crate::tissue::canal::measures::{percent_change, Measure};
+    use crate::tissue::canal::measures::percent_change;
     let mut s = String::from("angle_deg,level,tissue,measure,value,percent\n");
+    let values =
+        |x: &Section| [("ap", x.ap), ("lateral", x.lat), ("area", x.area()), ("aspect_ratio", x.aspect_ratio())];
     for (k, a) in h.angles_deg.iter().enumerate() {
         for ((level, tissue), secs) in &h.sections {
-            let sec = secs[k];
-            let lat0 = b.sections.iter().find(|(key, _)| key == &(*level, *tissue)).map(|(_, s)| s.lat);
-            let rows = [
-                ("ap", sec.ap, b.value(*level, *tissue, Measure::Ap)),
-                ("lateral", sec.lat, lat0),
-                ("area", sec.area(), b.value(*level, *tissue, Measure::Area)),
-                ("aspect_ratio", sec.aspect_ratio(), b.value(*level, *tissue, Measure::AspectRatio)),
-            ];
-            for (m, v, x0) in rows {
+            let x0 = b.section(*level, *tissue).map(|x| values(&x).map(|(_, v)| v));
+            for (i, (m, v)) in values(&secs[k]).into_iter().enumerate() {
+                let x0 = x0.map(|x| x[i]);
                 let pct = x0.map(|x0| format!("{:.6}", percent_change(v, x0))).unwrap_or_default();
                 let _ = writeln!(s, "{a},{},{},{m},{v:.9e},{pct}", level.as_str(), tissue.as_str());
             }

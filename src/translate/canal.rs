@@ -68,9 +68,12 @@ pub struct CanalBuild {
     /// The options it was built with.
     pub options: CanalOptions,
     /// Relative change of the centreline's length at each amplitude time, the canal centres carried rigidly by
-    /// their bones (canal-model §10.7), filled by the deck builder.
+    /// their bones (canal-model §10.7).
     pub elongation: Vec<f64>,
 }
+
+/// Why a calculix canal deck is refused.
+pub const ABAQUS_ONLY: &str = "--tissue canal writes the abaqus dialect only (the calculix variant is not built yet)";
 
 /// Prefix of the deck heading's line on the centreline's elongation (the pipeline prints that line).
 pub const ELONGATION_NOTE: &str = "canal centreline with the centres carried rigidly by their bones";
@@ -109,10 +112,12 @@ pub fn on_bone_set(segment: Segment) -> String {
 }
 
 /// Place, mesh and write the canal on the deck's reference vertebrae (m), numbering from `ids`'s free range; each
-/// bone's rigid body holds its wall, the PLL on it and (L4) the ring's outer wall.
+/// bone's rigid body holds its wall, the PLL on it and (L4) the ring's outer wall. `frames` are the vertebrae at
+/// each amplitude time (for the elongation).
 pub fn canal_for_deck(
     chain: &Chain,
     reference: &[VertebraPose],
+    frames: &[Vec<VertebraPose>],
     endplates: &BTreeMap<Segment, (f64, f64)>,
     ids: &Numbering,
     source: &Path,
@@ -138,24 +143,18 @@ pub fn canal_for_deck(
         Error::invalid(at(), format!("--tissue canal needs the lumbar units L1L2 … L5S1 in the history: {e}"))
     })?;
     let mesh = canal_mesh(&canal, &o.mesh);
-    let cards = canal_cards(&mesh, ids.rp_base + 1000);
+    let mut cards = canal_cards(&mesh, ids.rp_base + 1000);
     let id = |n: usize| ids.rp_base + 1001 + n as u64;
-    // Each bone holds the wall nodes nearest its canal centre: the zones meet half way between two centres,
-    // about mid-disc.
-    let arcs = &canal.centre_arcs;
-    let zone = |s: f64| {
-        let k = arcs.windows(2).position(|w| s < 0.5 * (w[0].1 + w[1].1)).unwrap_or(arcs.len() - 1);
-        arcs[k].0
-    };
+    // Each bone holds the tissue on it in its zone along the canal (`Canal::zone_of`).
+    let bone = |z: usize| canal.centre_arcs[z].0;
     let mut held: BTreeMap<Segment, Vec<u64>> = BTreeMap::new();
     for &n in &cards.on_bone {
-        held.entry(zone(canal.centreline.nearest_arc(&mesh.nodes[n]))).or_default().push(id(n));
+        held.entry(bone(canal.zone_of(canal.centreline.nearest_arc(&mesh.nodes[n])))).or_default().push(id(n));
     }
     held.entry(Segment::L4).or_default().extend(cards.on_l4.iter().map(|&n| id(n)));
     for (z, nodes) in &cards.on_wall {
-        held.entry(arcs[*z].0).or_default().extend(nodes.iter().map(|&n| id(n)));
+        held.entry(bone(*z)).or_default().extend(nodes.iter().map(|&n| id(n)));
     }
-    let mut cards = cards;
     let mut rigid_nsets = Vec::new();
     for (segment, mut nodes) in held {
         nodes.sort_unstable();
@@ -167,7 +166,8 @@ pub fn canal_for_deck(
     for p in &mesh.parts {
         *elements.entry(crate::tissue::canal::cards::part_name(*p)).or_insert(0) += 1;
     }
-    Ok(CanalBuild { canal, nodes: mesh.nodes.len(), cards, rigid_nsets, elements, options: *o, elongation: vec![] })
+    let elongation = elongation(&canal, chain, reference, frames);
+    Ok(CanalBuild { canal, nodes: mesh.nodes.len(), cards, rigid_nsets, elements, options: *o, elongation })
 }
 
 /// The deck heading's lines on the canal.

@@ -223,12 +223,9 @@ pub fn translate_with_tissue(
     let mut with_canal = None;
     if let Tissue::Canal(o) = tissue {
         if opts.dialect != Dialect::Abaqus {
-            return Err(crate::Error::usage(
-                "--tissue canal writes the abaqus dialect only (the calculix variant is not built yet)",
-            ));
+            return Err(crate::Error::usage(super::canal::ABAQUS_ONLY));
         }
-        let mut b = super::canal::canal_for_deck(&chain, &reference, &opts.endplates, &ids, &opts.source, o)?;
-        b.elongation = super::canal::elongation(&b.canal, &chain, &reference, &frames);
+        let b = super::canal::canal_for_deck(&chain, &reference, &frames, &opts.endplates, &ids, &opts.source, o)?;
         if let Some(heading) = deck.cards.first_mut() {
             for l in super::canal::heading_lines(&b) {
                 heading.push_line([l.replace(',', ";")]);

@@ -99,23 +99,26 @@ pub(super) fn run_step(
             iterations,
             cutback,
         };
-        let slide = std::cell::Cell::new(None);
-        let solved = newton(prep, opts, step, &mut sys, st, &v_target, start).and_then(|(a, iters)| {
-            match overslid(prep, &sys, &st.u).filter(|_| dt > step.min_increment * (1.0 + 1e-9)) {
+        let solved = match newton(prep, opts, step, &mut sys, st, &v_target, start) {
+            Err(f) => {
+                slid.clear();
+                Err(f)
+            }
+            Ok((a, iters)) => match overslid(prep, &sys, &st.u).filter(|_| dt > step.min_increment * (1.0 + 1e-9)) {
                 // A slave as far past its facet as when it cut an earlier, longer try back: the shorter increment
                 // did not shorten the slide, so it is not the increment's (a crack in the master between two
                 // bodies' walls), and cutting back again would only creep at the minimum increment.
                 Some((s, out)) if slid.get(&s).is_some_and(|&o0| out >= o0 - SLIDE_STEADY) => {
-                    slide.set(Some((s, out)));
+                    slid.insert(s, out);
                     log::debug!(
                         "slave {} stays {out:.2} of a facet past its held one: accepted",
                         prep.model.node_label(s)
                     );
                     Ok((a, iters))
                 }
-                Some((s, out)) => Err({
-                    slide.set(Some((s, out)));
-                    Failure {
+                Some((s, out)) => {
+                    slid.insert(s, out);
+                    Err(Failure {
                         reason: format!(
                             "contact slave {} slid {out:.2} of a facet beyond the facet it held",
                             prep.model.node_label(s)
@@ -124,17 +127,14 @@ pub(super) fn run_step(
                         tolerance: f64::NAN,
                         worst_node: prep.model.node_label(s),
                         worst_element: None,
-                    }
-                }),
-                None => Ok((a, iters)),
-            }
-        });
-        match slide.get() {
-            Some((s, out)) => {
-                slid.insert(s, out);
-            }
-            None => slid.clear(),
-        }
+                    })
+                }
+                None => {
+                    slid.clear();
+                    Ok((a, iters))
+                }
+            },
+        };
         match solved {
             Ok((a, iters)) => {
                 inc += 1;

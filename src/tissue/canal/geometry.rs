@@ -221,6 +221,15 @@ impl Canal {
     }
 }
 
+impl Canal {
+    /// Index (into `centres`) of the bone whose zone holds arc length `s`: the zones meet half way between two
+    /// canal centres, about mid-disc.
+    pub fn zone_of(&self, s: f64) -> usize {
+        let arcs = &self.centre_arcs;
+        arcs.windows(2).position(|w| s < 0.5 * (w[0].1 + w[1].1)).unwrap_or(arcs.len().saturating_sub(1))
+    }
+}
+
 impl Centreline {
     /// A centripetal Catmull-Rom curve through `knots` (at least two), with an anterior reference direction
     /// per knot; the end spans use reflected ghost points.

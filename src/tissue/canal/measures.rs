@@ -272,9 +272,14 @@ impl Baseline {
         Baseline { sections: h.sections.iter().filter_map(|(k, s)| s.first().map(|f| (*k, *f))).collect() }
     }
 
+    /// The baseline section of one level and tissue.
+    pub fn section(&self, level: Level, tissue: Tissue) -> Option<Section> {
+        self.sections.iter().find(|(k, _)| *k == (level, tissue)).map(|(_, s)| *s)
+    }
+
     /// X₀ of one section measure.
     pub fn value(&self, level: Level, tissue: Tissue, m: Measure) -> Option<f64> {
-        self.sections.iter().find(|(k, _)| *k == (level, tissue)).and_then(|(_, s)| s.measure(m))
+        self.section(level, tissue).and_then(|s| s.measure(m))
     }
 }
 

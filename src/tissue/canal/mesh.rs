@@ -370,11 +370,6 @@ fn offset_slot(shape: &super::geometry::CanalShape, nc: usize, s: usize, layer_m
     (u + d * n.x, v + d * n.y)
 }
 
-/// Index of the last slice (between the last two stations).
-fn last_slice(st: &[f64]) -> usize {
-    st.len().saturating_sub(1)
-}
-
 /// Nodes created on first use, per station and template slot.
 struct Nodes<'a> {
     frames: &'a [SectionFrame],
@@ -425,8 +420,9 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
 
     let mut nodes = Nodes { frames: &frames, ids: vec![vec![usize::MAX; t.slots.len()]; st.len()], coords: Vec::new() };
     let mut m = CanalMesh { stations: st.clone(), segment_arcs: canal.segment_arcs, ..Default::default() };
+    let last = st.len() - 1;
     let root_slice = |k: usize| {
-        k < last_slice(&st)
+        k < last
             && root_arcs.iter().any(|&r| st[k] >= r - o.root_mm / 2.0 - 1e-6 && st[k + 1] <= r + o.root_mm / 2.0 + 1e-6)
     };
     // The root's sectors: the elements within half the root's width of ±90°, at least one each side.
@@ -436,6 +432,11 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         [t.q, 3 * t.q].iter().any(|&c| (j + t.nc - c) % t.nc < half || (c + t.nc - 1 - j) % t.nc < half)
     };
     m.root_arcs.clone_from(&root_arcs);
+    // A section quad of the CSF gap, CE surface to dura inner wall (the caps and the roots fill it).
+    let gap_quad = |j: usize| {
+        let (ri, ro) = (t.ce_surface(), t.dura_inner());
+        [t.at(ri, j), t.at(ro, j), t.at(ro, j + 1), t.at(ri, j + 1)]
+    };
     let slot_uv = |s: usize| (t.slots[s].u, t.slots[s].v);
     // One hex from a ccw section quad (slots) between stations k and k + 1.
     let hex = |m: &mut CanalMesh, nodes: &mut Nodes, k: usize, quad: [usize; 4], part: CanalPart| -> usize {
@@ -449,7 +450,6 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         m.element_arc.push(0.5 * (st[k] + st[k + 1]));
         m.hexes.len() - 1
     };
-    let last = st.len() - 1;
     let (cap_top, cap_bottom) = (index_of(CAP_MM), index_of(length - CAP_MM));
     for k in 0..last {
         let in_cap = k < cap_top || k >= cap_bottom;
@@ -485,14 +485,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         }
         if gap {
             for j in 0..t.nc {
-                let (ri, ro) = (t.ce_surface(), t.dura_inner());
-                let e = hex(
-                    &mut m,
-                    &mut nodes,
-                    k,
-                    [t.at(ri, j), t.at(ro, j), t.at(ro, j + 1), t.at(ri, j + 1)],
-                    CanalPart::DuraCap,
-                );
+                let e = hex(&mut m, &mut nodes, k, gap_quad(j), CanalPart::DuraCap);
                 // The cap faces that look into the tube bound the CSF.
                 if k + 1 == cap_top {
                     m.csf_cavity.push((e, 2));
@@ -504,14 +497,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         if !in_cap && root_slice(k) {
             // The roots cross the CSF: their faces that look into it bound the cavity.
             for j in (0..t.nc).filter(|&j| root_sector(j)) {
-                let (ri, ro) = (t.ce_surface(), t.dura_inner());
-                let e = hex(
-                    &mut m,
-                    &mut nodes,
-                    k,
-                    [t.at(ri, j), t.at(ro, j), t.at(ro, j + 1), t.at(ri, j + 1)],
-                    CanalPart::Root,
-                );
+                let e = hex(&mut m, &mut nodes, k, gap_quad(j), CanalPart::Root);
                 if k == 0 || !root_slice(k - 1) {
                     m.csf_cavity.push((e, 1));
                 }
@@ -616,13 +602,11 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     // The bony wall outside the ring: each slice belongs to the bone whose zone holds its middle (the zones meet
     // half way between two canal centres), each bone's wall on its own nodes.
     if o.wall_mm > 0.0 {
-        let arcs = &canal.centre_arcs;
-        let zone = |a: f64| arcs.windows(2).position(|w| a < 0.5 * (w[0].1 + w[1].1)).unwrap_or(arcs.len() - 1);
         let wall_uv = |s: usize| offset_slot(&canal.shape, nc, s, o.wall_mm);
         let mut ids: std::collections::HashMap<(usize, usize, usize), usize> = std::collections::HashMap::new();
         let mut per_zone: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
         for k in (0..last).filter(|&k| k < k0 || k >= k1) {
-            let z = zone(0.5 * (st[k] + st[k + 1]));
+            let z = canal.zone_of(0.5 * (st[k] + st[k + 1]));
             for j in 0..nc {
                 let quad = [ring_slot(0, j), ring_slot(1, j), ring_slot(1, j + 1), ring_slot(0, j + 1)];
                 let mut e = [0usize; 8];
