@@ -86,6 +86,26 @@ enum CanalMeshArg {
     Fine,
 }
 
+/// Where the L4 foramen ring is heated in the stenosis step.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum RingHeatingArg {
+    /// The AP walls (posterior body wall and lamina): cos² of the angle from anterior times the grade
+    /// temperature, the pedicles unheated, so the grades narrow the canal's depth.
+    ApWalls,
+    /// The whole ring at the grade temperature (the specification's literal reading; the lateral fat then
+    /// collapses the dural sac sideways, docs/theory/canal.md).
+    Uniform,
+}
+
+impl From<RingHeatingArg> for kdfem::tissue::canal::ring::Heating {
+    fn from(h: RingHeatingArg) -> Self {
+        match h {
+            RingHeatingArg::ApWalls => Self::ApWalls,
+            RingHeatingArg::Uniform => Self::Uniform,
+        }
+    }
+}
+
 impl From<CanalMeshArg> for cli::canal::CanalMesh {
     fn from(m: CanalMeshArg) -> Self {
         match m {
@@ -458,6 +478,9 @@ struct PipelineCli {
     /// `--tissue canal`: the canal mesh.
     #[arg(long, value_enum, default_value = "default")]
     canal_mesh: CanalMeshArg,
+    /// `--tissue canal`: where the L4 foramen ring is heated.
+    #[arg(long, value_enum, default_value = "ap-walls")]
+    ring_heating: RingHeatingArg,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -469,7 +492,11 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
             output: a.output,
             ccx: a.ccx,
             solve: !a.no_solve,
-            canal: cli::canal::CanalRun { grades: a.grade.into(), mesh: a.canal_mesh.into() },
+            canal: cli::canal::CanalRun {
+                grades: a.grade.into(),
+                mesh: a.canal_mesh.into(),
+                heating: a.ring_heating.into(),
+            },
         }
     }
 }
@@ -638,6 +665,9 @@ Exit codes:
         /// `--tissue canal`: the canal mesh.
         #[arg(long, value_enum, default_value = "default")]
         canal_mesh: CanalMeshArg,
+        /// `--tissue canal`: where the L4 foramen ring is heated.
+        #[arg(long, value_enum, default_value = "ap-walls")]
+        ring_heating: RingHeatingArg,
         /// How the MSD file is read.
         #[command(flatten)]
         read: MsdReadCli,
@@ -817,6 +847,7 @@ fn main() -> ExitCode {
             axial,
             grade,
             canal_mesh,
+            ring_heating,
             read,
             output,
         } => {
@@ -836,7 +867,12 @@ fn main() -> ExitCode {
             let (format, dialect) = (format.into(), dialect.into());
             let args = cli::TranslateArgs { input, format, mesh, stl_scale: scale, dialect, axial, output };
             if tissue == Tissue::Canal {
-                cli::canal::translate(&args, grade.into(), canal_mesh.into(), &read.into()).map(Report::from)
+                let run = cli::canal::CanalRun {
+                    grades: grade.into(),
+                    mesh: canal_mesh.into(),
+                    heating: ring_heating.into(),
+                };
+                cli::canal::translate(&args, run, &read.into()).map(Report::from)
             } else {
                 cli::translate_tissue_read(&args, &t, ccx_calibrate, &read.into()).map(Report::from)
             }

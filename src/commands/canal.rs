@@ -3,7 +3,7 @@
 
 use crate::error::Result;
 use crate::tissue::canal::mesh::CanalMeshOptions;
-use crate::tissue::canal::ring::{calibrate_grade, RingMesh};
+use crate::tissue::canal::ring::{calibrate_grade, Heating, RingMesh};
 use crate::tissue::canal::GRADE_REDUCTION_MM;
 use crate::translate::canal::CanalOptions;
 use std::path::{Path, PathBuf};
@@ -76,17 +76,12 @@ pub fn grade_path(output: &Path, grade: u8, several: bool) -> PathBuf {
 }
 
 /// `kdfem translate --tissue canal`: one deck per grade, every grade's temperature found before any is written.
-pub fn translate(
-    a: &super::TranslateArgs,
-    grades: Grades,
-    mesh: CanalMesh,
-    read: &super::MsdReadArgs,
-) -> Result<String> {
+pub fn translate(a: &super::TranslateArgs, run: CanalRun, read: &super::MsdReadArgs) -> Result<String> {
     use std::fmt::Write as _;
     if a.dialect != crate::inp::Dialect::Abaqus {
         return Err(crate::Error::usage(crate::translate::canal::ABAQUS_ONLY));
     }
-    let list = grades.list();
+    let list = run.grades.list();
     let several = list.len() > 1;
     let paths: Vec<PathBuf> = list.iter().map(|&g| grade_path(&a.output, g, several)).collect();
     let inputs: Vec<&Path> =
@@ -95,7 +90,7 @@ pub fn translate(
     crate::fsio::check_outputs(&outputs, &inputs)?;
     let read = read.options()?;
     let mut decks = Vec::new();
-    for (o, path) in grade_options(grades, mesh.options())?.into_iter().zip(&paths) {
+    for (o, path) in grade_options(run.grades, run.mesh_options())?.into_iter().zip(&paths) {
         let (deck, h, _) = super::build_deck_read(a, &crate::translate::Tissue::Canal(o), &read)?;
         decks.push((o, path, deck, h));
     }
@@ -127,6 +122,15 @@ pub struct CanalRun {
     pub grades: Grades,
     /// The mesh.
     pub mesh: CanalMesh,
+    /// Where the L4 foramen ring is heated.
+    pub heating: Heating,
+}
+
+impl CanalRun {
+    /// The mesh options with the ring's heating.
+    pub fn mesh_options(&self) -> CanalMeshOptions {
+        CanalMeshOptions { ring_heating: self.heating, ..self.mesh.options() }
+    }
 }
 
 /// `kdfem pipeline --tissue canal`: one abaqus deck per grade from the MSD text, each checked, solved with our
@@ -150,7 +154,7 @@ pub(crate) fn pipeline_stage(
     let mut out = StageOutcome::default();
     let mut histories: Vec<(u8, GradeHistory)> = Vec::new();
     let mut decks_json = Vec::new();
-    for o in grade_options(run.grades, run.mesh.options())? {
+    for o in grade_options(run.grades, run.mesh_options())? {
         let g = o.grade;
         let deck_path = dir.join(format!("canal_grade{g}_{act}_abaqus.inp"));
         let opts = TranslateOptions {

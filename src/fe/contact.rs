@@ -193,6 +193,31 @@ pub(crate) fn outside_by(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> f64
     (-v).max(-w).max(v + w - 1.0).max(0.0)
 }
 
+/// How far slave `s` projects outside triangle (a, b, c) across the edges flagged in `shared` (edge (b, c),
+/// (a, c), (a, b): those another triangle of the surface continues), in barycentric weight; 0 when it is outside
+/// only across the surface's rim, where no other triangle could take it.
+pub(crate) fn outside_across(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3], shared: [bool; 3]) -> f64 {
+    let (v, w) = projection(&tri_sub(&x[s], &x[a]), &tri_sub(&x[b], &x[a]), &tri_sub(&x[c], &x[a]));
+    if !(v.is_finite() && w.is_finite()) {
+        return f64::INFINITY;
+    }
+    let beyond = [v + w - 1.0, -v, -w];
+    (0..3).filter(|&i| shared[i]).map(|i| beyond[i]).fold(0.0, f64::max)
+}
+
+/// Per triangle of a surface, which of its edges (b, c), (a, c), (a, b) another triangle shares.
+pub(crate) fn shared_edges(tris: &[[usize; 3]]) -> Vec<[bool; 3]> {
+    let key = |p: usize, q: usize| (p.min(q), p.max(q));
+    let edges = |[a, b, c]: [usize; 3]| [key(b, c), key(a, c), key(a, b)];
+    let mut count: std::collections::HashMap<(usize, usize), usize> = std::collections::HashMap::new();
+    for &t in tris {
+        for e in edges(t) {
+            *count.entry(e).or_default() += 1;
+        }
+    }
+    tris.iter().map(|&t| edges(t).map(|e| count[&e] > 1)).collect()
+}
+
 /// Signed distance of slave `s` from the plane of triangle (a, b, c); None if it is degenerate.
 pub(crate) fn plane_distance(x: &[[f64; 3]], s: usize, [a, b, c]: [usize; 3]) -> Option<f64> {
     let e1 = tri_sub(&x[b], &x[a]);
@@ -248,4 +273,36 @@ pub fn closest_on_triangle(p: &[f64; 3], a: &[f64; 3], b: &[f64; 3], c: &[f64; 3
 
 fn tri_sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two triangles of the unit square, (0, 1, 2) and (0, 2, 3), share only the diagonal 0-2.
+    const SQUARE: [[usize; 3]; 2] = [[0, 1, 2], [0, 2, 3]];
+
+    fn square_with(slave: [f64; 3]) -> Vec<[f64; 3]> {
+        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], slave]
+    }
+
+    #[test]
+    fn only_the_diagonal_is_shared() {
+        // Edges in (b, c), (a, c), (a, b) order: triangle (0, 1, 2) has 1-2, 0-2, 0-1; the diagonal 0-2 is second.
+        assert_eq!(shared_edges(&SQUARE), vec![[false, true, false], [false, false, true]]);
+    }
+
+    #[test]
+    fn a_slide_counts_across_shared_edges_only() {
+        let shared = shared_edges(&SQUARE);
+        // (0.5, −0.3) lies 0.3 beyond the rim edge 0-1 of triangle (0, 1, 2): its weight on vertex 2 is −0.3.
+        let x = square_with([0.5, -0.3, 0.0]);
+        assert!((outside_by(&x, 4, SQUARE[0]) - 0.3).abs() < 1e-12);
+        assert_eq!(outside_across(&x, 4, SQUARE[0], shared[0]), 0.0);
+        // (0.2, 0.5) lies across the diagonal, inside triangle (0, 2, 3): on (0, 1, 2) its weights are
+        // (0.8, −0.3, 0.5), so it is 0.3 beyond the shared edge.
+        let x = square_with([0.2, 0.5, 0.0]);
+        assert!((outside_across(&x, 4, SQUARE[0], shared[0]) - 0.3).abs() < 1e-12);
+        assert!(outside_across(&x, 4, SQUARE[1], shared[1]).abs() < 1e-12);
+    }
 }

@@ -14,7 +14,7 @@ use crate::kinematics::Pose;
 use crate::tissue::canal::cards::{canal_cards, CanalCards};
 use crate::tissue::canal::geometry::{Canal, CanalBone, CanalShape, CANAL_SEGMENTS};
 use crate::tissue::canal::mesh::{canal_mesh, CanalMeshOptions};
-use crate::tissue::canal::ring::RingGeometry;
+use crate::tissue::canal::ring::{Heating, RingGeometry};
 use crate::tissue::canal::{GRADE_REDUCTION_MM, VBD_MM};
 use crate::tissue::disc::cards::nset;
 use std::collections::BTreeMap;
@@ -48,6 +48,7 @@ impl CanalOptions {
             lat_semi: self.shape.icd_mm / 2.0,
             width: self.mesh.ring_width_mm,
             height: self.mesh.ring_height_mm,
+            heating: self.mesh.ring_heating,
         }
     }
 }
@@ -186,10 +187,14 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
             b.canal.centreline.length()
         ),
         format!(
-            "grade {}: L4 foramen ring heated to T = {:.5} in step Stenose (alpha = 1); target AP reduction {:.2} mm \
-             (SCD {:.2} mm; VBD {:.2} mm; Torg-Pavlov ratio {:.3}{})",
+            "grade {}: L4 foramen ring heated to T = {:.5} in step Stenose (alpha = 1; {}); target AP reduction \
+             {:.2} mm (SCD {:.2} mm; VBD {:.2} mm; Torg-Pavlov ratio {:.3}{})",
             o.grade,
             o.temperature,
+            match o.mesh.ring_heating {
+                Heating::ApWalls => "the AP walls: T cos^2 of the angle from anterior, the pedicles unheated",
+                Heating::Uniform => "the whole ring",
+            },
             reduction,
             report.scd_mm,
             report.vbd_mm,
@@ -232,7 +237,7 @@ pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: 
         }
         c
     };
-    let temperature = |t: f64| Card::new("TEMPERATURE").line(["L4_RING_NODES".to_string(), num(t)]);
+    let temperature = |t: f64| b.cards.ring_temperature(t);
     let outputs = |deck: &mut Deck| {
         deck.push(
             Card::new("NODE PRINT").param("NSET", "SURFACE_NODES").param("GLOBAL", "YES").line(["U", "UR", "RF", "RM"]),

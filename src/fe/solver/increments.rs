@@ -47,9 +47,6 @@ pub(super) fn run_step(
     let mut last_iters = 0;
     // The displacements before the last converged increment and that increment's length (extrapolation).
     let mut before: Option<(Vec<f64>, f64)> = None;
-    // The slaves (and how far past their held facets) whose slides cut tries back since the last increment
-    // without one.
-    let mut slid: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
     sys.damping = Damping::default();
     let energy0 = step.stabilize.map(|_| strain_energy(prep, st));
     while t < step.duration * (1.0 - 1e-12) {
@@ -99,42 +96,21 @@ pub(super) fn run_step(
             iterations,
             cutback,
         };
-        let solved = match newton(prep, opts, step, &mut sys, st, &v_target, start) {
-            Err(f) => {
-                slid.clear();
-                Err(f)
-            }
-            Ok((a, iters)) => match overslid(prep, &sys, &st.u).filter(|_| dt > step.min_increment * (1.0 + 1e-9)) {
-                // A slave as far past its facet as when it cut an earlier, longer try back: the shorter increment
-                // did not shorten the slide, so it is not the increment's (a crack in the master between two
-                // bodies' walls), and cutting back again would only creep at the minimum increment.
-                Some((s, out)) if slid.get(&s).is_some_and(|&o0| out >= o0 - SLIDE_STEADY) => {
-                    slid.insert(s, out);
-                    log::debug!(
-                        "slave {} stays {out:.2} of a facet past its held one: accepted",
+        let solved = newton(prep, opts, step, &mut sys, st, &v_target, start).and_then(|(a, iters)| {
+            match overslid(prep, &sys, &st.u).filter(|_| dt > step.min_increment * (1.0 + 1e-9)) {
+                Some((s, out)) => Err(Failure {
+                    reason: format!(
+                        "contact slave {} slid {out:.2} of a facet beyond the facet it held",
                         prep.model.node_label(s)
-                    );
-                    Ok((a, iters))
-                }
-                Some((s, out)) => {
-                    slid.insert(s, out);
-                    Err(Failure {
-                        reason: format!(
-                            "contact slave {} slid {out:.2} of a facet beyond the facet it held",
-                            prep.model.node_label(s)
-                        ),
-                        residual: f64::NAN,
-                        tolerance: f64::NAN,
-                        worst_node: prep.model.node_label(s),
-                        worst_element: None,
-                    })
-                }
-                None => {
-                    slid.clear();
-                    Ok((a, iters))
-                }
-            },
-        };
+                    ),
+                    residual: f64::NAN,
+                    tolerance: f64::NAN,
+                    worst_node: prep.model.node_label(s),
+                    worst_element: None,
+                }),
+                None => Ok((a, iters)),
+            }
+        });
         match solved {
             Ok((a, iters)) => {
                 inc += 1;
@@ -279,10 +255,6 @@ pub(super) fn record(
         contacts: pair_results(prep, sys, &x),
     }
 }
-
-/// How much less far past its facet a slave must be after a cut-back for the slide to count as the
-/// increment's (a fraction of a facet).
-const SLIDE_STEADY: f64 = 0.01;
 
 /// Whether the step's tangent is symmetric (every term's is, and not ccx's thermal rule), so LDLᵀ applies.
 pub(super) fn symmetric(prep: &Prepared, step: &Step) -> bool {

@@ -156,6 +156,9 @@ struct Prepared<'a> {
     unsymmetric: bool,
     /// Per contact pair and slave: the master triangles within reach of it (searched in the reference state).
     contact_near: Vec<Vec<Vec<usize>>>,
+    /// Per contact pair and master triangle: which of its edges another master triangle shares (the rest are
+    /// the surface's rim).
+    contact_shared: Vec<Vec<[bool; 3]>>,
     /// Per node: its share of the elements' reference volume (the unit-density lumped mass the viscous
     /// stabilisation scales with).
     node_volume: Vec<f64>,

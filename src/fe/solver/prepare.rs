@@ -91,6 +91,7 @@ pub(super) fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Pr
             .collect();
         contact_near.push(near);
     }
+    let contact_shared = model.contacts.iter().map(|c| crate::fe::contact::shared_edges(&c.master)).collect();
     let mut node_volume = vec![0.0; nn];
     for (e, p) in model.elements.iter().zip(&pre) {
         let share = p.v0 / e.nodes.len().max(1) as f64;
@@ -107,6 +108,7 @@ pub(super) fn prepare<'a>(model: &'a FeModel, opts: &SolverOptions) -> Result<Pr
         f_floor,
         unsymmetric,
         contact_near,
+        contact_shared,
         node_volume,
         cond_prefix,
         mode_dofs,

@@ -46,6 +46,22 @@ pub struct CanalCards {
     pub on_l4: Vec<usize>,
     /// Mesh nodes (0-based) of each bone's canal wall, by the bone's index in the canal's centres.
     pub on_wall: Vec<(usize, Vec<usize>)>,
+    /// Each L4 ring node (deck id) and its share of the grade temperature; empty when the whole ring takes it.
+    pub ring_heating: Vec<(u64, f64)>,
+}
+
+impl CanalCards {
+    /// The `*TEMPERATURE` card that heats the L4 ring to grade temperature `t`.
+    pub fn ring_temperature(&self, t: f64) -> Card {
+        let mut c = Card::new("TEMPERATURE");
+        if self.ring_heating.is_empty() {
+            c.push_line(["L4_RING_NODES".to_string(), num(t)]);
+        }
+        for &(n, w) in &self.ring_heating {
+            c.push_line([n.to_string(), num(t * w)]);
+        }
+        c
+    }
 }
 
 /// Element set name of a part.
@@ -163,6 +179,9 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
         .flat_map(|(h, _)| h.iter().map(|&n| id(n)))
         .collect();
     out.mesh.push(nset("L4_RING_NODES", ring_all));
+    if mesh.ring_heating.iter().any(|&(_, w)| w != 1.0) {
+        out.ring_heating = mesh.ring_heating.iter().map(|&(n, w)| (id(n), w)).collect();
+    }
 
     // The fat on the canal wall: against the L4 ring's inner wall over the ring's height, on the other
     // bones' canal walls elsewhere.

@@ -57,6 +57,8 @@ pub struct CanalMeshOptions {
     pub ring_width_mm: f64,
     /// Height of the ring (choice: the L4 pedicle height, `ring::FORAMEN_HEIGHT_MM`; docs/theory/canal.md).
     pub ring_height_mm: f64,
+    /// Where the ring is heated in the stenosis step.
+    pub ring_heating: super::ring::Heating,
     /// Axial length of each nerve root's passage through the CSF (choice: the CE root's 2 mm diameter; 0 = no
     /// roots).
     pub root_mm: f64,
@@ -79,6 +81,7 @@ impl Default for CanalMeshOptions {
             pll_thickness_mm: 1.0,
             ring_width_mm: super::RING_WIDTH_MM,
             ring_height_mm: super::ring::FORAMEN_HEIGHT_MM,
+            ring_heating: super::ring::Heating::default(),
             root_mm: ROOT_MM,
             wall_mm: WALL_MM,
         }
@@ -206,6 +209,8 @@ pub struct CanalMesh {
     pub segment_arcs: (f64, f64),
     /// Arc lengths of the L4 ring's cranial and caudal faces (mm).
     pub ring_span: (f64, f64),
+    /// Each L4 ring node and its share of the grade temperature (`ring::Heating::weight`).
+    pub ring_heating: Vec<(usize, f64)>,
 }
 
 /// Where a section-template node lies.
@@ -567,10 +572,12 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     // The tube's nodes are all numbered by now, so the ring's follow them.
     let mut coords = std::mem::take(&mut nodes.coords);
     let mut ring_ids = vec![vec![usize::MAX; (layers + 1) * nc]; st.len()];
+    let mut heating = Vec::new();
     let mut ring_node = |k: usize, s: usize| {
         if ring_ids[k][s] == usize::MAX {
             ring_ids[k][s] = coords.len();
             let (u, v) = ring_uv(s);
+            heating.push((coords.len(), o.ring_heating.weight(u, v)));
             coords.push(frames[k].at(u, v));
         }
         ring_ids[k][s]
@@ -628,6 +635,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         m.wall_nodes = per_zone.into_iter().collect();
     }
     m.nodes = coords;
+    m.ring_heating = heating;
     m.scd_pair = scd_pair;
     m.ring_span = ring_span;
 

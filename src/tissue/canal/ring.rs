@@ -17,7 +17,8 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 /// Default ring height (mm; choice: canal-model §2.1's pedicle height, ~14–15 mm). The 70 % rule on a typical
-/// 27 mm L4 body would give 18.9 mm, on which grade 2 cannot be reached (docs/theory/canal.md).
+/// 27 mm L4 body would give 18.9 mm, on which grade 2 cannot be reached with the whole ring heated
+/// (docs/theory/canal.md).
 pub const FORAMEN_HEIGHT_MM: f64 = 14.5;
 /// Share of the body height the foramen ring spans, its middle part (choice, canal-model §2.1).
 pub const FORAMEN_HEIGHT_FRACTION: f64 = 0.7;
@@ -39,6 +40,39 @@ pub struct RingGeometry {
     pub width: f64,
     /// Axial height (mm).
     pub height: f64,
+    /// Where the ring is heated.
+    pub heating: Heating,
+}
+
+/// Where the L4 foramen ring is heated (docs/theory/canal.md, "Where the ring is heated").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Heating {
+    /// The AP walls, the posterior body wall and the lamina: a node at section angle θ from anterior takes
+    /// cos²θ of the grade temperature, the pedicles none (choice: the grades narrow the AP depth).
+    #[default]
+    ApWalls,
+    /// The whole ring at the grade temperature (the specification's literal reading; the closed forms' case).
+    Uniform,
+}
+
+impl Heating {
+    /// Share of the grade temperature at section coordinates (`u` anterior, `v` lateral, mm) from the canal's
+    /// centre.
+    pub fn weight(self, u: f64, v: f64) -> f64 {
+        let r2 = u * u + v * v;
+        match self {
+            Heating::ApWalls if r2 > 0.0 => u * u / r2,
+            _ => 1.0,
+        }
+    }
+
+    /// Its name on the command line and in deck headings.
+    pub fn name(self) -> &'static str {
+        match self {
+            Heating::ApWalls => "ap-walls",
+            Heating::Uniform => "uniform",
+        }
+    }
 }
 
 impl RingGeometry {
@@ -49,12 +83,13 @@ impl RingGeometry {
             lat_semi: ICD_MM / 2.0,
             width: RING_WIDTH_MM,
             height: FORAMEN_HEIGHT_FRACTION * body_height,
+            heating: Heating::default(),
         }
     }
 
-    /// A circular ring of inner radius `a` (the closed forms' case).
+    /// A circular ring of inner radius `a`, heated uniformly (the closed forms' case).
     pub fn circular(a: f64, width: f64, height: f64) -> Self {
-        RingGeometry { ap_semi: a, lat_semi: a, width, height }
+        RingGeometry { ap_semi: a, lat_semi: a, width, height, heating: Heating::Uniform }
     }
 
     fn check(&self) -> Result<()> {
@@ -190,8 +225,8 @@ impl Grid {
     }
 }
 
-/// The ring as an ABAQUS-dialect deck: bone (E, ν, α = [`BONE_ALPHA`]) at T = 0, heated to `temperature` over one
-/// NLGEOM static step, held as `support` says, with the inner-wall node sets [`INNER_SETS`] at mid-height.
+/// The ring as an ABAQUS-dialect deck: bone (E, ν, α = [`BONE_ALPHA`]) at T = 0, heated to `temperature` (times
+/// the geometry's [`Heating`] weight at each node) over one NLGEOM static step, held as `support` says, with the inner-wall node sets [`INNER_SETS`] at mid-height.
 pub fn ring_deck(geometry: &RingGeometry, mesh: &RingMesh, support: Support, temperature: f64) -> Result<String> {
     ring_deck_with(geometry, mesh, support, temperature, BONE_E_MPA)
 }
@@ -213,16 +248,18 @@ pub fn ring_deck_with(
         return Err(model_error(format!("ring Young's modulus {young} MPa, expected a positive number")));
     }
     let g = Grid { around: mesh.around, through: mesh.through, along: mesh.along };
-    let RingGeometry { ap_semi: a, lat_semi: b, width, height } = *geometry;
+    let RingGeometry { ap_semi: a, lat_semi: b, width, height, heating } = *geometry;
     let mut deck = Deck::new();
     deck.push(Card::new("HEADING").line([format!(
-        "kdfem L4 foramen ring: inner ellipse {} x {} mm; width {} mm; height {} mm; T = {}",
+        "kdfem L4 foramen ring: inner ellipse {} x {} mm; width {} mm; height {} mm; T = {} ({} heating)",
         num(2.0 * a),
         num(2.0 * b),
         num(width),
         num(height),
-        num(temperature)
+        num(temperature),
+        heating.name()
     )]));
+    let mut heated = Card::new("TEMPERATURE");
 
     let mut nodes = Card::new("NODE");
     for j in 0..=g.along {
@@ -237,6 +274,9 @@ pub fn ring_deck_with(
                 let d = width * i as f64 / g.through as f64;
                 let (x, y) = (a * c + d * nx / nn, b * s + d * ny / nn);
                 nodes.push_line([g.label(k, i, j).to_string(), num(x), num(y), num(z)]);
+                if heating != Heating::Uniform {
+                    heated.push_line([g.label(k, i, j).to_string(), num(temperature * heating.weight(x, y))]);
+                }
             }
         }
     }
@@ -295,7 +335,10 @@ pub fn ring_deck_with(
         }
     }
     deck.push(bc);
-    deck.push(Card::new("TEMPERATURE").line(["ALLNODES".to_string(), num(temperature)]));
+    if heating == Heating::Uniform {
+        heated.push_line(["ALLNODES".to_string(), num(temperature)]);
+    }
+    deck.push(heated);
     deck.push(Card::new("NODE PRINT").param("NSET", "INNER_0").line(["U"]));
     deck.push(Card::new("END STEP"));
     crate::inp::write(&deck, Dialect::Abaqus)

@@ -11,7 +11,7 @@ use std::process::Command;
 #[test]
 fn canal_pipeline_without_the_solve_writes_a_checked_deck_per_grade() {
     let dir = tempfile::tempdir().unwrap();
-    let canal = CanalRun { grades: Grades::All, mesh: CanalMesh::Coarse };
+    let canal = CanalRun { grades: Grades::All, mesh: CanalMesh::Coarse, ..CanalRun::default() };
     let args =
         PipelineArgs { tissue: TissueName::Canal, solve: false, canal, ..PipelineArgs::new("flexion", dir.path()) };
     let r = run(&args).unwrap();

@@ -13,7 +13,7 @@
 //! Δ(2a) = 2aε = 12.75ε. The grade strains of the closed forms: 1.57/8.118 = 0.1934 and 1.57/11.304 = 0.1389.
 
 use kdfem::tissue::canal::ring::{
-    annulus_change, calibrate_grade, free_change, ring_deck, solve_ring, solve_ring_with, GradeReport, Plane,
+    annulus_change, calibrate_grade, free_change, ring_deck, solve_ring, solve_ring_with, GradeReport, Heating, Plane,
     RingElement, RingGeometry, RingMesh, Support, INNER_SETS,
 };
 use kdfem::tissue::canal::{GRADE_REDUCTION_MM, GRADE_TOLERANCE_MM};
@@ -45,7 +45,8 @@ fn closed_forms_are_the_hand_values() {
 
 #[test]
 fn deck_names_the_inner_wall_nodes_and_heats_the_ring() {
-    let text = ring_deck(&RingGeometry::default(), &RingMesh::default(), Support::OuterHeld, 0.2).unwrap();
+    let g = RingGeometry { heating: Heating::Uniform, ..RingGeometry::default() };
+    let text = ring_deck(&g, &RingMesh::default(), Support::OuterHeld, 0.2).unwrap();
     let deck = kdfem::inp::parse_str(&text, std::path::Path::new("ring.inp")).unwrap();
     for set in INNER_SETS {
         let card = deck.cards_named("NSET").find(|c| c.get("NSET") == Some(set)).unwrap();
@@ -57,6 +58,59 @@ fn deck_names_the_inner_wall_nodes_and_heats_the_ring() {
         assert!(text.contains(kw), "{kw} missing");
     }
     assert!(text.contains("*ELASTIC\n350., 0.25\n"), "table 4.1 bone");
+}
+
+/// The model's ring heats its AP walls: each node at 0.2·x²/(x² + y²) of its own coordinates (x anterior, y
+/// lateral), the full 0.2 on the AP axis, nothing on the lateral axis.
+#[test]
+fn ap_walls_deck_heats_each_node_by_cos_squared() {
+    let text = ring_deck(&RingGeometry::default(), &RingMesh::default(), Support::OuterHeld, 0.2).unwrap();
+    let data = |after: &str| -> Vec<Vec<f64>> {
+        let block = text.split(after).nth(1).unwrap();
+        let rows = block.lines().take_while(|l| !l.starts_with('*'));
+        rows.map(|l| l.split(',').map(|f| f.trim().parse().unwrap()).collect()).collect()
+    };
+    let xy: std::collections::HashMap<u64, (f64, f64)> =
+        data("*NODE\n").iter().map(|f| (f[0] as u64, (f[1], f[2]))).collect();
+    let step = text.split("*TEMPERATURE\n").nth(1).unwrap();
+    let lines: Vec<(u64, f64)> = step
+        .lines()
+        .take_while(|l| !l.starts_with('*'))
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').map(str::trim).collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(lines.len(), xy.len(), "one temperature per node");
+    let (mut on_ap, mut on_lateral) = (0, 0);
+    for (n, t) in lines {
+        let (x, y) = xy[&n];
+        assert!((t - 0.2 * x * x / (x * x + y * y)).abs() < 1e-12, "node {n}: {t}");
+        if y.abs() < 1e-9 {
+            on_ap += 1;
+            assert!((t - 0.2).abs() < 1e-12);
+        } else if x.abs() < 1e-9 {
+            on_lateral += 1;
+            assert!(t.abs() < 1e-12);
+        }
+    }
+    assert!(on_ap > 0 && on_lateral > 0);
+}
+
+/// Superposition (small strain): cos²θ = ½ + ½cos 2θ. The uniform half narrows both diameters by half the uniform
+/// ring's change U; the cos 2θ half, rotated by 90° on a ring that is symmetric under the rotation, changes sign,
+/// so it moves the AP diameter by +m and the lateral one by −m. Their sum is U exactly.
+#[test]
+fn ap_walls_ring_superposes_to_the_uniform_ring() {
+    let uniform = RingGeometry::circular(A, W, RingGeometry::default().height);
+    let ap = RingGeometry { heating: Heating::ApWalls, ..uniform };
+    let m = mesh(32, 4, 8);
+    let u = solve_ring(&uniform, &m, Support::OuterHeld, EPS).unwrap();
+    let r = solve_ring(&ap, &m, Support::OuterHeld, EPS).unwrap();
+    let sum = r.ap_change_mm + r.lateral_change_mm;
+    eprintln!("cos²: AP {:.6e}, lateral {:.6e}; uniform {:.6e}", r.ap_change_mm, r.lateral_change_mm, u.ap_change_mm);
+    assert!(rel(sum, u.ap_change_mm) < 1e-2, "{r:?} against {u:?}");
+    assert!(r.ap_change_mm < u.ap_change_mm / 2.0, "the AP walls narrow the AP diameter most: {r:?}");
 }
 
 /// Outer wall and both faces held along the axis: every section is in plane strain, so the 3D ring is the
@@ -97,7 +151,7 @@ fn model_height_ring_lies_between_the_bounds() {
 /// Nothing held but the rigid-body motion: u = εX exactly, which every hexahedron represents (θ = 1 + ε).
 #[test]
 fn free_ring_widens_with_its_hole() {
-    let g = RingGeometry::default();
+    let g = RingGeometry { heating: Heating::Uniform, ..RingGeometry::default() };
     let r = solve_ring(&g, &mesh(16, 2, 2), Support::Free, EPS).unwrap();
     let (ap, lat) = (FREE * EPS, 2.0 * g.lat_semi * EPS);
     assert!(rel(r.ap_change_mm, ap) < 1e-6 && rel(r.lateral_change_mm, lat) < 1e-6, "{r:?} against {ap}, {lat}");
@@ -132,11 +186,12 @@ fn grades_calibrate_on_the_default_ring() {
     }
 }
 
-/// On the 70 % of a 27 mm body (18.9 mm) the narrowing peaks near 2.3–2.6 mm (T ≈ 0.35–0.4, measured on
-/// 24 × 2 × 4 and 64 × 8 × 16): grade 2 is out of reach, and the calibration says so instead of looping.
+/// Heated whole on the 70 % of a 27 mm body (18.9 mm), the narrowing peaks near 2.3–2.6 mm (T ≈ 0.35–0.4,
+/// measured on 24 × 2 × 4 and 64 × 8 × 16): grade 2 is out of reach, and the calibration says so instead of
+/// looping.
 #[test]
 fn grade_two_is_out_of_reach_on_a_tall_ring() {
-    let g = RingGeometry::for_body_height(27.0);
+    let g = RingGeometry { heating: Heating::Uniform, ..RingGeometry::for_body_height(27.0) };
     assert!((g.height - 18.9).abs() < 1e-12);
     match calibrate_grade(&g, &mesh(24, 2, 4), GRADE_REDUCTION_MM[2]) {
         Err(Error::Failed { message, .. }) => assert!(message.contains("peaks below the target"), "{message}"),

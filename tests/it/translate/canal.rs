@@ -99,12 +99,18 @@ fn the_three_steps_pressurise_stenose_and_flex() {
     let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
     let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
     assert_eq!(model.steps.len(), 3);
-    // The ring: T = 0 in step 1 (its initial condition), the grade's T in steps 2 and 3 on every ring node.
-    let ring = sets(&text)["L4_RING_NODES"].len();
+    // The ring: T = 0 in step 1 (its initial condition), in steps 2 and 3 every ring node at its share of the
+    // grade's T, cos²θ from anterior: all of it at the SCD pair (θ = 0°, 180°), none on the lateral axis.
+    let s = sets(&text);
+    let ring = &s["L4_RING_NODES"];
+    let scd: BTreeSet<u64> = s["L4_SCD_ANTERIOR"].union(&s["L4_SCD_POSTERIOR"]).copied().collect();
     for k in [1, 2] {
-        let t: Vec<f64> = model.steps[k].temperatures.iter().map(|t| t.value).collect();
-        assert_eq!(t.len(), ring, "step {k}");
-        assert!(t.iter().all(|&v| v == 0.125), "step {k}");
+        let t: Vec<(u64, f64)> =
+            model.steps[k].temperatures.iter().map(|t| (model.node_labels[t.node], t.value)).collect();
+        assert_eq!(t.len(), ring.len(), "step {k}");
+        assert!(t.iter().all(|(n, v)| ring.contains(n) && (0.0..=0.125).contains(v)), "step {k}");
+        assert!(t.iter().filter(|(n, _)| scd.contains(n)).all(|&(_, v)| (v - 0.125).abs() < 1e-12), "step {k}");
+        assert!(t.iter().any(|&(_, v)| v < 1e-12), "step {k}: no unheated pedicle node");
     }
     assert!(model.steps[0].temperatures.is_empty());
     // The CSF: prescribed to 1.76 kPa in step 1 only (a BC on its DOF 8), so it holds its mass from step 2 on.
@@ -128,13 +134,16 @@ fn grade_decks_carry_the_ring_temperatures_and_calculix_is_refused() {
     let ring = CanalOptions::default().ring();
     for (g, reduction) in [(0, 0.0), (1, 1.57), (2, 2.80)] {
         let text = std::fs::read_to_string(dir.path().join(format!("c_grade{g}.inp"))).unwrap();
-        let mut lines = text.lines().skip_while(|l| !l.starts_with("*STEP, NAME=Stenose"));
-        let t: f64 = lines
-            .find(|l| l.starts_with("*TEMPERATURE"))
-            .and_then(|_| lines.next())
-            .and_then(|l| l.split(',').nth(1))
-            .and_then(|v| v.trim().parse().ok())
-            .expect("a temperature in step Stenose");
+        // The grade's T is the AP walls' (the largest node temperature of step Stenose).
+        let stenose = text.split("*STEP, NAME=Stenose").nth(1).unwrap().split("*END STEP").next().unwrap();
+        let t = stenose
+            .split("*TEMPERATURE\n")
+            .nth(1)
+            .expect("a temperature in step Stenose")
+            .lines()
+            .take_while(|l| !l.starts_with('*'))
+            .filter_map(|l| l.split(',').nth(1)?.trim().parse::<f64>().ok())
+            .fold(f64::NEG_INFINITY, f64::max);
         if g == 0 {
             assert_eq!(t, 0.0);
             continue;

@@ -3,7 +3,8 @@
 
 use super::{At, Contribution, Coupler};
 use crate::fe::contact::{
-    corner_normals, nearest, outside_by, patch_gap_hd, patch_gap_value, plane_distance, plane_gap, ON_EDGE,
+    corner_normals, nearest, outside_across, outside_by, patch_gap_hd, patch_gap_value, plane_distance, plane_gap,
+    ON_EDGE,
 };
 use crate::fe::error::FeError;
 use crate::fe::model::FeModel;
@@ -114,7 +115,9 @@ pub(in crate::fe::solver) const SLIDE_LIMIT: f64 = 0.25;
 /// Within an increment a slave meets its held facet's patch, continued past the facet's edge; the further it
 /// slides beyond, the more that continuation departs from the next patch, and the difference comes back as a
 /// jump in the contact force when the next increment moves the slave on. (On flat facets a fat node sliding
-/// 0.8 mm round the canal's lateral recess in one increment came back 0.34 mm deep in the bone.)
+/// 0.8 mm round the canal's lateral recess in one increment came back 0.34 mm deep in the bone.) A slide across
+/// the master's rim (the end of the canal wall, the crack between two bones' walls) is not counted: no
+/// neighbouring facet's patch is there to jump to, and no shorter increment shortens it.
 pub(in crate::fe::solver) fn overslid(prep: &Prepared, sys: &System, u: &[f64]) -> Option<(usize, f64)> {
     if prep.model.contacts.is_empty() {
         return None;
@@ -125,7 +128,7 @@ pub(in crate::fe::solver) fn overslid(prep: &Prepared, sys: &System, u: &[f64]) 
         for k in 0..c.slaves.len() {
             let Some(t) = sys.contact_facets.get(ci).and_then(|f| f.get(k).copied().flatten()) else { continue };
             let s = c.slaves[k].0;
-            let out = outside_by(&x, s, c.master[t]);
+            let out = outside_across(&x, s, c.master[t], prep.contact_shared[ci][t]);
             if out > SLIDE_LIMIT && worst.is_none_or(|w| out > w.1) && surface_gap(prep, sys, &x, ci, t, s) < 0.0 {
                 worst = Some((s, out));
             }
