@@ -221,6 +221,13 @@ pub(crate) fn pipeline_stage(
         crate::fsio::write_atomic(&frames, crate::output::solve::canal_frames_csv(gh, &baseline).as_bytes())?;
         let _ =
             writeln!(s, "  canal grade {g} measures per frame ({} frames): {}", gh.angles_deg.len(), frames.display());
+        if let (Some(p0), Some(p1)) = (gh.csf_pressure_mpa.first(), gh.csf_pressure_mpa.last()) {
+            let _ = write!(s, "    CSF {:.3} → {:.3} kPa", 1e3 * p0, 1e3 * p1);
+            if let Some((f, a)) = gh.dura_ce_contact.last() {
+                let _ = write!(s, "; dura-cauda equina contact at the last frame {f:.4} N over {a:.2} mm²");
+            }
+            s.push('\n');
+        }
         rows.extend(summary_rows(gh, &baseline, *g));
     }
     let csv = dir.join("canal_summary.csv");

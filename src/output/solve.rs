@@ -2,8 +2,9 @@
 
 use crate::fe::model::FeModel;
 use crate::fe::results::Solution;
+use crate::tissue::canal::cards::DURA_CE_PAIR;
 use crate::tissue::canal::measures::{MeasuredRing, Section};
-use crate::tissue::disc::nucleus::NucleusSource;
+use crate::tissue::disc::nucleus::{NucleusSource, CSF_CAVITY};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 
@@ -208,25 +209,38 @@ pub(crate) fn canal_history(
             .collect();
         h.sections.push(((ring.level, ring.tissue), s));
     }
+    // A per-increment scalar at the frames, if every bracketing increment has it.
+    let series = |value: &dyn Fn(usize) -> Option<f64>| -> Option<Vec<f64>> {
+        let v: Option<Vec<f64>> = reached.iter().map(|&(a, b, f)| Some(lerp(value(a)?, value(b)?, f))).collect();
+        v.filter(|v| !v.is_empty())
+    };
     for (set, tissue) in SEGMENT_SETS {
-        let strain = |k: usize| {
-            sol.increments[k]
-                .strains
-                .iter()
-                .find(|s| s.name.eq_ignore_ascii_case(set))
-                .map(|s| s.max_abs_principal_log_strain)
-        };
-        let e: Option<Vec<f64>> = reached.iter().map(|&(a, b, f)| Some(lerp(strain(a)?, strain(b)?, f))).collect();
-        if let Some(e) = e.filter(|e| !e.is_empty()) {
+        let strain = |k: usize| sol.increments[k].strains.iter().find(|s| s.name.eq_ignore_ascii_case(set));
+        if let Some(e) = series(&|k| strain(k).map(|s| s.max_abs_principal_log_strain)) {
             h.max_log_strain.push((tissue, e));
         }
+        if let Some(e) = series(&|k| strain(k).map(|s| s.p99_abs_principal_log_strain)) {
+            h.p99_log_strain.push((tissue, e));
+        }
+    }
+    let csf = |k: usize| {
+        sol.increments[k].cavities.iter().find(|c| c.name.eq_ignore_ascii_case(CSF_CAVITY)).map(|c| c.pressure)
+    };
+    h.csf_pressure_mpa = series(&csf).unwrap_or_default();
+    let pair = format!("{}/{}", DURA_CE_PAIR.0, DURA_CE_PAIR.1);
+    let contact = |k: usize| sol.increments[k].contacts.iter().find(|c| c.name.eq_ignore_ascii_case(&pair));
+    if let (Some(force), Some(area)) =
+        (series(&|k| contact(k).map(|c| c.normal_force)), series(&|k| contact(k).map(|c| c.area)))
+    {
+        h.dura_ce_contact = force.into_iter().zip(area).collect();
     }
     h
 }
 
 /// One grade's per-frame CSV: `angle_deg,level,tissue,measure,value,percent` (measures `ap`, `lateral`, `area`,
 /// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the segment's
-/// `max_log_strain`, level `segment`, with no percent).
+/// `max_log_strain` and `p99_log_strain`, level `segment`; the CSF's `pressure_mpa` and the dura-cauda equina
+/// `contact_force_n` and `contact_area_mm2`, level `sac`; these with no percent).
 pub(crate) fn canal_frames_csv(
     h: &crate::tissue::canal::measures::GradeHistory,
     b: &crate::tissue::canal::measures::Baseline,
@@ -244,8 +258,17 @@ pub(crate) fn canal_frames_csv(
                 let _ = writeln!(s, "{a},{},{},{m},{v:.9e},{pct}", level.as_str(), tissue.as_str());
             }
         }
-        for (tissue, e) in &h.max_log_strain {
-            let _ = writeln!(s, "{a},segment,{},max_log_strain,{:.9e},", tissue.as_str(), e[k]);
+        for (measure, curves) in [("max_log_strain", &h.max_log_strain), ("p99_log_strain", &h.p99_log_strain)] {
+            for (tissue, e) in curves {
+                let _ = writeln!(s, "{a},segment,{},{measure},{:.9e},", tissue.as_str(), e[k]);
+            }
+        }
+        if let Some(p) = h.csf_pressure_mpa.get(k) {
+            let _ = writeln!(s, "{a},sac,csf,pressure_mpa,{p:.9e},");
+        }
+        if let Some((force, area)) = h.dura_ce_contact.get(k) {
+            let _ = writeln!(s, "{a},sac,dura_cauda_equina,contact_force_n,{force:.9e},");
+            let _ = writeln!(s, "{a},sac,dura_cauda_equina,contact_area_mm2,{area:.9e},");
         }
     }
     s
@@ -254,7 +277,7 @@ pub(crate) fn canal_frames_csv(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fe::results::{IncrementResult, SetStrain};
+    use crate::fe::results::{CavityResult, ContactResult, IncrementResult, SetStrain};
     use crate::tissue::canal::measures::{Level, Tissue};
 
     fn inc(step: usize, time: f64, strain: f64) -> IncrementResult {
@@ -265,15 +288,21 @@ mod tests {
             time,
             total_time: time,
             iterations: 1,
-            cavities: vec![],
+            // The CSF at 1 + strain kPa, the dura-CE pair carrying 10·strain N over 100·strain mm².
+            cavities: vec![CavityResult { name: "CSF".into(), pressure: 1e-3 * (1.0 + strain), volume: 1.0 }],
             reactions: vec![],
             strains: vec![SetStrain {
                 name: "CE_SEG".into(),
                 max_principal_log_strain: strain,
                 max_abs_principal_log_strain: strain,
-                p99_abs_principal_log_strain: strain,
+                p99_abs_principal_log_strain: strain / 2.0,
             }],
-            contacts: vec![],
+            contacts: vec![ContactResult {
+                name: "CE_SURFACE/DURA_INNER".into(),
+                normal_force: 10.0 * strain,
+                area: 100.0 * strain,
+                closed: 1,
+            }],
         }
     }
 
@@ -299,5 +328,12 @@ mod tests {
         let e = h.strain_of(Tissue::CaudaEquina).unwrap();
         assert!((e[0] - 0.1).abs() < 1e-12 && (e[1] - 0.3).abs() < 1e-12 && (e[2] - 0.5).abs() < 1e-12, "{e:?}");
         assert!(h.strain_of(Tissue::Dura).is_none());
+        // The other per-increment scalars follow the same interpolation: 0.1, 0.3, 0.5 scaled.
+        let p99 = &h.p99_log_strain[0].1;
+        assert!((p99[1] - 0.15).abs() < 1e-12, "{p99:?}");
+        let csf = &h.csf_pressure_mpa;
+        assert!((csf[0] - 1.1e-3).abs() < 1e-15 && (csf[1] - 1.3e-3).abs() < 1e-15 && (csf[2] - 1.5e-3).abs() < 1e-15);
+        let (f, a) = h.dura_ce_contact[1];
+        assert!((f - 3.0).abs() < 1e-12 && (a - 30.0).abs() < 1e-12, "{f} {a}");
     }
 }

@@ -27,6 +27,8 @@ pub const FAT_E: f64 = 0.48;
 pub const CSF_DENSITY: f64 = 1.0e-9;
 /// Dura-CE penalty stiffness (MPa/mm; choice): k·h ≥ 100 μ_CE for the CE's 0.001 MPa, far below the dura.
 pub const DURA_CE_PENALTY: f64 = 0.1;
+/// The dura-cauda equina contact pair: slave (the CE surface) and master (the dura's inner wall) surfaces.
+pub const DURA_CE_PAIR: (&str, &str) = ("CE_SURFACE", "DURA_INNER");
 /// Fat- and PLL-bone penalty stiffness (MPa/mm; choice, as the disc decks' linear contact).
 pub const BONE_PENALTY: f64 = 10.0;
 
@@ -204,8 +206,8 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     m.push(surface("FAT_ON_BONE", &fat_bone, base));
     for (name, faces) in [
         ("CSF_CAVITY", &mesh.csf_cavity),
-        ("CE_SURFACE", &mesh.ce_surface),
-        ("DURA_INNER", &mesh.dura_inner),
+        (DURA_CE_PAIR.0, &mesh.ce_surface),
+        (DURA_CE_PAIR.1, &mesh.dura_inner),
         ("FAT_OUTER", &mesh.fat_outer),
         ("CANAL_PLL_OUTER", &mesh.pll_outer),
         ("L4_RING_INNER", &mesh.ring_inner),
@@ -246,7 +248,7 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             .param("BEHAVIOR", "CSF_FLUID"),
     );
     let mut pairs = vec![
-        ("DURA_CE", DURA_CE_PENALTY, "CE_SURFACE", "DURA_INNER"),
+        ("DURA_CE", DURA_CE_PENALTY, DURA_CE_PAIR.0, DURA_CE_PAIR.1),
         ("CANAL_BONE", BONE_PENALTY, "FAT_AT_L4_RING", "L4_RING_INNER"),
     ];
     if walled {

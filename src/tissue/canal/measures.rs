@@ -244,6 +244,13 @@ pub struct GradeHistory {
     pub sections: Vec<((Level, Tissue), Vec<Section>)>,
     /// Largest absolute principal log strain over the segment, per tissue, one per frame.
     pub max_log_strain: Vec<(Tissue, Vec<f64>)>,
+    /// Its 99th percentile over the segment's elements, per tissue, one per frame (§8.6).
+    pub p99_log_strain: Vec<(Tissue, Vec<f64>)>,
+    /// CSF cavity pressure (MPa), one per frame; empty when the deck has no CSF cavity.
+    pub csf_pressure_mpa: Vec<f64>,
+    /// Dura-cauda equina contact, one per frame: the closed slaves' normal force (N) and area (mm²); empty when
+    /// the deck has no such pair.
+    pub dura_ce_contact: Vec<(f64, f64)>,
 }
 
 impl GradeHistory {
