@@ -221,6 +221,21 @@ pub(crate) fn pipeline_stage(
         crate::fsio::write_atomic(&frames, crate::output::solve::canal_frames_csv(gh, &baseline).as_bytes())?;
         let _ =
             writeln!(s, "  canal grade {g} measures per frame ({} frames): {}", gh.angles_deg.len(), frames.display());
+        let scd0 = histories.iter().find(|(g, _)| *g == 0).and_then(|(_, h)| h.scd_mm.first().copied());
+        if let (Some(scd), Some(scd0)) = (gh.scd_mm.first().copied(), scd0) {
+            // The grade as solved in the whole model (§7.2): the reduction from grade 0 at the start of flexion.
+            let r = crate::tissue::canal::ring::GradeReport::of(scd, crate::tissue::canal::VBD_MM, 0.0);
+            let target = GRADE_REDUCTION_MM.get(*g as usize).copied().unwrap_or(f64::NAN);
+            let _ = writeln!(
+                s,
+                "    SCD at the start of flexion {scd:.3} mm: {:.3} mm below grade 0 (target {target:.2}); Torg-Pavlov \
+                 ratio {:.3} on VBD {:.2} mm{}",
+                scd0 - scd,
+                r.tpr,
+                r.vbd_mm,
+                if r.stenotic { ", below 0.31: stenotic" } else { "" }
+            );
+        }
         if let (Some(p0), Some(p1)) = (gh.csf_pressure_mpa.first(), gh.csf_pressure_mpa.last()) {
             let _ = write!(s, "    CSF {:.3} → {:.3} kPa", 1e3 * p0, 1e3 * p1);
             if let Some((f, a)) = gh.dura_ce_contact.last() {

@@ -284,6 +284,7 @@ pub(crate) fn solve_to_files(
     }
     let source = nucleus_source(&model, NP_SET);
     let rings = canal_rings(&resolved, &model);
+    let scd_pair = scd_pair(&resolved, &model);
     let opts = SolverOptions {
         keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))) || !rings.is_empty(),
         force_tol,
@@ -322,6 +323,9 @@ pub(crate) fn solve_to_files(
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let sections = canal_sections(&model, &sol, &rings);
+    let deformed = |u: &Vec<[f64; 3]>, n: usize| Vector3::from(model.nodes[n]) + Vector3::from(u[n]);
+    let scd: Vec<f64> = scd_pair
+        .map_or_else(Vec::new, |[p, q]| sol.fields.iter().map(|u| (deformed(u, p) - deformed(u, q)).norm()).collect());
     if !rings.is_empty() {
         fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, &sections, &angle).as_bytes())?;
     }
@@ -329,7 +333,7 @@ pub(crate) fn solve_to_files(
         (Some(h), false) => h.input_angle_deg.as_ref().map(|angles| {
             let t0 = h.times.first().copied().unwrap_or(0.0);
             let times: Vec<f64> = h.times.iter().map(|t| t - t0).collect();
-            canal_history(&sol, &rings, &sections, &times, angles)
+            canal_history(&sol, (&rings, &sections), &scd, &times, angles)
         }),
         _ => None,
     };
@@ -405,6 +409,13 @@ pub(crate) fn solve_to_files(
             );
         }
     }
+    let scd_start = match previous_end {
+        Some(k) => scd.get(k).copied(),
+        None => scd_pair.map(|[p, q]| (Vector3::from(model.nodes[p]) - Vector3::from(model.nodes[q])).norm()),
+    };
+    if let (Some(a), Some(b)) = (scd_start, scd.last()) {
+        let _ = writeln!(text, "  canal L4 SCD (the ring's inner wall, 0°-180°): {a:.3} → {b:.3} mm");
+    }
     if let Some(last) = sol.increments.last() {
         for c in &last.contacts {
             let _ = writeln!(
@@ -448,6 +459,16 @@ fn canal_rings(m: &crate::inp::Model, model: &FeModel) -> Vec<MeasuredRing> {
         Some([id]) => index.get(id).copied(),
         _ => None,
     })
+}
+
+/// The L4 ring's SCD pair the deck names (`cards::SCD_SETS`), as solver nodes.
+fn scd_pair(m: &crate::inp::Model, model: &FeModel) -> Option<[usize; 2]> {
+    let node = |name: &str| match m.nsets.get(name).map(|s| s.ids.as_slice()) {
+        Some([id]) => model.node_labels.iter().position(|l| l == id),
+        _ => None,
+    };
+    let [a, p] = crate::tissue::canal::cards::SCD_SETS;
+    Some([node(a)?, node(p)?])
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

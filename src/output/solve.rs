@@ -171,11 +171,11 @@ pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
 
 /// One grade's history at the MSD frames: frame k sits at time `frame_times[k]` of the last step (the flexion),
 /// frame 0 at the end of the step before it; every measure is linear between the converged increments that
-/// bracket a frame. Only the frames the solve reached.
+/// bracket a frame. Only the frames the solve reached. `scd` is the SCD at each increment (empty: none).
 pub(crate) fn canal_history(
     sol: &Solution,
-    rings: &[MeasuredRing],
-    sections: &[Vec<Section>],
+    (rings, sections): (&[MeasuredRing], &[Vec<Section>]),
+    scd: &[f64],
     frame_times: &[f64],
     angles_deg: &[f64],
 ) -> crate::tissue::canal::measures::GradeHistory {
@@ -227,6 +227,7 @@ pub(crate) fn canal_history(
         sol.increments[k].cavities.iter().find(|c| c.name.eq_ignore_ascii_case(CSF_CAVITY)).map(|c| c.pressure)
     };
     h.csf_pressure_mpa = series(&csf).unwrap_or_default();
+    h.scd_mm = series(&|k| scd.get(k).copied()).unwrap_or_default();
     let pair = format!("{}/{}", DURA_CE_PAIR.0, DURA_CE_PAIR.1);
     let contact = |k: usize| sol.increments[k].contacts.iter().find(|c| c.name.eq_ignore_ascii_case(&pair));
     if let (Some(force), Some(area)) =
@@ -239,8 +240,8 @@ pub(crate) fn canal_history(
 
 /// One grade's per-frame CSV: `angle_deg,level,tissue,measure,value,percent` (measures `ap`, `lateral`, `area`,
 /// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the segment's
-/// `max_log_strain` and `p99_log_strain`, level `segment`; the CSF's `pressure_mpa` and the dura-cauda equina
-/// `contact_force_n` and `contact_area_mm2`, level `sac`; these with no percent).
+/// `max_log_strain` and `p99_log_strain`, level `segment`; the canal's `scd_mm` at L4; the CSF's `pressure_mpa`
+/// and the dura-cauda equina `contact_force_n` and `contact_area_mm2`, level `sac`; these with no percent).
 pub(crate) fn canal_frames_csv(
     h: &crate::tissue::canal::measures::GradeHistory,
     b: &crate::tissue::canal::measures::Baseline,
@@ -262,6 +263,9 @@ pub(crate) fn canal_frames_csv(
             for (tissue, e) in curves {
                 let _ = writeln!(s, "{a},segment,{},{measure},{:.9e},", tissue.as_str(), e[k]);
             }
+        }
+        if let Some(d) = h.scd_mm.get(k) {
+            let _ = writeln!(s, "{a},L4,canal,scd_mm,{d:.9e},");
         }
         if let Some(p) = h.csf_pressure_mpa.get(k) {
             let _ = writeln!(s, "{a},sac,csf,pressure_mpa,{p:.9e},");
@@ -318,7 +322,8 @@ mod tests {
         // AP 4 + t and lateral 4 − t/2 in step 3's time (4 at the end of step 2).
         let sec = |t: f64| vec![Section { ap: 4.0 + t, lat: 4.0 - t / 2.0 }];
         let sections = vec![sec(-9.0), sec(0.0), sec(0.5), sec(2.0)];
-        let h = canal_history(&sol, &[ring], &sections, &[0.0, 1.0, 2.0, 3.0], &[0.0, -1.0, -2.0, -3.0]);
+        let scd = [12.0, 11.0, 10.5, 9.0];
+        let h = canal_history(&sol, (&[ring], &sections), &scd, &[0.0, 1.0, 2.0, 3.0], &[0.0, -1.0, -2.0, -3.0]);
         assert_eq!(h.angles_deg, [0.0, -1.0, -2.0]);
         let s = h.sections_of(Level::L4, Tissue::CaudaEquina).unwrap();
         for (k, t) in [0.0, 1.0, 2.0].iter().enumerate() {
@@ -333,6 +338,8 @@ mod tests {
         assert!((p99[1] - 0.15).abs() < 1e-12, "{p99:?}");
         let csf = &h.csf_pressure_mpa;
         assert!((csf[0] - 1.1e-3).abs() < 1e-15 && (csf[1] - 1.3e-3).abs() < 1e-15 && (csf[2] - 1.5e-3).abs() < 1e-15);
+        // SCD 11 at frame 0, 10.5 + (9 − 10.5)·(1 − 0.5)/1.5 = 10 at frame 1, 9 at frame 2.
+        assert_eq!(h.scd_mm, [11.0, 10.0, 9.0]);
         let (f, a) = h.dura_ce_contact[1];
         assert!((f - 3.0).abs() < 1e-12 && (a - 30.0).abs() < 1e-12, "{f} {a}");
     }

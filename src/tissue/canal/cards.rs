@@ -29,6 +29,9 @@ pub const CSF_DENSITY: f64 = 1.0e-9;
 pub const DURA_CE_PENALTY: f64 = 0.1;
 /// The dura-cauda equina contact pair: slave (the CE surface) and master (the dura's inner wall) surfaces.
 pub const DURA_CE_PAIR: (&str, &str) = ("CE_SURFACE", "DURA_INNER");
+/// The one-node sets of the SCD pair: the L4 ring's inner wall at θ = 0° (the posterior body wall) and 180° (the
+/// lamina) on the L4 plane.
+pub const SCD_SETS: [&str; 2] = ["L4_SCD_ANTERIOR", "L4_SCD_POSTERIOR"];
 /// Fat- and PLL-bone penalty stiffness (MPa/mm; choice, as the disc decks' linear contact).
 pub const BONE_PENALTY: f64 = 10.0;
 
@@ -167,8 +170,9 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             out.mesh.extend(ring_sets(level, ring, r, base));
         }
     }
-    out.mesh.push(nset("L4_SCD_ANTERIOR", [id(mesh.scd_pair[0])]));
-    out.mesh.push(nset("L4_SCD_POSTERIOR", [id(mesh.scd_pair[1])]));
+    for (set, n) in SCD_SETS.iter().zip(mesh.scd_pair) {
+        out.mesh.push(nset(set, [id(n)]));
+    }
     let ring_nodes: BTreeSet<usize> =
         mesh.ring_outer.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).collect();
     out.mesh.push(nset("L4_RING_ON_L4", ring_nodes.iter().map(|&n| id(n))));

@@ -251,6 +251,9 @@ pub struct GradeHistory {
     /// Dura-cauda equina contact, one per frame: the closed slaves' normal force (N) and area (mm²); empty when
     /// the deck has no such pair.
     pub dura_ce_contact: Vec<(f64, f64)>,
+    /// The canal's AP depth at L4 (SCD, mm; the ring's inner-wall node pair), one per frame; empty when the deck
+    /// does not name the pair.
+    pub scd_mm: Vec<f64>,
 }
 
 impl GradeHistory {

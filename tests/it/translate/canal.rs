@@ -187,3 +187,46 @@ fn the_centreline_keeps_its_length_when_the_bones_do_not_move_and_lengthens_in_f
     let (first, last) = elongation_of(&write(&flexion_history(4)));
     assert!(first.abs() < 1e-9 && last > 0.5, "{first} {last}");
 }
+
+/// §7.3: the narrowing does not depend on E, so the temperature calibrated on the ring alone narrows the whole
+/// model's canal by the grade's reduction too; the tissues' reaction is about E_fat/E_bone = 0.14 % of the ring's,
+/// so within the calibration's 0.01 mm and 0.14 % of 1.57 mm (0.002 mm): 0.012 mm. Steps 1-2 of the coarse
+/// grade-1 deck (the flexion cut off), solved by `check --solve`.
+#[test]
+#[ignore = "full tier (make test-all): a 40 s stenosis solve"]
+fn grade_one_narrows_the_whole_model_by_its_reduction() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = d.join("flexion.txt");
+    kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(d).output().unwrap();
+    for g in ["0", "1"] {
+        let deck = format!("g{g}.inp");
+        let out = run(&[
+            "translate",
+            "flexion.txt",
+            "--tissue",
+            "canal",
+            "--canal-mesh",
+            "coarse",
+            "--grade",
+            g,
+            "-o",
+            &deck,
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let scd = |g: &str| -> f64 {
+        let text = std::fs::read_to_string(d.join(format!("g{g}.inp"))).unwrap();
+        let cut = text.split("*STEP, NAME=Flexion").next().unwrap();
+        std::fs::write(d.join(format!("s{g}.inp")), cut).unwrap();
+        let out = run(&["check", &format!("s{g}.inp"), "--solve"]);
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(out.status.success(), "{stdout}");
+        let line = stdout.lines().find(|l| l.contains("canal L4 SCD")).expect("the SCD line").to_string();
+        line.rsplit(' ').nth(1).unwrap().parse().unwrap()
+    };
+    let (scd0, scd1) = (scd("0"), scd("1"));
+    assert!((scd0 - 12.75).abs() < 0.01, "grade 0 keeps the 12.75 mm canal: {scd0}");
+    assert!((scd0 - scd1 - 1.57).abs() <= 0.012, "grade 1: {scd0} - {scd1} against 1.57 mm");
+}
