@@ -236,6 +236,17 @@ pub(crate) fn pipeline_stage(
                 if r.stenotic { ", below 0.31: stenotic" } else { "" }
             );
         }
+        if let (Some(l0), Some(l1)) = (gh.sac_length_mm.first(), gh.sac_length_mm.last()) {
+            // The sac holds a constant volume (the held-mass CSF and the nearly incompressible CE), so its mean
+            // area changes as L0/L − 1 (canal-model §10.7).
+            let _ = writeln!(
+                s,
+                "    sac (the cauda equina's axis) {l0:.2} → {l1:.2} mm over the flexion: ΔL/L {:+.2} %, mean area at \
+                 constant volume {:+.2} %",
+                100.0 * (l1 / l0 - 1.0),
+                100.0 * (l0 / l1 - 1.0)
+            );
+        }
         if let (Some(p0), Some(p1)) = (gh.csf_pressure_mpa.first(), gh.csf_pressure_mpa.last()) {
             let _ = write!(s, "    CSF {:.3} → {:.3} kPa", 1e3 * p0, 1e3 * p1);
             if let Some((f, a)) = gh.dura_ce_contact.last() {

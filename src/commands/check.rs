@@ -11,7 +11,9 @@ use crate::fe_adapter::{model_and_resolved, DeckOptions};
 use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
-use crate::output::solve::{canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, solve_json};
+use crate::output::solve::{
+    canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, solve_json, CanalLengths,
+};
 use crate::output::svg::{line_chart, Series};
 use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section};
 use crate::tissue::disc::nucleus::{nucleus_pressure, nucleus_source, NucleusSource};
@@ -285,6 +287,7 @@ pub(crate) fn solve_to_files(
     let source = nucleus_source(&model, NP_SET);
     let rings = canal_rings(&resolved, &model);
     let scd_pair = scd_pair(&resolved, &model);
+    let ce_axis = ce_axis(&resolved, &model);
     let opts = SolverOptions {
         keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))) || !rings.is_empty(),
         force_tol,
@@ -323,9 +326,8 @@ pub(crate) fn solve_to_files(
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let sections = canal_sections(&model, &sol, &rings);
-    let deformed = |u: &Vec<[f64; 3]>, n: usize| Vector3::from(model.nodes[n]) + Vector3::from(u[n]);
-    let scd: Vec<f64> = scd_pair
-        .map_or_else(Vec::new, |[p, q]| sol.fields.iter().map(|u| (deformed(u, p) - deformed(u, q)).norm()).collect());
+    let lengths = CanalLengths::of(&model, &sol, scd_pair, &ce_axis);
+    let scd = &lengths.scd;
     if !rings.is_empty() {
         fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, &sections, &angle).as_bytes())?;
     }
@@ -333,7 +335,7 @@ pub(crate) fn solve_to_files(
         (Some(h), false) => h.input_angle_deg.as_ref().map(|angles| {
             let t0 = h.times.first().copied().unwrap_or(0.0);
             let times: Vec<f64> = h.times.iter().map(|t| t - t0).collect();
-            canal_history(&sol, (&rings, &sections), &scd, &times, angles)
+            canal_history(&sol, (&rings, &sections), &lengths, &times, angles)
         }),
         _ => None,
     };
@@ -416,6 +418,22 @@ pub(crate) fn solve_to_files(
     if let (Some(a), Some(b)) = (scd_start, scd.last()) {
         let _ = writeln!(text, "  canal L4 SCD (the ring's inner wall, 0°-180°): {a:.3} → {b:.3} mm");
     }
+    let sac_start = match previous_end {
+        Some(k) => lengths.sac.get(k).copied(),
+        None => (ce_axis.len() > 1).then(|| {
+            ce_axis
+                .windows(2)
+                .map(|w| (Vector3::from(model.nodes[w[1]]) - Vector3::from(model.nodes[w[0]])).norm())
+                .sum()
+        }),
+    };
+    if let (Some(a), Some(b)) = (sac_start, lengths.sac.last()) {
+        let _ = writeln!(
+            text,
+            "  canal sac (the cauda equina's axis, cap to cap): {a:.3} → {b:.3} mm, ΔL/L {:+.3} %",
+            100.0 * (b / a - 1.0)
+        );
+    }
     if let Some(last) = sol.increments.last() {
         for c in &last.contacts {
             let _ = writeln!(
@@ -469,6 +487,15 @@ fn scd_pair(m: &crate::inp::Model, model: &FeModel) -> Option<[usize; 2]> {
     };
     let [a, p] = crate::tissue::canal::cards::SCD_SETS;
     Some([node(a)?, node(p)?])
+}
+
+/// The cauda equina's axis the deck names (`cards::CE_AXIS_SET`, in its order), as solver nodes; empty if absent
+/// or if a node is not in the model.
+fn ce_axis(m: &crate::inp::Model, model: &FeModel) -> Vec<usize> {
+    let index: std::collections::HashMap<u64, usize> =
+        model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
+    let ids = m.nsets.get(crate::tissue::canal::cards::CE_AXIS_SET).map(|s| s.ids.as_slice()).unwrap_or_default();
+    ids.iter().map(|id| index.get(id).copied()).collect::<Option<Vec<usize>>>().unwrap_or_default()
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

@@ -163,6 +163,30 @@ pub(crate) fn solve_json(
     })
 }
 
+/// Lengths measured on the deformed mesh at each converged increment (empty where the deck names no nodes).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct CanalLengths {
+    /// The L4 SCD pair's distance (mm).
+    pub scd: Vec<f64>,
+    /// The cauda equina axis polyline's length, cap to cap (mm).
+    pub sac: Vec<f64>,
+}
+
+impl CanalLengths {
+    /// The lengths of `model`'s SCD pair and CE axis (solver node indices) at every increment of `sol`.
+    pub fn of(model: &FeModel, sol: &Solution, scd_pair: Option<[usize; 2]>, axis: &[usize]) -> Self {
+        let at = |u: &Vec<[f64; 3]>, n: usize| Vector3::from(model.nodes[n]) + Vector3::from(u[n]);
+        let scd =
+            scd_pair.map_or_else(Vec::new, |[p, q]| sol.fields.iter().map(|u| (at(u, p) - at(u, q)).norm()).collect());
+        let sac = if axis.len() < 2 {
+            Vec::new()
+        } else {
+            sol.fields.iter().map(|u| axis.windows(2).map(|w| (at(u, w[1]) - at(u, w[0])).norm()).sum()).collect()
+        };
+        CanalLengths { scd, sac }
+    }
+}
+
 /// Element sets whose largest absolute principal log strain is the canal's segment strain (canal-model §8.6).
 pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
     ("DURA_SEG", crate::tissue::canal::measures::Tissue::Dura),
@@ -171,11 +195,11 @@ pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
 
 /// One grade's history at the MSD frames: frame k sits at time `frame_times[k]` of the last step (the flexion),
 /// frame 0 at the end of the step before it; every measure is linear between the converged increments that
-/// bracket a frame. Only the frames the solve reached. `scd` is the SCD at each increment (empty: none).
+/// bracket a frame. Only the frames the solve reached.
 pub(crate) fn canal_history(
     sol: &Solution,
     (rings, sections): (&[MeasuredRing], &[Vec<Section>]),
-    scd: &[f64],
+    lengths: &CanalLengths,
     frame_times: &[f64],
     angles_deg: &[f64],
 ) -> crate::tissue::canal::measures::GradeHistory {
@@ -227,7 +251,8 @@ pub(crate) fn canal_history(
         sol.increments[k].cavities.iter().find(|c| c.name.eq_ignore_ascii_case(CSF_CAVITY)).map(|c| c.pressure)
     };
     h.csf_pressure_mpa = series(&csf).unwrap_or_default();
-    h.scd_mm = series(&|k| scd.get(k).copied()).unwrap_or_default();
+    h.scd_mm = series(&|k| lengths.scd.get(k).copied()).unwrap_or_default();
+    h.sac_length_mm = series(&|k| lengths.sac.get(k).copied()).unwrap_or_default();
     let pair = format!("{}/{}", DURA_CE_PAIR.0, DURA_CE_PAIR.1);
     let contact = |k: usize| sol.increments[k].contacts.iter().find(|c| c.name.eq_ignore_ascii_case(&pair));
     if let (Some(force), Some(area)) =
@@ -240,8 +265,9 @@ pub(crate) fn canal_history(
 
 /// One grade's per-frame CSV: `angle_deg,level,tissue,measure,value,percent` (measures `ap`, `lateral`, `area`,
 /// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the segment's
-/// `max_log_strain` and `p99_log_strain`, level `segment`; the canal's `scd_mm` at L4; the CSF's `pressure_mpa`
-/// and the dura-cauda equina `contact_force_n` and `contact_area_mm2`, level `sac`; these with no percent).
+/// `max_log_strain` and `p99_log_strain`, level `segment`; the canal's `scd_mm` at L4; the cauda equina's
+/// `axis_length_mm`, the CSF's `pressure_mpa` and the dura-cauda equina `contact_force_n` and
+/// `contact_area_mm2`, level `sac`; these with no percent).
 pub(crate) fn canal_frames_csv(
     h: &crate::tissue::canal::measures::GradeHistory,
     b: &crate::tissue::canal::measures::Baseline,
@@ -266,6 +292,9 @@ pub(crate) fn canal_frames_csv(
         }
         if let Some(d) = h.scd_mm.get(k) {
             let _ = writeln!(s, "{a},L4,canal,scd_mm,{d:.9e},");
+        }
+        if let Some(l) = h.sac_length_mm.get(k) {
+            let _ = writeln!(s, "{a},sac,cauda_equina,axis_length_mm,{l:.9e},");
         }
         if let Some(p) = h.csf_pressure_mpa.get(k) {
             let _ = writeln!(s, "{a},sac,csf,pressure_mpa,{p:.9e},");
@@ -322,8 +351,8 @@ mod tests {
         // AP 4 + t and lateral 4 − t/2 in step 3's time (4 at the end of step 2).
         let sec = |t: f64| vec![Section { ap: 4.0 + t, lat: 4.0 - t / 2.0 }];
         let sections = vec![sec(-9.0), sec(0.0), sec(0.5), sec(2.0)];
-        let scd = [12.0, 11.0, 10.5, 9.0];
-        let h = canal_history(&sol, (&[ring], &sections), &scd, &[0.0, 1.0, 2.0, 3.0], &[0.0, -1.0, -2.0, -3.0]);
+        let lengths = CanalLengths { scd: vec![12.0, 11.0, 10.5, 9.0], sac: vec![] };
+        let h = canal_history(&sol, (&[ring], &sections), &lengths, &[0.0, 1.0, 2.0, 3.0], &[0.0, -1.0, -2.0, -3.0]);
         assert_eq!(h.angles_deg, [0.0, -1.0, -2.0]);
         let s = h.sections_of(Level::L4, Tissue::CaudaEquina).unwrap();
         for (k, t) in [0.0, 1.0, 2.0].iter().enumerate() {
@@ -340,6 +369,7 @@ mod tests {
         assert!((csf[0] - 1.1e-3).abs() < 1e-15 && (csf[1] - 1.3e-3).abs() < 1e-15 && (csf[2] - 1.5e-3).abs() < 1e-15);
         // SCD 11 at frame 0, 10.5 + (9 − 10.5)·(1 − 0.5)/1.5 = 10 at frame 1, 9 at frame 2.
         assert_eq!(h.scd_mm, [11.0, 10.0, 9.0]);
+        assert!(h.sac_length_mm.is_empty());
         let (f, a) = h.dura_ce_contact[1];
         assert!((f - 3.0).abs() < 1e-12 && (a - 30.0).abs() < 1e-12, "{f} {a}");
     }

@@ -202,7 +202,8 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
             if report.stenotic { "; below 0.31: stenotic" } else { "" }
         ),
         "steps: Pressurise (CSF cavity to 1.76 kPa; vertebrae held at standing); Stenose (CSF holds its mass; ring \
-         heated); Flexion (the VKS on the reference points; temperature held)"
+         heated; STABILIZE at its default dissipated-energy fraction); Flexion (the VKS on the reference points; \
+         temperature held)"
             .to_string(),
         "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) on \
          which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's outer \
@@ -253,7 +254,9 @@ pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: 
     deck.push(Card::new("END STEP"));
     // OP=NEW without the cavity's DOF 8: the CSF keeps its mass from here on.
     deck.push(step("Stenose"));
-    deck.push(Card::new("STATIC").line(["0.1", "1.", "1.e-5", "0.25"]));
+    // ABAQUS's default viscous stabilisation (a dissipated-energy fraction of 2e-4): without it grade 2's
+    // squeezed cauda equina inverts an element before the ring reaches its temperature (docs/theory/canal.md).
+    deck.push(Card::new("STATIC").flag("STABILIZE").line(["0.1", "1.", "1.e-5", "0.25"]));
     deck.push(held(true));
     deck.push(temperature(b.options.temperature));
     outputs(deck);

@@ -32,6 +32,9 @@ pub const DURA_CE_PAIR: (&str, &str) = ("CE_SURFACE", "DURA_INNER");
 /// The one-node sets of the SCD pair: the L4 ring's inner wall at θ = 0° (the posterior body wall) and 180° (the
 /// lamina) on the L4 plane.
 pub const SCD_SETS: [&str; 2] = ["L4_SCD_ANTERIOR", "L4_SCD_POSTERIOR"];
+/// The node set of the cauda equina's axis, cap to cap, in order along the canal (its length in a solve is the
+/// sac's, canal-model §10.7).
+pub const CE_AXIS_SET: &str = "CE_AXIS";
 /// Fat- and PLL-bone penalty stiffness (MPa/mm; choice, as the disc decks' linear contact).
 pub const BONE_PENALTY: f64 = 10.0;
 
@@ -170,6 +173,7 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
             out.mesh.extend(ring_sets(level, ring, r, base));
         }
     }
+    out.mesh.push(nset(CE_AXIS_SET, mesh.ce_axis.iter().map(|&n| id(n))));
     for (set, n) in SCD_SETS.iter().zip(mesh.scd_pair) {
         out.mesh.push(nset(set, [id(n)]));
     }

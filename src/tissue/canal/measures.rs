@@ -254,6 +254,9 @@ pub struct GradeHistory {
     /// The canal's AP depth at L4 (SCD, mm; the ring's inner-wall node pair), one per frame; empty when the deck
     /// does not name the pair.
     pub scd_mm: Vec<f64>,
+    /// Length of the cauda equina's axis, cap to cap (mm), one per frame: the sac's length (canal-model §10.7);
+    /// empty when the deck does not name the axis.
+    pub sac_length_mm: Vec<f64>,
 }
 
 impl GradeHistory {

@@ -211,6 +211,8 @@ pub struct CanalMesh {
     pub ring_span: (f64, f64),
     /// Each L4 ring node and its share of the grade temperature (`ring::Heating::weight`).
     pub ring_heating: Vec<(usize, f64)>,
+    /// The cauda equina's axis, cap to cap: its centre node at each station, in order along the canal.
+    pub ce_axis: Vec<usize>,
 }
 
 /// Where a section-template node lies.
@@ -639,6 +641,8 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     m.scd_pair = scd_pair;
     m.ring_span = ring_span;
 
+    let centre = t.core(t.q / 2, t.q / 2);
+    m.ce_axis = (cap_top..=cap_bottom).map(|k| nodes.ids[k][centre]).collect();
     let rings_at =
         |ids: &Vec<Vec<usize>>, k: usize, r: usize| NodeRing { nodes: [0, 1, 2, 3].map(|i| ids[k][t.at(r, i * t.q)]) };
     for (level, s) in [(0, canal.l4_arc), (1, canal.ivd_arc)] {

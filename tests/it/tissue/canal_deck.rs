@@ -107,3 +107,28 @@ fn the_written_deck_names_both_measured_rings_at_both_levels() {
         ]
     );
 }
+
+/// The CE axis set runs cap to cap along the centreline in order: its polyline is the centreline between the
+/// caps' inner faces (length − 2 × CAP_MM), short of it only by the chords' sagitta (far below 0.1 %), in steps no
+/// longer than the default mesh's 2 mm stations.
+#[test]
+fn the_ce_axis_runs_cap_to_cap_in_order() {
+    let (text, tube, _) = written();
+    let (nodes, _) = nodes_and_sets(&text);
+    let block = text.split("*NSET, NSET=CE_AXIS\n").nth(1).unwrap();
+    let ids: Vec<u64> = block
+        .lines()
+        .take_while(|l| !l.starts_with('*'))
+        .flat_map(|l| l.split(',').map(|f| f.trim().parse::<u64>().unwrap()).collect::<Vec<_>>())
+        .collect();
+    let steps: Vec<f64> = ids
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (nodes[&w[0]], nodes[&w[1]]);
+            (0..3).map(|i| (b[i] - a[i]).powi(2)).sum::<f64>().sqrt()
+        })
+        .collect();
+    assert!(steps.iter().all(|&d| d > 1e-6 && d <= 2.0 + 1e-9), "{steps:?}");
+    let length: f64 = steps.iter().sum();
+    assert!(length <= tube + 1e-9 && length > tube * (1.0 - 1e-3), "{length} against {tube}");
+}
