@@ -33,6 +33,7 @@ pub fn hierarchical_rules(ctx: &mut Ctx<'_>) {
         }
     }
     if ctx.dialect != Dialect::Calculix {
+        abaqus_lines(ctx);
         return;
     }
     if let Some(c) = deck.cards.iter().find(|c| c.is("PART") || c.is("ASSEMBLY") || c.is("INSTANCE")) {
@@ -53,6 +54,65 @@ pub fn hierarchical_rules(ctx: &mut Ctx<'_>) {
                     ctx.push("KD-C104", Severity::Error, ctx.at_field(c, li, 8), format!("*AMPLITUDE {}: {} time/value pairs on one line; ccx reads only the first 4 pairs of a line and drops the rest without warning — put at most 4 pairs per line", c.get("NAME").unwrap_or(""), n / 2));
                 }
             }
+        }
+    }
+}
+
+/// Longest keyword or data line ABAQUS reads.
+pub const ABAQUS_LINE_CHARS: usize = 256;
+/// Lines of one file KD-W083 names before it only counts the rest.
+const LINE_FINDINGS: usize = 5;
+
+/// KD-W083: lines ABAQUS cannot read, in every file of the deck as written: longer than
+/// [`ABAQUS_LINE_CHARS`] characters, or with a character outside 7-bit ASCII on a keyword or data line
+/// (`**` comment lines may carry any).
+fn abaqus_lines(ctx: &mut Ctx<'_>) {
+    for (fi, path) in ctx.deck.files.iter().enumerate() {
+        let text = match (fi, ctx.main_text) {
+            (0, Some(t)) => std::borrow::Cow::Borrowed(t),
+            // Decoded as the parser decodes it: the rule is about the characters, not the encoding.
+            _ => match std::fs::read(path).ok().and_then(|b| crate::inp::parse::decode_text(&b).ok()) {
+                Some(t) => std::borrow::Cow::Owned(t),
+                None => continue,
+            },
+        };
+        let mut found = Vec::new();
+        for (li, line) in text.lines().enumerate() {
+            let line = line.trim_end_matches('\r');
+            if line.starts_with("**") {
+                continue;
+            }
+            let chars = line.chars().count();
+            let (column, what) = if chars > ABAQUS_LINE_CHARS {
+                (
+                    ABAQUS_LINE_CHARS + 1,
+                    format!("the line has {chars} characters; ABAQUS reads at most {ABAQUS_LINE_CHARS}"),
+                )
+            } else if let Some((k, c)) = line.chars().enumerate().find(|(_, c)| !c.is_ascii()) {
+                (
+                    k + 1,
+                    format!("`{c}` is not 7-bit ASCII, the only characters ABAQUS supports on keyword and data lines"),
+                )
+            } else {
+                continue;
+            };
+            found.push((li + 1, column, what));
+        }
+        let n = found.len();
+        for (k, (line, column, what)) in found.into_iter().take(LINE_FINDINGS).enumerate() {
+            let more = if k + 1 == LINE_FINDINGS && n > LINE_FINDINGS {
+                format!(" ({} more such lines in this file)", n - LINE_FINDINGS)
+            } else {
+                String::new()
+            };
+            ctx.push(
+                "KD-W083",
+                Severity::Warning,
+                crate::error::Location::new(path.clone(), line, column),
+                format!(
+                    "{what}; shorten the line or spell the character in ASCII (a `**` comment line may carry it){more}"
+                ),
+            );
         }
     }
 }

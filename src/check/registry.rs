@@ -76,6 +76,7 @@ pub const RULES: &[Rule] = &[
     rule("KD-I080", I, "keyword not known to the checker (not checked)", R),
     rule("KD-I082", I, "`0` in `*NSET`/`*ELSET` data: no member; skipped, as ABAQUS does", R),
     rule("KD-W081", W, "multi-word keyword written without its blanks (`*SOLIDSECTION`): read as `*SOLID SECTION`, as ccx does; ABAQUS dialect only", R),
+    rule("KD-W083", W, "a line ABAQUS cannot read: longer than 256 characters, or a character outside 7-bit ASCII on a keyword or data line (`**` comments may carry any); abaqus dialect only", R),
     rule("KD-E090", E, "fully incompressible hyperelastic (D1 = 0) on non-hybrid solids (ABAQUS dialect)", R),
     rule("KD-E092", E, "isotropic `*ELASTIC` with E ≤ 0 or ν outside (−1, 0.5)", R),
     rule("KD-E201", E, "inverted element: negative Jacobian at an integration point (C3D8/R/I, C3D20/R, C3D4, C3D10; H/T variants)", R),

@@ -176,11 +176,13 @@ pub(crate) fn pipeline_stage(
             o.temperature,
             report.count(crate::check::Severity::Warning)
         );
-        let heading: Vec<String> = deck
-            .cards
-            .first()
-            .map(|c| c.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect())
-            .unwrap_or_default();
+        let heading: Vec<String> = crate::inp::writer::heading::joined(
+            &deck
+                .cards
+                .first()
+                .map(|c| c.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect::<Vec<_>>())
+                .unwrap_or_default(),
+        );
         if let Some(l) = heading.iter().find(|l| l.starts_with(crate::translate::canal::ELONGATION_NOTE)) {
             let _ = writeln!(s, "    {l}");
         }

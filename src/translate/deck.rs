@@ -7,6 +7,7 @@ use super::vertebra_mesh::{vertebral_body, HexMesh};
 use super::MM_PER_M;
 use crate::anatomy::{Segment, Unit};
 use crate::error::Result;
+use crate::inp::writer::heading::heading_lines;
 use crate::inp::writer::num;
 use crate::inp::{Card, Deck, Dialect};
 use crate::kinematics::{matrix_to_rotvec, Pose, VksHistory};
@@ -227,8 +228,8 @@ pub fn translate_with_tissue(
         }
         let b = super::canal::canal_for_deck(&chain, &reference, &frames, &opts.endplates, &ids, &opts.source, o)?;
         if let Some(heading) = deck.cards.first_mut() {
-            for l in super::canal::heading_lines(&b) {
-                heading.push_line([l.replace(',', ";")]);
+            for l in super::canal::heading_lines(&b).iter().flat_map(|l| heading_lines(l)) {
+                heading.push_line([l]);
             }
         }
         deck.cards.extend(b.cards.mesh.iter().cloned());
@@ -460,8 +461,8 @@ fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool,
             lines.push("note: the first frame's L4L5 VKS differs from the initial pose: the disc is stress-free at the initial shape".into());
         }
     }
-    for l in lines {
-        heading.push_line([l.replace(',', ";")]);
+    for l in lines.iter().flat_map(|l| heading_lines(l)) {
+        heading.push_line([l]);
     }
 }
 
@@ -505,9 +506,8 @@ fn header(deck: &mut Deck, h: &VksHistory, opts: &TranslateOptions, ramp: bool, 
     }
     lines.extend(h.notes.iter().map(|n| format!("note: {n}")));
     let mut heading = Card::new("HEADING");
-    for l in lines {
-        // Heading lines are free text; a comma would split them into fields, so keep them out.
-        heading.push_line([l.replace(',', ";")]);
+    for l in lines.iter().flat_map(|l| heading_lines(l)) {
+        heading.push_line([l]);
     }
     deck.push(heading);
 }

@@ -5,6 +5,7 @@
 //! trailing-comma continuation the parser merges back. [`num`] formats the numbers of generated data lines
 //! within the dialect's field width.
 
+pub mod heading;
 pub mod numbers;
 
 pub use numbers::{num, MAX_FIELD};

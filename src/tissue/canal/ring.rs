@@ -250,7 +250,7 @@ pub fn ring_deck_with(
     let g = Grid { around: mesh.around, through: mesh.through, along: mesh.along };
     let RingGeometry { ap_semi: a, lat_semi: b, width, height, heating } = *geometry;
     let mut deck = Deck::new();
-    deck.push(Card::new("HEADING").line([format!(
+    deck.push(Card::new("HEADING").line([crate::inp::writer::heading::ascii(&format!(
         "kdfem L4 foramen ring: inner ellipse {} x {} mm; width {} mm; height {} mm; T = {} ({} heating)",
         num(2.0 * a),
         num(2.0 * b),
@@ -258,7 +258,7 @@ pub fn ring_deck_with(
         num(height),
         num(temperature),
         heating.name()
-    )]));
+    ))]));
     let mut heated = Card::new("TEMPERATURE");
 
     let mut nodes = Card::new("NODE");

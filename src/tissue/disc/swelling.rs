@@ -211,22 +211,23 @@ pub fn calibrate_with_ccx(
 
 /// Replace (or add) the heading line about the swelling.
 fn set_heading(deck: &mut Deck, line: &str) {
+    use crate::inp::writer::heading::{heading_lines, joined};
     let Some(h) = deck.cards.iter_mut().find(|c| c.keyword == "HEADING") else { return };
-    let line = line.replace(',', ";");
     let mut c = Card::new("HEADING");
     c.params = h.params.clone();
     let mut replaced = false;
-    for l in h.data.iter() {
-        let text = l.fields().collect::<Vec<_>>().join(",");
-        if text.starts_with(HEADING_PREFIX) {
-            c.push_line([line.clone()]);
+    let notes = joined(&h.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect::<Vec<_>>());
+    for text in notes {
+        let note = if text.starts_with(HEADING_PREFIX) {
             replaced = true;
+            line
         } else {
-            c.push_line([text]);
-        }
+            text.as_str()
+        };
+        heading_lines(note).into_iter().for_each(|l| c.push_line([l]));
     }
     if !replaced {
-        c.push_line([line]);
+        heading_lines(line).into_iter().for_each(|l| c.push_line([l]));
     }
     *h = c;
 }

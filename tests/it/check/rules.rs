@@ -297,6 +297,26 @@ fn i080_unknown_keyword_is_info() {
     assert!(!r.has_errors());
 }
 
+/// ABAQUS reads only 7-bit ASCII on keyword and data lines, at most 256 characters (its input syntax rules): a
+/// 257-character heading line is flagged at column 257, a `°` on a data line at its own column, and a `°` in a `**`
+/// comment not at all; ccx has no such rule here.
+#[test]
+fn w083_lines_abaqus_cannot_read() {
+    let long = "x".repeat(257);
+    let t = edit("rule probe\n", &format!("rule probe\n{long}\n** a comment at 20°\n")).replacen(
+        "0.1, 1.\n",
+        "0.1, 1. ° \n",
+        1,
+    );
+    let d = run(&t, A);
+    let w: Vec<_> = d.diagnostics.iter().filter(|d| d.code == "KD-W083").collect();
+    assert_eq!(w.len(), 2, "{:?}", d.diagnostics);
+    assert_eq!((w[0].location.line, w[0].location.column), (3, 257));
+    let static_line = t.lines().position(|l| l.starts_with("0.1, 1. °")).unwrap() + 1;
+    assert_eq!((w[1].location.line, w[1].location.column), (static_line, 9));
+    assert!(!faults(&t, C).contains(&"KD-W083"));
+}
+
 #[test]
 fn w081_keyword_without_blanks() {
     let t = edit("*SOLID SECTION, ELSET=EALL", "*SOLIDSECTION, ELSET=EALL");

@@ -159,7 +159,9 @@ fn grade_decks_carry_the_ring_temperatures_and_calculix_is_refused() {
 
 /// The centreline's length change in the deck heading (percent at the first and the last amplitude time).
 fn elongation_of(text: &str) -> (f64, f64) {
-    let line = text.lines().find(|l| l.starts_with("canal centreline with the centres carried rigidly")).unwrap();
+    let lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let notes = kdfem::inp::writer::heading::joined(&lines);
+    let line = notes.iter().find(|l| l.starts_with("canal centreline with the centres carried rigidly")).unwrap();
     let pct: Vec<f64> = line
         .split(" % ")
         .filter_map(|p| p.rsplit(' ').next())
