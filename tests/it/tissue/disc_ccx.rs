@@ -121,8 +121,12 @@ fn ccx_calibration_swells_another_disc_to_its_initial_pressure() {
     };
     let disc = DiscOptions { mesh: MeshOptions { refine: 1, ..Default::default() }, ..Default::default() };
     let (uncalibrated, _, model) = kdfem::commands::build_deck_with_tissue(&args, &Tissue::L4L5Disc(disc)).unwrap();
-    let heading =
-        |d: &inp::Deck| inp::write(d, Dialect::Calculix).unwrap().lines().take(20).collect::<Vec<_>>().join("\n");
+    // The heading's notes, each joined across its continuation lines.
+    let heading = |d: &inp::Deck| {
+        let text = inp::write(d, Dialect::Calculix).unwrap();
+        let lines: Vec<String> = text.lines().skip(1).take_while(|l| !l.starts_with('*')).map(String::from).collect();
+        inp::writer::heading::joined(&lines).join("\n")
+    };
     assert!(heading(&uncalibrated).contains("not measured on this disc"), "{}", heading(&uncalibrated));
     let p0 = model.unwrap().pressure_mpa;
     let mut deck = uncalibrated.clone();
