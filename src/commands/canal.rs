@@ -176,13 +176,7 @@ pub(crate) fn pipeline_stage(
             o.temperature,
             report.count(crate::check::Severity::Warning)
         );
-        let heading: Vec<String> = crate::inp::writer::heading::joined(
-            &deck
-                .cards
-                .first()
-                .map(|c| c.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect::<Vec<_>>())
-                .unwrap_or_default(),
-        );
+        let heading = deck.cards.first().map(crate::inp::writer::heading::notes_of).unwrap_or_default();
         if let Some(l) = heading.iter().find(|l| l.starts_with(crate::translate::canal::ELONGATION_NOTE)) {
             let _ = writeln!(s, "    {l}");
         }
@@ -217,16 +211,16 @@ pub(crate) fn pipeline_stage(
         }
         return Ok(out);
     };
+    let scd0 = histories.iter().find(|(g, _)| *g == 0).and_then(|(_, h)| h.scd_mm.first().copied());
     let mut rows = Vec::new();
     for (g, gh) in &histories {
         let frames = dir.join(format!("canal_grade{g}_{act}_frames.csv"));
         crate::fsio::write_atomic(&frames, crate::output::solve::canal_frames_csv(gh, &baseline).as_bytes())?;
         let _ =
             writeln!(s, "  canal grade {g} measures per frame ({} frames): {}", gh.angles_deg.len(), frames.display());
-        let scd0 = histories.iter().find(|(g, _)| *g == 0).and_then(|(_, h)| h.scd_mm.first().copied());
         if let (Some(scd), Some(scd0)) = (gh.scd_mm.first().copied(), scd0) {
             // The grade as solved in the whole model (§7.2): the reduction from grade 0 at the start of flexion.
-            let r = crate::tissue::canal::ring::GradeReport::of(scd, crate::tissue::canal::VBD_MM, 0.0);
+            let r = crate::tissue::canal::ring::GradeReport::of(scd0, crate::tissue::canal::VBD_MM, scd0 - scd);
             let target = GRADE_REDUCTION_MM.get(*g as usize).copied().unwrap_or(f64::NAN);
             let _ = writeln!(
                 s,

@@ -285,9 +285,7 @@ pub(crate) fn solve_to_files(
         return Ok(fail(text, 3));
     }
     let source = nucleus_source(&model, NP_SET);
-    let rings = canal_rings(&resolved, &model);
-    let scd_pair = scd_pair(&resolved, &model);
-    let ce_axis = ce_axis(&resolved, &model);
+    let CanalNodes { rings, scd_pair, ce_axis } = canal_nodes(&resolved, &model);
     let opts = SolverOptions {
         keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))) || !rings.is_empty(),
         force_tol,
@@ -327,7 +325,6 @@ pub(crate) fn solve_to_files(
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let sections = canal_sections(&model, &sol, &rings);
     let lengths = CanalLengths::of(&model, &sol, scd_pair, &ce_axis);
-    let scd = &lengths.scd;
     if !rings.is_empty() {
         fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, &sections, &angle).as_bytes())?;
     }
@@ -411,22 +408,14 @@ pub(crate) fn solve_to_files(
             );
         }
     }
-    let scd_start = match previous_end {
-        Some(k) => scd.get(k).copied(),
-        None => scd_pair.map(|[p, q]| (Vector3::from(model.nodes[p]) - Vector3::from(model.nodes[q])).norm()),
+    // From the last step's start, as the rings: the previous step's end, else the undeformed mesh.
+    let (scd_start, sac_start) = match previous_end {
+        Some(k) => (lengths.scd.get(k).copied(), lengths.sac.get(k).copied()),
+        None => CanalLengths::at(scd_pair, &ce_axis, |n| Vector3::from(model.nodes[n])),
     };
-    if let (Some(a), Some(b)) = (scd_start, scd.last()) {
+    if let (Some(a), Some(b)) = (scd_start, lengths.scd.last()) {
         let _ = writeln!(text, "  canal L4 SCD (the ring's inner wall, 0°-180°): {a:.3} → {b:.3} mm");
     }
-    let sac_start = match previous_end {
-        Some(k) => lengths.sac.get(k).copied(),
-        None => (ce_axis.len() > 1).then(|| {
-            ce_axis
-                .windows(2)
-                .map(|w| (Vector3::from(model.nodes[w[1]]) - Vector3::from(model.nodes[w[0]])).norm())
-                .sum()
-        }),
-    };
     if let (Some(a), Some(b)) = (sac_start, lengths.sac.last()) {
         let _ = writeln!(
             text,
@@ -469,33 +458,30 @@ pub(crate) fn solve_to_files(
     })
 }
 
-/// The canal's measurement rings the deck names (one-node sets `<LEVEL>_<RING>_<ANGLE>`), as solver nodes.
-fn canal_rings(m: &crate::inp::Model, model: &FeModel) -> Vec<MeasuredRing> {
-    let index: std::collections::HashMap<u64, usize> =
-        model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
-    measured_rings(|name| match m.nsets.get(name).map(|s| s.ids.as_slice()) {
-        Some([id]) => index.get(id).copied(),
-        _ => None,
-    })
+/// The canal's named nodes in a deck, as solver nodes: its measurement rings (one-node sets
+/// `<LEVEL>_<RING>_<ANGLE>`), the L4 ring's SCD pair (`cards::SCD_SETS`) and the cauda equina's axis
+/// (`cards::CE_AXIS_SET`, in its order); each absent when a set is missing or names a node the model lacks.
+struct CanalNodes {
+    rings: Vec<MeasuredRing>,
+    scd_pair: Option<[usize; 2]>,
+    ce_axis: Vec<usize>,
 }
 
-/// The L4 ring's SCD pair the deck names (`cards::SCD_SETS`), as solver nodes.
-fn scd_pair(m: &crate::inp::Model, model: &FeModel) -> Option<[usize; 2]> {
-    let node = |name: &str| match m.nsets.get(name).map(|s| s.ids.as_slice()) {
-        Some([id]) => model.node_labels.iter().position(|l| l == id),
+fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes {
+    use crate::tissue::canal::cards::{CE_AXIS_SET, SCD_SETS};
+    let index: std::collections::HashMap<u64, usize> =
+        model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
+    let nodes =
+        |name: &str| -> Option<Vec<usize>> { m.nsets.get(name)?.ids.iter().map(|id| index.get(id).copied()).collect() };
+    let one = |name: &str| match nodes(name)?.as_slice() {
+        [n] => Some(*n),
         _ => None,
     };
-    let [a, p] = crate::tissue::canal::cards::SCD_SETS;
-    Some([node(a)?, node(p)?])
-}
-
-/// The cauda equina's axis the deck names (`cards::CE_AXIS_SET`, in its order), as solver nodes; empty if absent
-/// or if a node is not in the model.
-fn ce_axis(m: &crate::inp::Model, model: &FeModel) -> Vec<usize> {
-    let index: std::collections::HashMap<u64, usize> =
-        model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();
-    let ids = m.nsets.get(crate::tissue::canal::cards::CE_AXIS_SET).map(|s| s.ids.as_slice()).unwrap_or_default();
-    ids.iter().map(|id| index.get(id).copied()).collect::<Option<Vec<usize>>>().unwrap_or_default()
+    CanalNodes {
+        rings: measured_rings(one),
+        scd_pair: one(SCD_SETS[0]).zip(one(SCD_SETS[1])).map(|(a, p)| [a, p]),
+        ce_axis: nodes(CE_AXIS_SET).unwrap_or_default(),
+    }
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

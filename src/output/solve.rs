@@ -175,15 +175,24 @@ pub(crate) struct CanalLengths {
 impl CanalLengths {
     /// The lengths of `model`'s SCD pair and CE axis (solver node indices) at every increment of `sol`.
     pub fn of(model: &FeModel, sol: &Solution, scd_pair: Option<[usize; 2]>, axis: &[usize]) -> Self {
-        let at = |u: &Vec<[f64; 3]>, n: usize| Vector3::from(model.nodes[n]) + Vector3::from(u[n]);
-        let scd =
-            scd_pair.map_or_else(Vec::new, |[p, q]| sol.fields.iter().map(|u| (at(u, p) - at(u, q)).norm()).collect());
-        let sac = if axis.len() < 2 {
-            Vec::new()
-        } else {
-            sol.fields.iter().map(|u| axis.windows(2).map(|w| (at(u, w[1]) - at(u, w[0])).norm()).sum()).collect()
-        };
-        CanalLengths { scd, sac }
+        let mut out = CanalLengths::default();
+        for u in &sol.fields {
+            let (scd, sac) = Self::at(scd_pair, axis, |n| Vector3::from(model.nodes[n]) + Vector3::from(u[n]));
+            out.scd.extend(scd);
+            out.sac.extend(sac);
+        }
+        out
+    }
+
+    /// The SCD and the CE axis's length with node `n` at `x(n)`; `None` where the deck names no such nodes.
+    pub fn at(
+        scd_pair: Option<[usize; 2]>,
+        axis: &[usize],
+        x: impl Fn(usize) -> Vector3<f64>,
+    ) -> (Option<f64>, Option<f64>) {
+        let scd = scd_pair.map(|[p, q]| (x(p) - x(q)).norm());
+        let sac = (axis.len() > 1).then(|| axis.windows(2).map(|w| (x(w[1]) - x(w[0])).norm()).sum());
+        (scd, sac)
     }
 }
 

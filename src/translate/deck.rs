@@ -7,7 +7,7 @@ use super::vertebra_mesh::{vertebral_body, HexMesh};
 use super::MM_PER_M;
 use crate::anatomy::{Segment, Unit};
 use crate::error::Result;
-use crate::inp::writer::heading::heading_lines;
+use crate::inp::writer::heading::push_notes;
 use crate::inp::writer::num;
 use crate::inp::{Card, Deck, Dialect};
 use crate::kinematics::{matrix_to_rotvec, Pose, VksHistory};
@@ -228,9 +228,7 @@ pub fn translate_with_tissue(
         }
         let b = super::canal::canal_for_deck(&chain, &reference, &frames, &opts.endplates, &ids, &opts.source, o)?;
         if let Some(heading) = deck.cards.first_mut() {
-            for l in super::canal::heading_lines(&b).iter().flat_map(|l| heading_lines(l)) {
-                heading.push_line([l]);
-            }
+            push_notes(heading, super::canal::heading_lines(&b));
         }
         deck.cards.extend(b.cards.mesh.iter().cloned());
         with_canal = Some(b);
@@ -461,9 +459,7 @@ fn disc_header(deck: &mut Deck, h: &VksHistory, model: &DiscModel, single: bool,
             lines.push("note: the first frame's L4L5 VKS differs from the initial pose: the disc is stress-free at the initial shape".into());
         }
     }
-    for l in lines.iter().flat_map(|l| heading_lines(l)) {
-        heading.push_line([l]);
-    }
+    push_notes(heading, lines);
 }
 
 fn header(deck: &mut Deck, h: &VksHistory, opts: &TranslateOptions, ramp: bool, axial: Option<&AxialLoad>) {
@@ -506,9 +502,7 @@ fn header(deck: &mut Deck, h: &VksHistory, opts: &TranslateOptions, ramp: bool, 
     }
     lines.extend(h.notes.iter().map(|n| format!("note: {n}")));
     let mut heading = Card::new("HEADING");
-    for l in lines.iter().flat_map(|l| heading_lines(l)) {
-        heading.push_line([l]);
-    }
+    push_notes(&mut heading, lines);
     deck.push(heading);
 }
 

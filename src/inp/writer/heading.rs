@@ -102,6 +102,18 @@ pub fn joined(lines: &[String]) -> Vec<String> {
     out
 }
 
+/// The notes of a `*HEADING` card, each whole again ([`joined`]).
+pub fn notes_of(card: &crate::inp::Card) -> Vec<String> {
+    joined(&card.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect::<Vec<_>>())
+}
+
+/// Append `notes` to a `*HEADING` card, each as its [`heading_lines`].
+pub fn push_notes<S: AsRef<str>>(card: &mut crate::inp::Card, notes: impl IntoIterator<Item = S>) {
+    for note in notes {
+        heading_lines(note.as_ref()).into_iter().for_each(|l| card.push_line([l]));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

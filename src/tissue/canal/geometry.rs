@@ -219,9 +219,7 @@ impl Canal {
             l4_height_mm: height_of(Segment::L4),
         })
     }
-}
 
-impl Canal {
     /// Index (into `centres`) of the bone whose zone holds arc length `s`: the zones meet half way between two
     /// canal centres, about mid-disc.
     pub fn zone_of(&self, s: f64) -> usize {

@@ -211,24 +211,16 @@ pub fn calibrate_with_ccx(
 
 /// Replace (or add) the heading line about the swelling.
 fn set_heading(deck: &mut Deck, line: &str) {
-    use crate::inp::writer::heading::{heading_lines, joined};
+    use crate::inp::writer::heading::{notes_of, push_notes};
     let Some(h) = deck.cards.iter_mut().find(|c| c.keyword == "HEADING") else { return };
+    let mut notes = notes_of(h);
+    match notes.iter_mut().find(|n| n.starts_with(HEADING_PREFIX)) {
+        Some(n) => *n = line.to_string(),
+        None => notes.push(line.to_string()),
+    }
     let mut c = Card::new("HEADING");
     c.params = h.params.clone();
-    let mut replaced = false;
-    let notes = joined(&h.data.iter().map(|l| l.fields().collect::<Vec<_>>().join(",")).collect::<Vec<_>>());
-    for text in notes {
-        let note = if text.starts_with(HEADING_PREFIX) {
-            replaced = true;
-            line
-        } else {
-            text.as_str()
-        };
-        heading_lines(note).into_iter().for_each(|l| c.push_line([l]));
-    }
-    if !replaced {
-        heading_lines(line).into_iter().for_each(|l| c.push_line([l]));
-    }
+    push_notes(&mut c, notes);
     *h = c;
 }
 
