@@ -97,6 +97,26 @@ enum RingHeatingArg {
     Uniform,
 }
 
+/// How each stenosis grade's ring temperature is found.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+enum GradeCalibrationArg {
+    /// On the ring alone, then a secant on the whole deck's first two steps (our FE solver) until its SCD
+    /// reduction from grade 0 is within 0.01 mm of the grade's.
+    Model,
+    /// On the heated ring alone (no whole-model solve; the model's reduction may differ by a few hundredths
+    /// of a millimetre).
+    Ring,
+}
+
+impl From<GradeCalibrationArg> for cli::canal::Calibration {
+    fn from(c: GradeCalibrationArg) -> Self {
+        match c {
+            GradeCalibrationArg::Model => Self::Model,
+            GradeCalibrationArg::Ring => Self::Ring,
+        }
+    }
+}
+
 impl From<RingHeatingArg> for kdfem::tissue::canal::ring::Heating {
     fn from(h: RingHeatingArg) -> Self {
         match h {
@@ -481,6 +501,9 @@ struct PipelineCli {
     /// `--tissue canal`: where the L4 foramen ring is heated.
     #[arg(long, value_enum, default_value = "ap-walls")]
     ring_heating: RingHeatingArg,
+    /// `--tissue canal`: how each grade's ring temperature is found.
+    #[arg(long, value_enum, default_value = "model")]
+    grade_calibration: GradeCalibrationArg,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -496,6 +519,7 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
                 grades: a.grade.into(),
                 mesh: a.canal_mesh.into(),
                 heating: a.ring_heating.into(),
+                calibration: a.grade_calibration.into(),
             },
         }
     }
@@ -668,6 +692,9 @@ Exit codes:
         /// `--tissue canal`: where the L4 foramen ring is heated.
         #[arg(long, value_enum, default_value = "ap-walls")]
         ring_heating: RingHeatingArg,
+        /// `--tissue canal`: how each grade's ring temperature is found.
+        #[arg(long, value_enum, default_value = "model")]
+        grade_calibration: GradeCalibrationArg,
         /// How the MSD file is read.
         #[command(flatten)]
         read: MsdReadCli,
@@ -848,6 +875,7 @@ fn main() -> ExitCode {
             grade,
             canal_mesh,
             ring_heating,
+            grade_calibration,
             read,
             output,
         } => {
@@ -871,6 +899,7 @@ fn main() -> ExitCode {
                     grades: grade.into(),
                     mesh: canal_mesh.into(),
                     heating: ring_heating.into(),
+                    calibration: grade_calibration.into(),
                 };
                 cli::canal::translate(&args, run, &read.into()).map(Report::from)
             } else {

@@ -2,10 +2,11 @@
 //! the heated L4 foramen ring before its deck is written (docs/theory/canal.md).
 
 use crate::error::Result;
+use crate::inp::Deck;
 use crate::tissue::canal::mesh::CanalMeshOptions;
 use crate::tissue::canal::ring::{calibrate_grade, Heating, RingMesh};
-use crate::tissue::canal::GRADE_REDUCTION_MM;
-use crate::translate::canal::CanalOptions;
+use crate::tissue::canal::{GRADE_REDUCTION_MM, GRADE_TOLERANCE_MM};
+use crate::translate::canal::{CanalOptions, GradeCalibration, STENOSE_STEP};
 use std::path::{Path, PathBuf};
 
 /// The stenosis grades to write (`--grade`).
@@ -51,18 +52,107 @@ impl CanalMesh {
     }
 }
 
-/// Each grade's canal options, its ring temperature calibrated (grade 0 stays at T = 0).
-pub fn grade_options(grades: Grades, mesh: CanalMeshOptions) -> Result<Vec<CanalOptions>> {
-    grades
-        .list()
-        .into_iter()
-        .map(|grade| {
-            let mut o = CanalOptions { mesh, grade, ..CanalOptions::default() };
-            let target = GRADE_REDUCTION_MM[grade.min(2) as usize];
-            o.temperature = calibrate_grade(&o.ring(), &RingMesh::default(), target)?.temperature;
-            Ok(o)
-        })
-        .collect()
+/// How each grade's ring temperature is found (`--grade-calibration`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Calibration {
+    /// On the heated ring alone (canal-model §7.3): the whole model's reduction then differs by the tissues'
+    /// reaction and by the deck's coarser ring (0.035 mm in grade 2 on the coarse mesh).
+    Ring,
+    /// On the ring first, then a secant on the whole deck's steps Pressurise and Stenose until its SCD falls
+    /// below grade 0's by the grade's reduction within [`GRADE_TOLERANCE_MM`].
+    #[default]
+    Model,
+}
+
+/// Whole-model solves a grade's secant may spend, the ring's temperature first.
+const MAX_MODEL_SOLVES: usize = 5;
+
+/// Each grade's canal options, its ring temperature calibrated (grade 0 stays at T = 0): on the ring alone, and
+/// with [`Calibration::Model`] on the whole deck `build` writes for given options (grade 0's solved once, as the
+/// baseline).
+pub fn grade_options(
+    grades: Grades,
+    mesh: CanalMeshOptions,
+    calibration: Calibration,
+    build: &dyn Fn(&CanalOptions) -> Result<Deck>,
+) -> Result<Vec<CanalOptions>> {
+    let mut out = Vec::new();
+    let mut scd0 = None;
+    for grade in grades.list() {
+        let mut o = CanalOptions { mesh, grade, ..CanalOptions::default() };
+        let target = GRADE_REDUCTION_MM[grade.min(2) as usize];
+        let ring = calibrate_grade(&o.ring(), &RingMesh::default(), target)?.temperature;
+        o.temperature = ring;
+        if target > GRADE_TOLERANCE_MM {
+            o.calibration =
+                Some(GradeCalibration { ring_temperature: ring, model_reduction_mm: None, model_solves: 0 });
+            if calibration == Calibration::Model {
+                let base = match scd0 {
+                    Some(v) => v,
+                    None => {
+                        let g0 = CanalOptions { grade: 0, temperature: 0.0, calibration: None, ..o };
+                        *scd0.insert(stenosed_scd(&build(&g0)?)?)
+                    }
+                };
+                let (t, r, n) = model_secant(grade, target, ring, |t| {
+                    let trial = CanalOptions { temperature: t, ..o };
+                    Ok(base - stenosed_scd(&build(&trial)?)?)
+                })?;
+                o.temperature = t;
+                o.calibration =
+                    Some(GradeCalibration { ring_temperature: ring, model_reduction_mm: Some(r), model_solves: n });
+            }
+        }
+        out.push(o);
+    }
+    Ok(out)
+}
+
+/// Secant on T from the exact (0, 0) and the ring's temperature until `reduction(T)` is within
+/// [`GRADE_TOLERANCE_MM`] of `target`; returns T, its reduction and the solves spent.
+fn model_secant(
+    grade: u8,
+    target: f64,
+    ring: f64,
+    mut reduction: impl FnMut(f64) -> Result<f64>,
+) -> Result<(f64, f64, usize)> {
+    let (mut t0, mut r0) = (0.0, 0.0);
+    let (mut t1, mut r1) = (ring, reduction(ring)?);
+    let mut solves = 1;
+    while (r1 - target).abs() > GRADE_TOLERANCE_MM {
+        let next = t1 + (target - r1) * (t1 - t0) / (r1 - r0);
+        if solves >= MAX_MODEL_SOLVES || !(next.is_finite() && next > 0.0) {
+            return Err(crate::Error::failed(format!(
+                "grade {grade} calibration on the whole model: {solves} solves of steps Pressurise and Stenose \
+                 without an SCD reduction within {GRADE_TOLERANCE_MM} mm of {target} mm (the last: {r1:.4} mm at \
+                 T = {t1:.5}); `--grade-calibration ring` writes the ring alone's T = {ring:.5}"
+            )));
+        }
+        (t0, r0) = (t1, r1);
+        t1 = next;
+        r1 = reduction(t1)?;
+        solves += 1;
+    }
+    Ok((t1, r1, solves))
+}
+
+/// The L4 SCD (the ring's inner-wall pair, `cards::SCD_SETS`) at the end of step Stenose: the whole deck solved
+/// with our FE solver through its first two steps.
+pub(crate) fn stenosed_scd(deck: &Deck) -> Result<f64> {
+    use crate::fe_adapter::{model_and_resolved, DeckOptions};
+    let (mut model, resolved) = model_and_resolved(deck, &DeckOptions::default())?;
+    let missing =
+        |what: &str| crate::Error::failed(format!("grade calibration on the whole model: the deck has no {what}"));
+    let k = model
+        .steps
+        .iter()
+        .position(|s| s.name.eq_ignore_ascii_case(STENOSE_STEP))
+        .ok_or_else(|| missing("step Stenose"))?;
+    model.steps.truncate(k + 1);
+    let [p, q] = super::check::canal_nodes(&resolved, &model).scd_pair.ok_or_else(|| missing("SCD node pair"))?;
+    let sol = crate::fe::solve(&model, &crate::fe::SolverOptions::default())?;
+    let x = |n: usize| nalgebra::Vector3::from(model.nodes[n]) + nalgebra::Vector3::from(sol.displacements[n]);
+    Ok((x(p) - x(q)).norm())
 }
 
 /// The deck of one grade: `output` itself for a single grade, `<stem>_grade<g>.inp` beside it for several.
@@ -89,8 +179,9 @@ pub fn translate(a: &super::TranslateArgs, run: CanalRun, read: &super::MsdReadA
     let outputs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
     crate::fsio::check_outputs(&outputs, &inputs)?;
     let read = read.options()?;
+    let build = |o: &CanalOptions| super::build_deck_read(a, &crate::translate::Tissue::Canal(*o), &read).map(|d| d.0);
     let mut decks = Vec::new();
-    for (o, path) in grade_options(run.grades, run.mesh_options())?.into_iter().zip(&paths) {
+    for (o, path) in grade_options(run.grades, run.mesh_options(), run.calibration, &build)?.into_iter().zip(&paths) {
         let (deck, h, _) = super::build_deck_read(a, &crate::translate::Tissue::Canal(o), &read)?;
         decks.push((o, path, deck, h));
     }
@@ -124,6 +215,8 @@ pub struct CanalRun {
     pub mesh: CanalMesh,
     /// Where the L4 foramen ring is heated.
     pub heating: Heating,
+    /// How each grade's temperature is found.
+    pub calibration: Calibration,
 }
 
 impl CanalRun {
@@ -154,16 +247,19 @@ pub(crate) fn pipeline_stage(
     let mut out = StageOutcome::default();
     let mut histories: Vec<(u8, GradeHistory)> = Vec::new();
     let mut decks_json = Vec::new();
-    for o in grade_options(run.grades, run.mesh_options())? {
+    let opts = TranslateOptions {
+        dialect: crate::inp::Dialect::Abaqus,
+        source: msd.to_path_buf(),
+        endplates: super::default_endplates(),
+        ..Default::default()
+    };
+    let build = |o: &CanalOptions| translate_with_tissue(h, &opts, &Tissue::Canal(*o)).map(|d| d.0);
+    // Without the solve (`--no-solve`) nothing is solved: the temperatures are the ring's alone.
+    let calibration = if solve { run.calibration } else { Calibration::Ring };
+    for o in grade_options(run.grades, run.mesh_options(), calibration, &build)? {
         let g = o.grade;
         let deck_path = dir.join(format!("canal_grade{g}_{act}_abaqus.inp"));
-        let opts = TranslateOptions {
-            dialect: crate::inp::Dialect::Abaqus,
-            source: msd.to_path_buf(),
-            endplates: super::default_endplates(),
-            ..Default::default()
-        };
-        let (deck, _) = translate_with_tissue(h, &opts, &Tissue::Canal(o))?;
+        let deck = build(&o)?;
         super::write_deck(&deck, crate::inp::Dialect::Abaqus, &deck_path)?;
         let report =
             crate::check::check_file(&deck_path, &crate::check::Options { dialect: crate::inp::Dialect::Abaqus });
@@ -334,4 +430,28 @@ fn canal_plots(
         files.push(path);
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The secant on a smooth, saturating reduction (the NLGEOM ring's shape, r = 12 T − 8 T²) reaches 2.80 mm
+    /// from a ring guess 5 % low: the root of 8 T² − 12 T + 2.8 = 0 is T = (12 − √(144 − 89.6))/16 = 0.28924.
+    #[test]
+    fn model_secant_reaches_the_target() {
+        let r = |t: f64| 12.0 * t - 8.0 * t * t;
+        let exact = (12.0 - (144.0_f64 - 89.6).sqrt()) / 16.0;
+        let (t, red, n) = model_secant(2, 2.80, 0.95 * exact, |t| Ok(r(t))).unwrap();
+        assert!((red - 2.80).abs() <= GRADE_TOLERANCE_MM, "{red}");
+        assert!((t - exact).abs() < 1e-3, "{t} against {exact}");
+        assert!(n <= 3, "{n} solves");
+    }
+
+    /// A reduction that never reaches the target stops with the last point and the ring's fallback named.
+    #[test]
+    fn model_secant_names_its_failure() {
+        let e = model_secant(1, 1.57, 0.14, |t| Ok(1.0 - (-t).exp())).unwrap_err().to_string();
+        assert!(e.contains("grade 1") && e.contains("--grade-calibration ring"), "{e}");
+    }
 }

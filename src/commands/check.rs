@@ -461,13 +461,13 @@ pub(crate) fn solve_to_files(
 /// The canal's named nodes in a deck, as solver nodes: its measurement rings (one-node sets
 /// `<LEVEL>_<RING>_<ANGLE>`), the L4 ring's SCD pair (`cards::SCD_SETS`) and the cauda equina's axis
 /// (`cards::CE_AXIS_SET`, in its order); each absent when a set is missing or names a node the model lacks.
-struct CanalNodes {
-    rings: Vec<MeasuredRing>,
-    scd_pair: Option<[usize; 2]>,
-    ce_axis: Vec<usize>,
+pub(crate) struct CanalNodes {
+    pub(crate) rings: Vec<MeasuredRing>,
+    pub(crate) scd_pair: Option<[usize; 2]>,
+    pub(crate) ce_axis: Vec<usize>,
 }
 
-fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes {
+pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes {
     use crate::tissue::canal::cards::{CE_AXIS_SET, SCD_SETS};
     let index: std::collections::HashMap<u64, usize> =
         model.node_labels.iter().enumerate().map(|(i, &l)| (l, i)).collect();

@@ -20,6 +20,9 @@ use crate::tissue::disc::cards::nset;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The name of the step that heats the L4 foramen ring (step 2).
+pub const STENOSE_STEP: &str = "Stenose";
+
 /// How to build the canal deck.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CanalOptions {
@@ -31,12 +34,31 @@ pub struct CanalOptions {
     pub grade: u8,
     /// Temperature of the L4 foramen ring in step 2 (= its free thermal strain, α = 1).
     pub temperature: f64,
+    /// How `temperature` was found, when it was calibrated (the deck heading says so).
+    pub calibration: Option<GradeCalibration>,
+}
+
+/// How a grade's ring temperature was found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GradeCalibration {
+    /// The temperature the ring alone needs for the grade's reduction.
+    pub ring_temperature: f64,
+    /// The whole model's SCD reduction from grade 0 at the end of step Stenose, when it was solved (mm).
+    pub model_reduction_mm: Option<f64>,
+    /// Whole-model solves of steps Pressurise and Stenose spent (grade 0's included).
+    pub model_solves: usize,
 }
 
 impl Default for CanalOptions {
     /// Grade 0 (the ring stays at T = 0) on the default mesh and section.
     fn default() -> Self {
-        CanalOptions { mesh: CanalMeshOptions::default(), shape: CanalShape::default(), grade: 0, temperature: 0.0 }
+        CanalOptions {
+            mesh: CanalMeshOptions::default(),
+            shape: CanalShape::default(),
+            grade: 0,
+            temperature: 0.0,
+            calibration: None,
+        }
     }
 }
 
@@ -187,7 +209,7 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
             b.canal.centreline.length()
         ),
         format!(
-            "grade {}: L4 foramen ring heated to T = {:.5} in step Stenose (alpha = 1; {}); target AP reduction \
+            "grade {}: L4 foramen ring heated to T = {:.5} in step Stenose (alpha = 1; {}){}; target AP reduction \
              {:.2} mm (SCD {:.2} mm; VBD {:.2} mm; Torg-Pavlov ratio {:.3}{})",
             o.grade,
             o.temperature,
@@ -195,6 +217,7 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
                 Heating::ApWalls => "the AP walls: T cos^2 of the angle from anterior, the pedicles unheated",
                 Heating::Uniform => "the whole ring",
             },
+            calibration_note(o.calibration),
             reduction,
             report.scd_mm,
             report.vbd_mm,
@@ -253,7 +276,7 @@ pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: 
     outputs(deck);
     deck.push(Card::new("END STEP"));
     // OP=NEW without the cavity's DOF 8: the CSF keeps its mass from here on.
-    deck.push(step("Stenose"));
+    deck.push(step(STENOSE_STEP));
     // ABAQUS's default viscous stabilisation (a dissipated-energy fraction of 2e-4): without it grade 2's
     // squeezed cauda equina inverts an element before the ring reaches its temperature (docs/theory/canal.md).
     deck.push(Card::new("STATIC").flag("STABILIZE").line(["0.1", "1.", "1.e-5", "0.25"]));
@@ -281,4 +304,17 @@ pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: 
     deck.push(temperature(b.options.temperature));
     outputs(deck);
     deck.push(Card::new("END STEP"));
+}
+
+/// The heading's words on how the grade's temperature was found.
+fn calibration_note(c: Option<GradeCalibration>) -> String {
+    match c {
+        None => String::new(),
+        Some(GradeCalibration { model_reduction_mm: Some(r), model_solves, ring_temperature }) => format!(
+            "; found on the whole model: SCD {r:.4} mm below grade 0 at the end of step Stenose ({model_solves} \
+             {}; the ring alone needs T = {ring_temperature:.5})",
+            if model_solves == 1 { "solve of the first two steps" } else { "solves of the first two steps" }
+        ),
+        Some(GradeCalibration { model_reduction_mm: None, .. }) => "; found on the ring alone".to_string(),
+    }
 }

@@ -129,7 +129,19 @@ fn grade_decks_carry_the_ring_temperatures_and_calculix_is_refused() {
     let input = dir.path().join("flexion.txt");
     kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
     let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(dir.path()).output();
-    let out = run(&["translate", "flexion.txt", "--tissue", "canal", "--canal-mesh", "coarse", "-o", "c.inp"]).unwrap();
+    let out = run(&[
+        "translate",
+        "flexion.txt",
+        "--tissue",
+        "canal",
+        "--canal-mesh",
+        "coarse",
+        "--grade-calibration",
+        "ring",
+        "-o",
+        "c.inp",
+    ])
+    .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let ring = CanalOptions::default().ring();
     for (g, reduction) in [(0, 0.0), (1, 1.57), (2, 2.80)] {
@@ -190,33 +202,22 @@ fn the_centreline_keeps_its_length_when_the_bones_do_not_move_and_lengthens_in_f
     assert!(first.abs() < 1e-9 && last > 0.5, "{first} {last}");
 }
 
-/// §7.3: the narrowing does not depend on E, so the temperature calibrated on the ring alone narrows the whole
-/// model's canal by the grade's reduction too; the tissues' reaction is about E_fat/E_bone = 0.14 % of the ring's,
-/// so within the calibration's 0.01 mm and 0.14 % of 1.57 mm (0.002 mm): 0.012 mm. Steps 1-2 of the coarse
-/// grade-1 deck (the flexion cut off), solved by `check --solve`.
+/// Deliverable 2: each grade's temperature is found on the whole model (the ring's first, then a secant on the
+/// deck's steps 1-2), so the deck narrows the canal by the grade's reduction within 0.01 mm. Measured here
+/// independently of the calibration's own code: steps 1-2 of each written coarse deck (the flexion cut off),
+/// solved by `check --solve`, which prints the SCD from the deck's node sets.
 #[test]
-#[ignore = "full tier (make test-all): a 40 s stenosis solve"]
-fn grade_one_narrows_the_whole_model_by_its_reduction() {
+#[ignore = "full tier (make test-all): eight stenosis solves, about 5 min"]
+fn every_grade_narrows_the_whole_model_by_its_reduction() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let input = d.join("flexion.txt");
     kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
     let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(d).output().unwrap();
-    for g in ["0", "1"] {
-        let deck = format!("g{g}.inp");
-        let out = run(&[
-            "translate",
-            "flexion.txt",
-            "--tissue",
-            "canal",
-            "--canal-mesh",
-            "coarse",
-            "--grade",
-            g,
-            "-o",
-            &deck,
-        ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run(&["translate", "flexion.txt", "--tissue", "canal", "--canal-mesh", "coarse", "-o", "g.inp"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for g in ["0", "1", "2"] {
+        std::fs::rename(d.join(format!("g_grade{g}.inp")), d.join(format!("g{g}.inp"))).unwrap();
     }
     let scd = |g: &str| -> f64 {
         let text = std::fs::read_to_string(d.join(format!("g{g}.inp"))).unwrap();
@@ -228,7 +229,11 @@ fn grade_one_narrows_the_whole_model_by_its_reduction() {
         let line = stdout.lines().find(|l| l.contains("canal L4 SCD")).expect("the SCD line").to_string();
         line.rsplit(' ').nth(1).unwrap().parse().unwrap()
     };
-    let (scd0, scd1) = (scd("0"), scd("1"));
+    let (scd0, scd1, scd2) = (scd("0"), scd("1"), scd("2"));
     assert!((scd0 - 12.75).abs() < 0.01, "grade 0 keeps the 12.75 mm canal: {scd0}");
-    assert!((scd0 - scd1 - 1.57).abs() <= 0.012, "grade 1: {scd0} - {scd1} against 1.57 mm");
+    // The SCD line prints three decimals: 0.0005 mm of rounding on each SCD.
+    assert!((scd0 - scd1 - 1.57).abs() <= 0.011, "grade 1: {scd0} - {scd1} against 1.57 mm");
+    assert!((scd0 - scd2 - 2.80).abs() <= 0.011, "grade 2: {scd0} - {scd2} against 2.80 mm");
+    let heading = std::fs::read_to_string(d.join("g2.inp")).unwrap();
+    assert!(heading.contains("found on the whole model"), "the heading says how T was found");
 }
