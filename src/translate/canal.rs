@@ -230,8 +230,9 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
             .to_string(),
         "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) on \
          which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's outer \
-         wall is on L4; the nerve roots cross the CSF; not yet modelled: the five discs; the ligamentum flavum; the \
-         root sleeves outside the sac"
+         wall is on L4; the nerve roots cross the CSF and their sleeves (DURA_SLEEVE, dura material) cross the fat \
+         laterally to the wall, where the vertebra above each root's exit holds them; not yet modelled: the five \
+         discs; the ligamentum flavum"
             .to_string(),
     ];
     if let (Some(first), Some(last)) = (b.elongation.first(), b.elongation.last()) {

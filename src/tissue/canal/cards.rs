@@ -84,6 +84,7 @@ pub fn part_name(p: CanalPart) -> &'static str {
         CanalPart::L4Ring => "L4_RING",
         CanalPart::Root => "CE_ROOT",
         CanalPart::Wall => "CANAL_WALL",
+        CanalPart::Sleeve => "DURA_SLEEVE",
     }
 }
 
@@ -99,7 +100,7 @@ fn element_type(p: CanalPart) -> &'static str {
 fn material(p: CanalPart) -> &'static str {
     match p {
         CanalPart::CaudaEquina | CanalPart::Root => "CE",
-        CanalPart::Dura | CanalPart::DuraCap => "DURA",
+        CanalPart::Dura | CanalPart::DuraCap | CanalPart::Sleeve => "DURA",
         CanalPart::FatAnterior | CanalPart::FatPosterior => "FAT",
         CanalPart::Pll => "CANAL_PLL",
         CanalPart::L4Ring => "L4_BONE",
@@ -108,11 +109,12 @@ fn material(p: CanalPart) -> &'static str {
 }
 
 /// Every part, in deck order.
-pub const PARTS: [CanalPart; 9] = [
+pub const PARTS: [CanalPart; 10] = [
     CanalPart::CaudaEquina,
     CanalPart::Root,
     CanalPart::Dura,
     CanalPart::DuraCap,
+    CanalPart::Sleeve,
     CanalPart::FatAnterior,
     CanalPart::FatPosterior,
     CanalPart::Pll,
@@ -200,7 +202,10 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     let nodes_of = |faces: &[Face]| -> BTreeSet<usize> {
         faces.iter().flat_map(|&(e, f)| face_nodes(&mesh.hexes[e], f)).collect()
     };
-    let (fat_nodes, pll_nodes) = (nodes_of(&fat_bone), nodes_of(&mesh.pll_outer));
+    // The sleeves' ends are held by their vertebrae; the fat beside them shares the nodes of their edges.
+    let held: BTreeSet<usize> = mesh.sleeve_ends.iter().flat_map(|(_, v)| v.iter().copied()).collect();
+    let fat_nodes: BTreeSet<usize> = nodes_of(&fat_bone).difference(&held).copied().collect();
+    let pll_nodes = nodes_of(&mesh.pll_outer);
     out.mesh.push(nset("FAT_ON_BONE_NODES", fat_nodes.iter().map(|&n| id(n))));
     out.mesh.push(nset("CANAL_PLL_ON_BONE_NODES", pll_nodes.iter().map(|&n| id(n))));
     // With the bony wall meshed, the fat slides on it (contact); without, the bones hold it where it lies.
@@ -208,6 +213,12 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     out.on_bone =
         if walled { pll_nodes.iter().copied().collect() } else { fat_nodes.union(&pll_nodes).copied().collect() };
     out.on_wall.clone_from(&mesh.wall_nodes);
+    for (zone, ends) in &mesh.sleeve_ends {
+        match out.on_wall.iter_mut().find(|(z, _)| z == zone) {
+            Some((_, v)) => v.extend(ends.iter().copied()),
+            None => out.on_wall.push((*zone, ends.clone())),
+        }
+    }
 
     let m = &mut out.model;
     m.push(surface("FAT_AT_L4_RING", &fat_ring, base));

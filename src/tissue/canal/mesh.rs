@@ -10,6 +10,7 @@
 //! keep their own nodes.
 
 use super::geometry::{Canal, SectionFrame};
+use crate::tissue::disc::mesh::face_nodes;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -140,6 +141,9 @@ pub enum CanalPart {
     Root,
     /// The bony canal wall of one bone outside the L4 ring (rigid with it).
     Wall,
+    /// A nerve root's sleeve across the epidural fat, from the dura to the canal wall, where its vertebra holds
+    /// it (dura material).
+    Sleeve,
 }
 
 /// An element face: element index and ABAQUS C3D8 face id (1-6).
@@ -197,6 +201,9 @@ pub struct CanalMesh {
     pub wall_inner: Vec<Face>,
     /// Nodes of each bone's wall, by the bone's index in the canal's centres (L1 … sacrum).
     pub wall_nodes: Vec<(usize, Vec<usize>)>,
+    /// The root sleeves' ends on the canal boundary, by the index of the vertebra that holds them (the one above
+    /// the root's exit, canal-model §5.2).
+    pub sleeve_ends: Vec<(usize, Vec<usize>)>,
     /// Measurement rings at the L4 foramen plane.
     pub l4: LevelRings,
     /// Measurement rings at the L4L5 mid-disc plane.
@@ -458,6 +465,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         m.hexes.len() - 1
     };
     let (cap_top, cap_bottom) = (index_of(CAP_MM), index_of(length - CAP_MM));
+    let mut sleeve_ends: Vec<(usize, Vec<usize>)> = Vec::new();
     for k in 0..last {
         let in_cap = k < cap_top || k >= cap_bottom;
         let (ce_part, gap) = if in_cap { (CanalPart::DuraCap, true) } else { (CanalPart::CaudaEquina, false) };
@@ -540,10 +548,22 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         for r in t.dura_outer()..t.fat_outer() {
             for j in 0..t.nc {
                 let th = 2.0 * PI * (j as f64 + 0.5) / t.nc as f64;
-                let part = if th.cos() > 0.0 { CanalPart::FatAnterior } else { CanalPart::FatPosterior };
+                let sleeve = !in_cap && root_slice(k) && root_sector(j);
+                let part = match (sleeve, th.cos() > 0.0) {
+                    (true, _) => CanalPart::Sleeve,
+                    (false, true) => CanalPart::FatAnterior,
+                    (false, false) => CanalPart::FatPosterior,
+                };
                 let e =
                     hex(&mut m, &mut nodes, k, [t.at(r, j), t.at(r + 1, j), t.at(r + 1, j + 1), t.at(r, j + 1)], part);
-                if r + 1 == t.fat_outer() && !(t.pll_sector[j] && t.pll_sector[(j + 1) % t.nc]) {
+                if r + 1 == t.fat_outer() && sleeve {
+                    let zone = canal.zone_of(m.element_arc[e]);
+                    let ends = face_nodes(&m.hexes[e], 4);
+                    match sleeve_ends.iter_mut().find(|(z, _)| *z == zone) {
+                        Some((_, v)) => v.extend(ends),
+                        None => sleeve_ends.push((zone, ends.to_vec())),
+                    }
+                } else if r + 1 == t.fat_outer() && !(t.pll_sector[j] && t.pll_sector[(j + 1) % t.nc]) {
                     m.fat_outer.push((e, 4));
                 }
             }
@@ -636,6 +656,11 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         }
         m.wall_nodes = per_zone.into_iter().collect();
     }
+    for (_, v) in &mut sleeve_ends {
+        v.sort_unstable();
+        v.dedup();
+    }
+    m.sleeve_ends = sleeve_ends;
     m.nodes = coords;
     m.ring_heating = heating;
     m.scd_pair = scd_pair;

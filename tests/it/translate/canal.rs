@@ -1,6 +1,6 @@
 //! `translate --tissue canal`: the whole-lumbar canal deck. It checks clean; every node of the bony canal wall,
 //! of the PLL on the bodies and of the L4 ring's outer wall is held by exactly one bone's rigid body, and the fat
-//! slides on the wall; the
+//! slides on the wall; the root sleeves hang the sac on the vertebrae; the
 //! three steps pressurise the CSF, heat the ring to the grade's temperature with the CSF holding its mass, and
 //! flex along the VKS; the grade temperatures written are the ones that narrow the ring by the grade's reduction.
 
@@ -88,6 +88,45 @@ fn every_canal_wall_node_is_held_by_exactly_one_bone() {
     // The CE nodes are free: no rigid body holds the tissue inside the sac.
     let ce: BTreeSet<u64> = ["L4_CE_0", "L4_CE_90", "IVD_CE_180"].iter().flat_map(|n| s[*n].iter().copied()).collect();
     assert!(ce.iter().all(|n| !holders.contains_key(n)));
+}
+
+/// Each nerve root's sleeve crosses the fat from the dura to the canal wall on both sides, and its end on the
+/// wall is held by the vertebra above the root's exit (canal-model §5.2: the root tips tied to the vertebra of
+/// their level); the sleeve's inner end is the dura's own nodes, so the sac hangs on its roots.
+#[test]
+fn every_root_sleeve_is_held_by_its_vertebra_on_both_sides() {
+    let text = deck(0.1);
+    let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
+    let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
+    let xyz: BTreeMap<u64, [f64; 3]> = model.node_labels.iter().copied().zip(model.nodes.iter().copied()).collect();
+    let mut holders: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
+    for rb in &model.rigid_bodies {
+        for &n in &rb.nodes {
+            holders.entry(model.node_label(n)).or_default().push(&rb.name);
+        }
+    }
+    let s = sets(&text);
+    let sleeve = element_nodes(&text, "DURA_SLEEVE");
+    let held: BTreeSet<u64> = sleeve.iter().copied().filter(|n| holders.contains_key(n)).collect();
+    assert!(held.iter().all(|n| holders[n].len() == 1), "each sleeve end is held by one body");
+    assert!(!sleeve.is_disjoint(&element_nodes(&text, "DURA")), "the sleeves start on the dura");
+    assert!(held.is_disjoint(&s["FAT_ON_BONE_NODES"]), "the held ends are not fat sliding on the wall");
+    // The spine lies in the x-y plane, so the section's lateral axis is z. The canal boundary is the ellipse of
+    // semi-axes a = 6.375 (AP) and b = 10 mm, and the sleeve's sectors span ±22.5° about the lateral axis: at
+    // θ = 67.5° from anterior its radius is ab/√((b cos θ)² + (a sin θ)²) = 9.076 mm, so |z| ≥ 8.385 mm.
+    assert!(held.iter().all(|n| xyz[n][2].abs() > 8.38), "the held ends lie on the canal wall");
+    for seg in [Segment::L1, Segment::L2, Segment::L3, Segment::L4, Segment::L5] {
+        let on = &s[&on_bone_set(seg)];
+        let (left, right) = held.iter().filter(|n| on.contains(n)).fold((0, 0), |(l, r), n| {
+            if xyz[n][2] < 0.0 {
+                (l + 1, r)
+            } else {
+                (l, r + 1)
+            }
+        });
+        assert!(left >= 4 && right >= 4, "{seg:?} holds {left} left and {right} right sleeve ends");
+    }
+    assert!(held.is_disjoint(&s[&on_bone_set(Segment::Sacrum)]), "no root leaves below L5");
 }
 
 #[test]
