@@ -117,13 +117,17 @@ fn every_root_sleeve_is_held_by_its_vertebra_on_both_sides() {
     assert!(held.iter().all(|n| xyz[n][2].abs() > 8.38), "the held ends lie on the canal wall");
     for seg in [Segment::L1, Segment::L2, Segment::L3, Segment::L4, Segment::L5] {
         let on = &s[&on_bone_set(seg)];
-        let (left, right) = held.iter().filter(|n| on.contains(n)).fold((0, 0), |(l, r), n| {
-            if xyz[n][2] < 0.0 {
-                (l + 1, r)
-            } else {
-                (l, r + 1)
-            }
-        });
+        let (left, right) =
+            held.iter().filter(|n| on.contains(n)).fold(
+                (0, 0),
+                |(l, r), n| {
+                    if xyz[n][2] < 0.0 {
+                        (l + 1, r)
+                    } else {
+                        (l, r + 1)
+                    }
+                },
+            );
         assert!(left >= 4 && right >= 4, "{seg:?} holds {left} left and {right} right sleeve ends");
     }
     assert!(held.is_disjoint(&s[&on_bone_set(Segment::Sacrum)]), "no root leaves below L5");
