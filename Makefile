@@ -22,9 +22,11 @@ demo:
 	$(CARGO) run --release --quiet -- demo
 
 # Fast tier: formatting and every test except the CalculiX cross-checks (clippy is `make lint`, which CI runs).
+# The unit tests and the integration binary only: the examples and benchmarks hold no tests, and `make lint`
+# (clippy --all-targets) compiles them.
 test: deps
 	$(CARGO) fmt --all -- --check
-	$(CARGO) test --release
+	$(CARGO) test --release --lib --test it
 
 # The tests the fast tier leaves out (CalculiX cross-checks); the full tier is both.
 test-ccx: deps
