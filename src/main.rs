@@ -504,6 +504,10 @@ struct PipelineCli {
     /// `--tissue canal`: how each grade's ring temperature is found.
     #[arg(long, value_enum, default_value = "model")]
     grade_calibration: GradeCalibrationArg,
+    /// `--tissue canal`: mesh the nerve roots' sleeves across the fat, held at the canal wall by their vertebrae
+    /// (the coarse grade-1 flexion does not solve with them yet, docs/theory/canal.md).
+    #[arg(long)]
+    root_sleeves: bool,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -520,6 +524,7 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
                 mesh: a.canal_mesh.into(),
                 heating: a.ring_heating.into(),
                 calibration: a.grade_calibration.into(),
+                root_sleeves: a.root_sleeves,
             },
         }
     }
@@ -695,6 +700,10 @@ Exit codes:
         /// `--tissue canal`: how each grade's ring temperature is found.
         #[arg(long, value_enum, default_value = "model")]
         grade_calibration: GradeCalibrationArg,
+        /// `--tissue canal`: mesh the nerve roots' sleeves across the fat, held at the canal wall by their
+        /// vertebrae (the coarse grade-1 flexion does not solve with them yet, docs/theory/canal.md).
+        #[arg(long)]
+        root_sleeves: bool,
         /// How the MSD file is read.
         #[command(flatten)]
         read: MsdReadCli,
@@ -876,6 +885,7 @@ fn main() -> ExitCode {
             canal_mesh,
             ring_heating,
             grade_calibration,
+            root_sleeves,
             read,
             output,
         } => {
@@ -900,6 +910,7 @@ fn main() -> ExitCode {
                     mesh: canal_mesh.into(),
                     heating: ring_heating.into(),
                     calibration: grade_calibration.into(),
+                    root_sleeves,
                 };
                 cli::canal::translate(&args, run, &read.into()).map(Report::from)
             } else {

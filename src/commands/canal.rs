@@ -87,17 +87,22 @@ pub fn grade_options(
             o.calibration =
                 Some(GradeCalibration { ring_temperature: ring, model_reduction_mm: None, model_solves: 0 });
             if calibration == Calibration::Model {
+                // A failed solve names the grade and temperature it was trying.
+                let scd_at = |o: &CanalOptions| {
+                    stenosed_scd(&build(o)?).map_err(|e| {
+                        crate::Error::failed(format!(
+                            "grade {grade} calibration on the whole model, steps Pressurise and Stenose at T = \
+                             {:.5}: {e} (`--grade-calibration ring` skips these solves)",
+                            o.temperature
+                        ))
+                    })
+                };
                 let base = match scd0 {
                     Some(v) => v,
-                    None => {
-                        let g0 = CanalOptions { grade: 0, temperature: 0.0, calibration: None, ..o };
-                        *scd0.insert(stenosed_scd(&build(&g0)?)?)
-                    }
+                    None => *scd0.insert(scd_at(&CanalOptions { grade: 0, temperature: 0.0, calibration: None, ..o })?),
                 };
-                let (t, r, n) = model_secant(grade, target, ring, |t| {
-                    let trial = CanalOptions { temperature: t, ..o };
-                    Ok(base - stenosed_scd(&build(&trial)?)?)
-                })?;
+                let (t, r, n) =
+                    model_secant(grade, target, ring, |t| Ok(base - scd_at(&CanalOptions { temperature: t, ..o })?))?;
                 o.temperature = t;
                 o.calibration =
                     Some(GradeCalibration { ring_temperature: ring, model_reduction_mm: Some(r), model_solves: n });
@@ -217,12 +222,14 @@ pub struct CanalRun {
     pub heating: Heating,
     /// How each grade's temperature is found.
     pub calibration: Calibration,
+    /// Whether the nerve roots' sleeves cross the fat to the canal wall (`--root-sleeves`).
+    pub root_sleeves: bool,
 }
 
 impl CanalRun {
     /// The mesh options with the ring's heating.
     pub fn mesh_options(&self) -> CanalMeshOptions {
-        CanalMeshOptions { ring_heating: self.heating, ..self.mesh.options() }
+        CanalMeshOptions { ring_heating: self.heating, root_sleeves: self.root_sleeves, ..self.mesh.options() }
     }
 }
 

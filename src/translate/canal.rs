@@ -228,12 +228,18 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
          heated; STABILIZE at its default dissipated-energy fraction); Flexion (the VKS on the reference points; \
          temperature held)"
             .to_string(),
-        "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) on \
-         which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's outer \
-         wall is on L4; the nerve roots cross the CSF and their sleeves (DURA_SLEEVE, dura material) cross the fat \
-         laterally to the wall, where the vertebra above each root's exit holds them; not yet modelled: the five \
-         discs; the ligamentum flavum"
-            .to_string(),
+        format!(
+            "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) \
+             on which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's \
+             outer wall is on L4; the nerve roots cross the CSF; {}; not yet modelled: the five discs; the \
+             ligamentum flavum",
+            if o.mesh.root_sleeves {
+                "their sleeves (DURA_SLEEVE, dura material) cross the fat laterally to the wall, where the vertebra \
+                 above each root's exit holds them"
+            } else {
+                "their sleeves outside the sac are not meshed (--root-sleeves)"
+            }
+        ),
     ];
     if let (Some(first), Some(last)) = (b.elongation.first(), b.elongation.last()) {
         lines.push(format!(

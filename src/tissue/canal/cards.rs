@@ -156,7 +156,10 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
     let rc = mesh.scd_pair.map(|n| mesh.nodes[n]);
     let c = (rc[0] + rc[1]) / 2.0;
     out.mesh.push(Card::new("NODE").param("NSET", "CSF_REF").line([base.to_string(), num(c.x), num(c.y), num(c.z)]));
-    for part in PARTS {
+    // Only the parts the mesh has (no roots, no wall, no sleeves leave theirs empty): ABAQUS rejects a section
+    // on an empty set.
+    let present: Vec<CanalPart> = PARTS.into_iter().filter(|p| mesh.parts.contains(p)).collect();
+    for &part in &present {
         let mut card = Card::new("ELEMENT").param("TYPE", element_type(part)).param("ELSET", part_name(part));
         for (e, h) in mesh.hexes.iter().enumerate().filter(|(e, _)| mesh.parts[*e] == part) {
             card.push_line(std::iter::once(id(e).to_string()).chain(h.iter().map(|&n| id(n).to_string())));
@@ -238,7 +241,7 @@ pub fn canal_cards(mesh: &CanalMesh, base: u64) -> CanalCards {
         }
         m.push(surface(name, faces, base));
     }
-    for part in PARTS {
+    for &part in &present {
         m.push(Card::new("SOLID SECTION").param("ELSET", part_name(part)).param("MATERIAL", material(part)));
     }
     let nu = NEARLY_INCOMPRESSIBLE_NU;

@@ -66,6 +66,9 @@ pub struct CanalMeshOptions {
     /// Thickness of the bony canal wall outside the L4 ring, one layer on each bone's rigid body (choice; 0 = no
     /// wall: the fat is then held where it lies).
     pub wall_mm: f64,
+    /// Each root's sleeve across the fat to the canal wall, held there by its vertebra (off by default: with it
+    /// the coarse grade-1 flexion stalls at −0.4°, docs/theory/canal.md).
+    pub root_sleeves: bool,
 }
 
 impl Default for CanalMeshOptions {
@@ -85,6 +88,7 @@ impl Default for CanalMeshOptions {
             ring_heating: super::ring::Heating::default(),
             root_mm: ROOT_MM,
             wall_mm: WALL_MM,
+            root_sleeves: false,
         }
     }
 }
@@ -548,7 +552,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         for r in t.dura_outer()..t.fat_outer() {
             for j in 0..t.nc {
                 let th = 2.0 * PI * (j as f64 + 0.5) / t.nc as f64;
-                let sleeve = !in_cap && root_slice(k) && root_sector(j);
+                let sleeve = o.root_sleeves && !in_cap && root_slice(k) && root_sector(j);
                 let part = match (sleeve, th.cos() > 0.0) {
                     (true, _) => CanalPart::Sleeve,
                     (false, true) => CanalPart::FatAnterior,

@@ -17,8 +17,12 @@ use std::path::Path;
 use std::process::Command;
 
 fn deck(temperature: f64) -> String {
+    deck_with(temperature, CanalMeshOptions::coarse())
+}
+
+fn deck_with(temperature: f64, mesh: CanalMeshOptions) -> String {
     let h = flexion_history(4);
-    let o = CanalOptions { mesh: CanalMeshOptions::coarse(), grade: 1, temperature, ..CanalOptions::default() };
+    let o = CanalOptions { mesh, grade: 1, temperature, ..CanalOptions::default() };
     let (d, _) = translate_with_tissue(&h, &TranslateOptions::default(), &Tissue::Canal(o)).unwrap();
     kdfem::inp::writer::write(&d, Dialect::Abaqus).unwrap()
 }
@@ -95,7 +99,8 @@ fn every_canal_wall_node_is_held_by_exactly_one_bone() {
 /// their level); the sleeve's inner end is the dura's own nodes, so the sac hangs on its roots.
 #[test]
 fn every_root_sleeve_is_held_by_its_vertebra_on_both_sides() {
-    let text = deck(0.1);
+    let text = deck_with(0.1, CanalMeshOptions { root_sleeves: true, ..CanalMeshOptions::coarse() });
+    assert!(!deck(0.1).contains("ELSET=DURA_SLEEVE\n"), "no sleeves unless asked for");
     let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
     let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
     let xyz: BTreeMap<u64, [f64; 3]> = model.node_labels.iter().copied().zip(model.nodes.iter().copied()).collect();
