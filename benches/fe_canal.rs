@@ -4,7 +4,7 @@
 //! its peak resident memory (VmHWM) is its own; the wall times of the grades add up to the all-grades figure.
 //!
 //! `cargo bench --bench fe_canal`. Env: FE_CANAL_MESH=coarse|default|fine (coarse), FE_CANAL_GRADES="0,1,2",
-//! FE_CANAL_FRAMES=30 (flexion frames of 1°, 0° → −FRAMES°), FE_CANAL_CALIBRATION=model|ring (model, as the
+//! FE_CANAL_FRAMES=30 (flexion frames of 1°, 0° → −FRAMES°), FE_CANAL_CALIBRATION=ring|model (ring, as the
 //! pipeline). Reported per grade: the temperature and the time to find it, the solve's time, increments and
 //! Newton iterations, the peak RSS; then the sum over the grades. docs/dev/benchmarking.md "Canal benchmark".
 
@@ -45,9 +45,9 @@ fn history() -> Result<VksHistory, String> {
 /// One grade, in this process: calibrate, build, solve; prints one line.
 fn child(grade: u8) -> Result<(), String> {
     let h = history()?;
-    let calibration = match env_or("FE_CANAL_CALIBRATION", "model").as_str() {
-        "ring" => Calibration::Ring,
-        _ => Calibration::Model,
+    let calibration = match env_or("FE_CANAL_CALIBRATION", "ring").as_str() {
+        "model" => Calibration::Model,
+        _ => Calibration::Ring,
     };
     let opts = TranslateOptions::default();
     let build = |o: &CanalOptions| translate_with_tissue(&h, &opts, &Tissue::Canal(*o)).map(|d| d.0);
@@ -94,7 +94,7 @@ fn main() -> ExitCode {
         "canal solve per grade: mesh {}, {} flexion frames, calibration {}",
         env_or("FE_CANAL_MESH", "coarse"),
         env_or("FE_CANAL_FRAMES", "30"),
-        env_or("FE_CANAL_CALIBRATION", "model")
+        env_or("FE_CANAL_CALIBRATION", "ring")
     );
     let (mut total, mut failed) = (0.0, false);
     for g in grades.split(',').map(str::trim).filter(|g| !g.is_empty()) {

@@ -100,12 +100,13 @@ enum RingHeatingArg {
 /// How each stenosis grade's ring temperature is found.
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
 enum GradeCalibrationArg {
-    /// On the ring alone, then a secant on the whole deck's first two steps (our FE solver) until its SCD
-    /// reduction from grade 0 is within 0.01 mm of the grade's.
-    Model,
     /// On the heated ring alone (no whole-model solve; the model's reduction may differ by a few hundredths
     /// of a millimetre).
     Ring,
+    /// On the ring alone, then a secant on the whole deck's first two steps (our FE solver) until its SCD
+    /// reduction from grade 0 is within 0.01 mm of the grade's (the coarse grade 2's flexion then fails at its
+    /// first increment, docs/theory/canal.md).
+    Model,
 }
 
 impl From<GradeCalibrationArg> for cli::canal::Calibration {
@@ -502,7 +503,7 @@ struct PipelineCli {
     #[arg(long, value_enum, default_value = "ap-walls")]
     ring_heating: RingHeatingArg,
     /// `--tissue canal`: how each grade's ring temperature is found.
-    #[arg(long, value_enum, default_value = "model")]
+    #[arg(long, value_enum, default_value = "ring")]
     grade_calibration: GradeCalibrationArg,
     /// `--tissue canal`: mesh the nerve roots' sleeves across the fat, held at the canal wall by their vertebrae
     /// (the coarse grade-1 flexion does not solve with them yet, docs/theory/canal.md).
@@ -698,7 +699,7 @@ Exit codes:
         #[arg(long, value_enum, default_value = "ap-walls")]
         ring_heating: RingHeatingArg,
         /// `--tissue canal`: how each grade's ring temperature is found.
-        #[arg(long, value_enum, default_value = "model")]
+        #[arg(long, value_enum, default_value = "ring")]
         grade_calibration: GradeCalibrationArg,
         /// `--tissue canal`: mesh the nerve roots' sleeves across the fat, held at the canal wall by their
         /// vertebrae (the coarse grade-1 flexion does not solve with them yet, docs/theory/canal.md).

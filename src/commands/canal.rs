@@ -57,10 +57,11 @@ impl CanalMesh {
 pub enum Calibration {
     /// On the heated ring alone (canal-model §7.3): the whole model's reduction then differs by the tissues'
     /// reaction and by the deck's coarser ring (0.035 mm in grade 2 on the coarse mesh).
+    #[default]
     Ring,
     /// On the ring first, then a secant on the whole deck's steps Pressurise and Stenose until its SCD falls
-    /// below grade 0's by the grade's reduction within [`GRADE_TOLERANCE_MM`].
-    #[default]
+    /// below grade 0's by the grade's reduction within [`GRADE_TOLERANCE_MM`] (not the default: at the coarse
+    /// grade 2's T = 0.25745 the flexion inverts an element at its first increment, docs/theory/canal.md).
     Model,
 }
 

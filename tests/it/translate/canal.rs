@@ -262,7 +262,18 @@ fn every_grade_narrows_the_whole_model_by_its_reduction() {
     let input = d.join("flexion.txt");
     kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
     let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(d).output().unwrap();
-    let out = run(&["translate", "flexion.txt", "--tissue", "canal", "--canal-mesh", "coarse", "-o", "g.inp"]);
+    let out = run(&[
+        "translate",
+        "flexion.txt",
+        "--tissue",
+        "canal",
+        "--canal-mesh",
+        "coarse",
+        "--grade-calibration",
+        "model",
+        "-o",
+        "g.inp",
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for g in ["0", "1", "2"] {
         std::fs::rename(d.join(format!("g_grade{g}.inp")), d.join(format!("g{g}.inp"))).unwrap();
