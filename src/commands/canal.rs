@@ -7,6 +7,7 @@ use crate::tissue::canal::mesh::CanalMeshOptions;
 use crate::tissue::canal::ring::{calibrate_grade, Heating, RingMesh};
 use crate::tissue::canal::{GRADE_REDUCTION_MM, GRADE_TOLERANCE_MM};
 use crate::translate::canal::{CanalOptions, GradeCalibration, STENOSE_STEP};
+use crate::translate::Tissue;
 use std::path::{Path, PathBuf};
 
 /// The stenosis grades to write (`--grade`).
@@ -185,19 +186,20 @@ pub fn translate(a: &super::TranslateArgs, run: CanalRun, read: &super::MsdReadA
     let outputs: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
     crate::fsio::check_outputs(&outputs, &inputs)?;
     let read = read.options()?;
-    let build = |o: &CanalOptions| super::build_deck_read(a, &crate::translate::Tissue::Canal(*o), &read).map(|d| d.0);
+    // Read once: every grade's deck, and every calibration solve's, comes from the same history.
+    let (h, opts) = super::read_for_translate(a, &read)?;
+    let build = |o: &CanalOptions| crate::translate::translate_with_tissue(&h, &opts, &Tissue::Canal(*o)).map(|d| d.0);
     let mut decks = Vec::new();
     for (o, path) in grade_options(run.grades, run.mesh_options(), run.calibration, &build)?.into_iter().zip(&paths) {
-        let (deck, h, _) = super::build_deck_read(a, &crate::translate::Tissue::Canal(o), &read)?;
-        decks.push((o, path, deck, h));
+        decks.push((o, path, build(&o)?));
     }
     let mut s = String::new();
-    for (o, path, deck, h) in &decks {
+    for (o, path, deck) in &decks {
         super::write_deck(deck, a.dialect, path)?;
         if !s.is_empty() {
             s.push('\n');
         }
-        s.push_str(&super::summary_of(deck, h, path, a.dialect));
+        s.push_str(&super::summary_of(deck, &h, path, a.dialect));
         let _ = write!(s, "\n  canal grade {}: L4 foramen ring at T = {:.5} in step Stenose", o.grade, o.temperature);
     }
     Ok(s)
@@ -250,7 +252,7 @@ pub(crate) fn pipeline_stage(
     json: &mut serde_json::Map<String, serde_json::Value>,
 ) -> Result<StageOutcome> {
     use crate::tissue::canal::measures::{summary_csv, summary_json, summary_rows, Baseline, GradeHistory};
-    use crate::translate::{translate_with_tissue, Tissue, TranslateOptions};
+    use crate::translate::{translate_with_tissue, TranslateOptions};
     use std::fmt::Write as _;
     let mut out = StageOutcome::default();
     let mut histories: Vec<(u8, GradeHistory)> = Vec::new();

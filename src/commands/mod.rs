@@ -217,12 +217,12 @@ pub fn build_deck_with_tissue(a: &TranslateArgs, tissue: &Tissue) -> Result<(Dec
     build_deck_read(a, tissue, &msd_io::ReadOptions::default())
 }
 
-/// [`build_deck_with_tissue`] reading the MSD file with `read`; a disc outside physiological shape is refused.
-pub fn build_deck_read(
+/// The MSD history of `a.input` read with `read` (initial poses filled, jumps noted) and the translate options
+/// of `a` (its meshes loaded): what every deck built from `a` starts from.
+pub(crate) fn read_for_translate(
     a: &TranslateArgs,
-    tissue: &Tissue,
     read: &msd_io::ReadOptions,
-) -> Result<(Deck, VksHistory, Option<DiscModel>)> {
+) -> Result<(VksHistory, TranslateOptions)> {
     let mut h = msd_io::read_path_with(&a.input, a.format, read)?;
     fill_initial_poses(&mut h);
     crate::kinematics::jumps::note_jumps(&mut h);
@@ -234,6 +234,16 @@ pub fn build_deck_read(
         mesh,
         axial: a.axial,
     };
+    Ok((h, opts))
+}
+
+/// [`build_deck_with_tissue`] reading the MSD file with `read`; a disc outside physiological shape is refused.
+pub fn build_deck_read(
+    a: &TranslateArgs,
+    tissue: &Tissue,
+    read: &msd_io::ReadOptions,
+) -> Result<(Deck, VksHistory, Option<DiscModel>)> {
+    let (h, opts) = read_for_translate(a, read)?;
     let (deck, disc) = translate_with_tissue(&h, &opts, &tissue_for(tissue, a.dialect))?;
     if let Some(d) = &disc {
         crate::tissue::disc::check_shape(d, &h, &a.input)?;

@@ -469,7 +469,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         m.hexes.len() - 1
     };
     let (cap_top, cap_bottom) = (index_of(CAP_MM), index_of(length - CAP_MM));
-    let mut sleeve_ends: Vec<(usize, Vec<usize>)> = Vec::new();
+    let mut sleeve_ends: std::collections::BTreeMap<usize, std::collections::BTreeSet<usize>> = Default::default();
     for k in 0..last {
         let in_cap = k < cap_top || k >= cap_bottom;
         let (ce_part, gap) = if in_cap { (CanalPart::DuraCap, true) } else { (CanalPart::CaudaEquina, false) };
@@ -561,12 +561,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
                 let e =
                     hex(&mut m, &mut nodes, k, [t.at(r, j), t.at(r + 1, j), t.at(r + 1, j + 1), t.at(r, j + 1)], part);
                 if r + 1 == t.fat_outer() && sleeve {
-                    let zone = canal.zone_of(m.element_arc[e]);
-                    let ends = face_nodes(&m.hexes[e], 4);
-                    match sleeve_ends.iter_mut().find(|(z, _)| *z == zone) {
-                        Some((_, v)) => v.extend(ends),
-                        None => sleeve_ends.push((zone, ends.to_vec())),
-                    }
+                    sleeve_ends.entry(canal.zone_of(m.element_arc[e])).or_default().extend(face_nodes(&m.hexes[e], 4));
                 } else if r + 1 == t.fat_outer() && !(t.pll_sector[j] && t.pll_sector[(j + 1) % t.nc]) {
                     m.fat_outer.push((e, 4));
                 }
@@ -660,11 +655,7 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         }
         m.wall_nodes = per_zone.into_iter().collect();
     }
-    for (_, v) in &mut sleeve_ends {
-        v.sort_unstable();
-        v.dedup();
-    }
-    m.sleeve_ends = sleeve_ends;
+    m.sleeve_ends = sleeve_ends.into_iter().map(|(z, v)| (z, v.into_iter().collect())).collect();
     m.nodes = coords;
     m.ring_heating = heating;
     m.scd_pair = scd_pair;

@@ -55,6 +55,19 @@ fn element_nodes(text: &str, name: &str) -> BTreeSet<u64> {
         .collect()
 }
 
+/// The deck's solver model and, by node label, the rigid bodies that hold each node.
+fn model_and_holders(text: &str) -> (kdfem::fe::FeModel, BTreeMap<u64, Vec<String>>) {
+    let parsed = kdfem::inp::parse_str(text, Path::new("canal.inp")).unwrap();
+    let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
+    let mut holders: BTreeMap<u64, Vec<String>> = BTreeMap::new();
+    for rb in &model.rigid_bodies {
+        for &n in &rb.nodes {
+            holders.entry(model.node_label(n)).or_default().push(rb.name.clone());
+        }
+    }
+    (model, holders)
+}
+
 #[test]
 fn every_canal_wall_node_is_held_by_exactly_one_bone() {
     let text = deck(0.1);
@@ -64,14 +77,7 @@ fn every_canal_wall_node_is_held_by_exactly_one_bone() {
     let csf = report.cavities.iter().find(|c| c.name == "CSF").expect("the CSF cavity is measured");
     assert!(csf.closed && csf.oriented, "{csf:?}");
 
-    let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
-    let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
-    let mut holders: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
-    for rb in &model.rigid_bodies {
-        for &n in &rb.nodes {
-            holders.entry(model.node_label(n)).or_default().push(&rb.name);
-        }
-    }
+    let (_, holders) = model_and_holders(&text);
     let s = sets(&text);
     // The bony wall's elements, the PLL on the bodies and the L4 ring's outer wall are held, each node by one
     // body; the fat on the wall slides on it (frictionless contact), so no body holds it.
@@ -101,15 +107,8 @@ fn every_canal_wall_node_is_held_by_exactly_one_bone() {
 fn every_root_sleeve_is_held_by_its_vertebra_on_both_sides() {
     let text = deck_with(0.1, CanalMeshOptions { root_sleeves: true, ..CanalMeshOptions::coarse() });
     assert!(!deck(0.1).contains("ELSET=DURA_SLEEVE\n"), "no sleeves unless asked for");
-    let parsed = kdfem::inp::parse_str(&text, Path::new("canal.inp")).unwrap();
-    let model = model_from_input(&parsed, &DeckOptions::default()).unwrap();
+    let (model, holders) = model_and_holders(&text);
     let xyz: BTreeMap<u64, [f64; 3]> = model.node_labels.iter().copied().zip(model.nodes.iter().copied()).collect();
-    let mut holders: BTreeMap<u64, Vec<&str>> = BTreeMap::new();
-    for rb in &model.rigid_bodies {
-        for &n in &rb.nodes {
-            holders.entry(model.node_label(n)).or_default().push(&rb.name);
-        }
-    }
     let s = sets(&text);
     let sleeve = element_nodes(&text, "DURA_SLEEVE");
     let held: BTreeSet<u64> = sleeve.iter().copied().filter(|n| holders.contains_key(n)).collect();
