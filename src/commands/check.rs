@@ -12,7 +12,8 @@ use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
 use crate::output::solve::{
-    canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, solve_json, CanalLengths,
+    canal_calipers, canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, solve_json, CaliperCut,
+    CanalLengths,
 };
 use crate::output::svg::{line_chart, Series};
 use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section};
@@ -285,7 +286,7 @@ pub(crate) fn solve_to_files(
         return Ok(fail(text, 3));
     }
     let source = nucleus_source(&model, NP_SET);
-    let CanalNodes { rings, scd_pair, ce_axis } = canal_nodes(&resolved, &model);
+    let CanalNodes { rings, scd_pair, ce_axis, calipers } = canal_nodes(&resolved, &model);
     let opts = SolverOptions {
         keep_fields: vtu || matches!(source, Some(NucleusSource::Solid(_))) || !rings.is_empty(),
         force_tol,
@@ -324,15 +325,16 @@ pub(crate) fn solve_to_files(
         line_chart(title, x_label, "pressure (MPa)", &[Series { label: "nucleus".into(), points: points.clone() }]);
     fsio::write_atomic(&path(SOLVE_FILES[3]), svg.as_bytes())?;
     let sections = canal_sections(&model, &sol, &rings);
+    let calipers = canal_calipers(&model, &sol, &calipers);
     let lengths = CanalLengths::of(&model, &sol, scd_pair, &ce_axis);
     if !rings.is_empty() {
-        fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, &sections, &angle).as_bytes())?;
+        fsio::write_atomic(&path(SOLVE_FILES[4]), canal_csv(&sol, &rings, (&sections, &calipers), &angle).as_bytes())?;
     }
     let canal = match (h, rings.is_empty()) {
         (Some(h), false) => h.input_angle_deg.as_ref().map(|angles| {
             let t0 = h.times.first().copied().unwrap_or(0.0);
             let times: Vec<f64> = h.times.iter().map(|t| t - t0).collect();
-            canal_history(&sol, (&rings, &sections), &lengths, &times, angles)
+            canal_history(&sol, (&rings, &sections, &calipers), &lengths, &times, angles)
         }),
         _ => None,
     };
@@ -465,6 +467,10 @@ pub(crate) struct CanalNodes {
     pub(crate) rings: Vec<MeasuredRing>,
     pub(crate) scd_pair: Option<[usize; 2]>,
     pub(crate) ce_axis: Vec<usize>,
+    /// Each ring's section caliper: the plane of the level's dura ring, carried by the level's bones
+    /// (`RP_<V>` sets naming their rigid bodies' reference nodes; fixed without them), cutting the tissue
+    /// part's free boundary.
+    pub(crate) calipers: Vec<Option<CaliperCut>>,
 }
 
 pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes {
@@ -477,11 +483,45 @@ pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes 
         [n] => Some(*n),
         _ => None,
     };
+    let rings = measured_rings(one);
+    let calipers = rings.iter().map(|r| caliper_cut(r, &rings, &one, model)).collect();
     CanalNodes {
-        rings: measured_rings(one),
+        rings,
         scd_pair: one(SCD_SETS[0]).zip(one(SCD_SETS[1])).map(|(a, p)| [a, p]),
         ce_axis: nodes(CE_AXIS_SET).unwrap_or_default(),
+        calipers,
     }
+}
+
+/// The section caliper of `ring`: the plane of its level's dura ring (else its own), the level's bones that the
+/// deck names (none: the plane stays where it is), the tissue part's boundary; `None` without the part.
+fn caliper_cut(
+    ring: &MeasuredRing,
+    rings: &[MeasuredRing],
+    one: &dyn Fn(&str) -> Option<usize>,
+    model: &FeModel,
+) -> Option<CaliperCut> {
+    use crate::tissue::canal::cards::part_name;
+    use crate::tissue::canal::measures::Tissue;
+    use crate::tissue::canal::mesh::CanalPart;
+    use crate::tissue::canal::section::Plane;
+    let dura = rings.iter().find(|r| r.level == ring.level && r.tissue == Tissue::Dura).unwrap_or(ring);
+    let plane = Plane::of_ring(dura.nodes.map(|n| nalgebra::Vector3::from(model.nodes[n])))?;
+    let bodies: Vec<usize> = ring
+        .level
+        .bones()
+        .iter()
+        .filter_map(|v| {
+            let label = model.node_label(one(&format!("RP_{v}"))?).to_string();
+            model.rigid_bodies.iter().position(|b| b.name == label)
+        })
+        .collect();
+    let part = part_name(match ring.tissue {
+        Tissue::Dura => CanalPart::Dura,
+        Tissue::CaudaEquina => CanalPart::CaudaEquina,
+    });
+    let set = model.element_sets.iter().find(|s| s.name.eq_ignore_ascii_case(part))?;
+    Some(CaliperCut { plane, bodies, faces: model.boundary_faces(&set.elements) })
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

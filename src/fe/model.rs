@@ -356,6 +356,34 @@ impl FeModel {
     pub fn node_label(&self, i: usize) -> u64 {
         self.node_labels.get(i).copied().unwrap_or(i as u64 + 1)
     }
+
+    /// The free boundary of a group of elements: the faces no second element of the group shares, as corner
+    /// nodes in the element's face order (outward for a well-formed element), in the order they are first met.
+    pub fn boundary_faces(&self, elements: &[usize]) -> Vec<Vec<usize>> {
+        // Sorted corner nodes → (how many elements list the face, its index in `faces`).
+        let mut count: std::collections::HashMap<Vec<usize>, (usize, usize)> = std::collections::HashMap::new();
+        let mut faces = Vec::new();
+        for &e in elements {
+            let el = &self.elements[e];
+            let corners = if el.kind == ElementKind::Tet10 { 3 } else { usize::MAX };
+            for f in el.kind.faces() {
+                let nodes: Vec<usize> = f.iter().take(corners).map(|&k| el.nodes[k]).collect();
+                let mut key = nodes.clone();
+                key.sort_unstable();
+                let next = faces.len();
+                let c = count.entry(key).or_insert((0, next));
+                c.0 += 1;
+                if c.1 == next {
+                    faces.push(nodes);
+                }
+            }
+        }
+        let mut free = vec![false; faces.len()];
+        for (n, i) in count.into_values() {
+            free[i] = n == 1;
+        }
+        faces.into_iter().zip(free).filter_map(|(f, keep)| keep.then_some(f)).collect()
+    }
 }
 
 /// A hydrostatic initial stress −p I on a group of elements (`*INITIAL CONDITIONS, TYPE=STRESS`).

@@ -21,11 +21,6 @@ pub fn face_of(kind: &str, label: &str) -> Option<&'static [usize]> {
     }
 }
 
-/// All faces of a solid element kind (for free-boundary extraction).
-pub fn all_faces(kind: &str) -> Vec<&'static [usize]> {
-    (1..=6).filter_map(|k| face_of(kind, &format!("S{k}"))).collect()
-}
-
 fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
     let n = dot(&a, &a).sqrt();
     (n > 1e-14).then(|| [a[0] / n, a[1] / n, a[2] / n])

@@ -6,7 +6,7 @@
 use crate::error::Result;
 use crate::fe::cavity;
 use crate::fe::model::{Cavity, ContactPair, FeModel, Prestress, Tie};
-use crate::fe_adapter::geometry::{all_faces, closest_on_triangle, face_of};
+use crate::fe_adapter::geometry::{closest_on_triangle, face_of};
 use crate::fe_adapter::{node_targets, DeckOptions};
 use crate::inp::{self, Card, Deck};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -470,19 +470,7 @@ fn initial_conditions(
             .find(|s| s.elements.len() == set.len() && s.elements.iter().all(|e| set.contains(e)))
             .map(|s| s.name.clone())
             .unwrap_or_else(|| format!("PRESTRESS-{}", fe.prestress.len() + 1));
-        // Free boundary of the region: faces not shared by two of its elements.
-        let mut count: HashMap<Vec<usize>, (usize, Vec<usize>)> = HashMap::new();
-        for &e in &elements {
-            let el = &fe.elements[e];
-            let kind = if el.nodes.len() == 8 { "C3D8" } else { "C3D4" };
-            for f in all_faces(kind) {
-                let nodes: Vec<usize> = f.iter().map(|&k| el.nodes[k]).collect();
-                let mut key = nodes.clone();
-                key.sort_unstable();
-                count.entry(key).or_insert((0, nodes)).0 += 1;
-            }
-        }
-        let faces: Vec<Vec<usize>> = count.into_values().filter(|(n, _)| *n == 1).map(|(_, f)| f).collect();
+        let faces = fe.boundary_faces(&elements);
         // Each quad split along both diagonals, at half the pressure: the mean of the two splits is the exact
         // volume of a bilinear face, so the carrier's v equals the elements' own volume Σ v_e and the
         // prestress cannot do work through face warping that the elements do not see.

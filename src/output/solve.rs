@@ -1,11 +1,13 @@
 //! The tables of a solve: the per-increment CSV, the cavity CSV, the canal sections CSV and the solve JSON.
 
-use crate::fe::model::FeModel;
+use crate::fe::model::{FeModel, RigidBody};
 use crate::fe::results::Solution;
 use crate::tissue::canal::cards::DURA_CE_PAIR;
-use crate::tissue::canal::measures::{MeasuredRing, Section};
+use crate::tissue::canal::measures::{caliper, MeasuredRing, Section};
+use crate::tissue::canal::section::{around_origin, cut, rigid_fit, Plane, RigidMotion};
 use crate::tissue::disc::nucleus::{NucleusSource, CSF_CAVITY};
 use nalgebra::Vector3;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 
 /// The cavity CSV: `step,increment,time,cavity,pressure_mpa,volume_mm3`, one row per increment and cavity.
@@ -32,22 +34,83 @@ pub(crate) fn canal_sections(model: &FeModel, sol: &Solution, rings: &[MeasuredR
         .collect()
 }
 
-/// The canal CSV: `step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio`,
-/// one row per increment and ring (the area is the ellipse formula of table 4.2).
+/// One value per ring at each converged increment, in the increments' order.
+pub(crate) type PerIncrement<T> = [Vec<T>];
+
+/// A section caliper taken at every increment (canal-model §8.1, the diagnostic beside the node pairs): a ring's
+/// plane in the reference configuration, the rigid bodies that carry it, and the tissue surface it cuts.
+pub(crate) struct CaliperCut {
+    /// The plane in the reference configuration.
+    pub plane: Plane,
+    /// Indices into `FeModel::rigid_bodies` of the bones the plane moves with (by their mean motion; none: the
+    /// plane stays in place).
+    pub bodies: Vec<usize>,
+    /// The tissue's free boundary faces (solver node indices).
+    pub faces: Vec<Vec<usize>>,
+}
+
+/// The caliper's section of each cut at every converged increment (needs a solve with `keep_fields`): the
+/// plane moved with its bones' rigid motion fitted to their nodes, the tissue's contour around the plane's
+/// origin, its chords through the contour's centroid; `None` where a cut is missing or finds no contour.
+pub(crate) fn canal_calipers(
+    model: &FeModel,
+    sol: &Solution,
+    cuts: &[Option<CaliperCut>],
+) -> Vec<Vec<Option<Section>>> {
+    let reference =
+        |b: &RigidBody| -> Vec<Vector3<f64>> { b.nodes.iter().map(|&n| Vector3::from(model.nodes[n])).collect() };
+    let bodies: Vec<Vec<Vector3<f64>>> = model.rigid_bodies.iter().map(reference).collect();
+    sol.fields
+        .iter()
+        .map(|u| {
+            let x = |n: usize| Vector3::from(model.nodes[n]) + Vector3::from(u[n]);
+            let mut motions: HashMap<usize, Option<RigidMotion>> = HashMap::new();
+            cuts.iter()
+                .map(|c| {
+                    let c = c.as_ref()?;
+                    let moved: Option<Vec<_>> = c
+                        .bodies
+                        .iter()
+                        .map(|&b| {
+                            *motions.entry(b).or_insert_with(|| {
+                                let now: Vec<Vector3<f64>> =
+                                    model.rigid_bodies[b].nodes.iter().map(|&n| x(n)).collect();
+                                rigid_fit(&bodies[b], &now)
+                            })
+                        })
+                        .collect();
+                    let plane = if c.bodies.is_empty() { c.plane } else { c.plane.moved_by_mean(&moved?)? };
+                    caliper(around_origin(&cut(&c.faces, x, &plane))?)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The canal CSV: `step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio,
+/// caliper_ap_mm,caliper_lateral_mm`, one row per increment and ring (the area is the ellipse formula of table
+/// 4.2; the caliper's columns are empty where it found no section).
 pub(crate) fn canal_csv(
     sol: &Solution,
     rings: &[MeasuredRing],
-    sections: &[Vec<Section>],
+    (sections, calipers): (&[Vec<Section>], &[Vec<Option<Section>>]),
     angle: &[Option<f64>],
 ) -> String {
-    let mut s =
-        String::from("step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio\n");
+    let mut s = String::from(
+        "step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio,caliper_ap_mm,\
+         caliper_lateral_mm\n",
+    );
     for (i, (r, secs)) in sol.increments.iter().zip(sections).enumerate() {
         let a = angle.get(i).copied().flatten().map(|a| format!("{a:.6}")).unwrap_or_default();
-        for (ring, sec) in rings.iter().zip(secs) {
+        for (k, (ring, sec)) in rings.iter().zip(secs).enumerate() {
+            let cal = calipers
+                .get(i)
+                .and_then(|c| c.get(k).copied().flatten())
+                .map(|c| format!("{:.9e},{:.9e}", c.ap, c.lat))
+                .unwrap_or_else(|| ",".into());
             let _ = writeln!(
                 s,
-                "{},{},{:.9e},{a},{},{},{:.9e},{:.9e},{:.9e},{:.9e}",
+                "{},{},{:.9e},{a},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{cal}",
                 r.step,
                 r.increment,
                 r.total_time,
@@ -207,7 +270,7 @@ pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
 /// bracket a frame. Only the frames the solve reached.
 pub(crate) fn canal_history(
     sol: &Solution,
-    (rings, sections): (&[MeasuredRing], &[Vec<Section>]),
+    (rings, sections, calipers): (&[MeasuredRing], &PerIncrement<Section>, &PerIncrement<Option<Section>>),
     lengths: &CanalLengths,
     frame_times: &[f64],
     angles_deg: &[f64],
@@ -241,6 +304,17 @@ pub(crate) fn canal_history(
             })
             .collect();
         h.sections.push(((ring.level, ring.tissue), s));
+        let at = |k: usize| calipers.get(k).and_then(|c| c.get(i).copied().flatten());
+        let c: Option<Vec<Section>> = reached
+            .iter()
+            .map(|&(a, b, f)| {
+                let (x, y) = (at(a)?, at(b)?);
+                Some(Section { ap: lerp(x.ap, y.ap, f), lat: lerp(x.lat, y.lat, f) })
+            })
+            .collect();
+        if let Some(c) = c.filter(|c| !c.is_empty()) {
+            h.calipers.push(((ring.level, ring.tissue), c));
+        }
     }
     // A per-increment scalar at the frames, if every bracketing increment has it.
     let series = |value: &dyn Fn(usize) -> Option<f64>| -> Option<Vec<f64>> {
@@ -273,7 +347,8 @@ pub(crate) fn canal_history(
 }
 
 /// One grade's per-frame CSV: `angle_deg,level,tissue,measure,value,percent` (measures `ap`, `lateral`, `area`,
-/// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the segment's
+/// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the same of the section
+/// caliper as `caliper_ap` … `caliper_aspect_ratio`, in % of the grade-0 caliper's value; the segment's
 /// `max_log_strain` and `p99_log_strain`, level `segment`; the canal's `scd_mm` at L4; the cauda equina's
 /// `axis_length_mm`, the CSF's `pressure_mpa` and the dura-cauda equina `contact_force_n` and
 /// `contact_area_mm2`, level `sac`; these with no percent).
@@ -292,6 +367,13 @@ pub(crate) fn canal_frames_csv(
                 let x0 = x0.map(|x| x[i]);
                 let pct = x0.map(|x0| format!("{:.6}", percent_change(v, x0))).unwrap_or_default();
                 let _ = writeln!(s, "{a},{},{},{m},{v:.9e},{pct}", level.as_str(), tissue.as_str());
+            }
+        }
+        for ((level, tissue), secs) in &h.calipers {
+            let x0 = b.caliper(*level, *tissue).map(|x| values(&x).map(|(_, v)| v));
+            for (i, (m, v)) in values(&secs[k]).into_iter().enumerate() {
+                let pct = x0.map(|x| format!("{:.6}", percent_change(v, x[i]))).unwrap_or_default();
+                let _ = writeln!(s, "{a},{},{},caliper_{m},{v:.9e},{pct}", level.as_str(), tissue.as_str());
             }
         }
         for (measure, curves) in [("max_log_strain", &h.max_log_strain), ("p99_log_strain", &h.p99_log_strain)] {
@@ -361,8 +443,30 @@ mod tests {
         let sec = |t: f64| vec![Section { ap: 4.0 + t, lat: 4.0 - t / 2.0 }];
         let sections = vec![sec(-9.0), sec(0.0), sec(0.5), sec(2.0)];
         let lengths = CanalLengths { scd: vec![12.0, 11.0, 10.5, 9.0], sac: vec![] };
-        let h = canal_history(&sol, (&[ring], &sections), &lengths, &[0.0, 1.0, 2.0, 3.0], &[0.0, -1.0, -2.0, -3.0]);
+        // The caliper as the node pairs, 0.1 mm wider, at every increment but the first (which no frame uses).
+        let calipers: Vec<Vec<Option<Section>>> = sections
+            .iter()
+            .enumerate()
+            .map(|(k, s)| vec![(k > 0).then(|| Section { ap: s[0].ap + 0.1, lat: s[0].lat + 0.1 })])
+            .collect();
+        let h = canal_history(
+            &sol,
+            (&[ring], &sections, &calipers),
+            &lengths,
+            &[0.0, 1.0, 2.0, 3.0],
+            &[0.0, -1.0, -2.0, -3.0],
+        );
         assert_eq!(h.angles_deg, [0.0, -1.0, -2.0]);
+        let c = &h.calipers[0].1;
+        assert!((c[1].ap - 5.1).abs() < 1e-12 && (c[1].lat - 3.6).abs() < 1e-12, "{c:?}");
+        // Its rows in the frames CSV, in % of its own grade-0 baseline (frame 0: 4.1 mm; frame 2: 6.1 mm).
+        let csv = canal_frames_csv(&h, &crate::tissue::canal::measures::Baseline::of_grade0(&h));
+        assert!(csv.contains("0,L4,cauda_equina,caliper_ap,4.100000000e0,0.000000\n"), "{csv}");
+        assert!(csv.contains("-2,L4,cauda_equina,caliper_ap,6.100000000e0,48.780488\n"), "{csv}");
+        let mut gap = calipers.clone();
+        gap[2][0] = None;
+        let missing = canal_history(&sol, (&[ring], &sections, &gap), &lengths, &[0.0, 1.0], &[0.0, -1.0]);
+        assert!(missing.calipers.is_empty(), "a frame without the caliper's section leaves the curve out");
         let s = h.sections_of(Level::L4, Tissue::CaudaEquina).unwrap();
         for (k, t) in [0.0, 1.0, 2.0].iter().enumerate() {
             assert!((s[k].ap - (4.0 + t)).abs() < 1e-12 && (s[k].lat - (4.0 - t / 2.0)).abs() < 1e-12, "{k}");

@@ -25,6 +25,14 @@ impl Level {
             Level::Ivd => "IVD",
         }
     }
+
+    /// The vertebrae the level's plane moves with (§2.3): L4 alone, or L4 and L5 for the mid-disc plane.
+    pub const fn bones(self) -> &'static [&'static str] {
+        match self {
+            Level::L4 => &["L4"],
+            Level::Ivd => &["L4", "L5"],
+        }
+    }
 }
 
 /// Measured tissue: the dural sac (outer surface) or the cauda equina.
@@ -242,6 +250,9 @@ pub struct GradeHistory {
     pub angles_deg: Vec<f64>,
     /// Sections per level and tissue, one per frame.
     pub sections: Vec<((Level, Tissue), Vec<Section>)>,
+    /// The section caliper's diameters per level and tissue, one per frame (the diagnostic beside the node
+    /// pairs); a level and tissue whose cut failed at a frame is left out.
+    pub calipers: Vec<((Level, Tissue), Vec<Section>)>,
     /// Largest absolute principal log strain over the segment, per tissue, one per frame.
     pub max_log_strain: Vec<(Tissue, Vec<f64>)>,
     /// Its 99th percentile over the segment's elements, per tissue, one per frame (§8.6).
@@ -277,17 +288,26 @@ impl GradeHistory {
 pub struct Baseline {
     /// Sections per level and tissue at grade 0, frame 0.
     pub sections: Vec<((Level, Tissue), Section)>,
+    /// The caliper's sections at grade 0, frame 0 (the baseline of the caliper's % curves).
+    pub calipers: Vec<((Level, Tissue), Section)>,
 }
 
 impl Baseline {
     /// The baseline of a grade-0 history: its first frame.
     pub fn of_grade0(h: &GradeHistory) -> Self {
-        Baseline { sections: h.sections.iter().filter_map(|(k, s)| s.first().map(|f| (*k, *f))).collect() }
+        let first =
+            |v: &[((Level, Tissue), Vec<Section>)]| v.iter().filter_map(|(k, s)| s.first().map(|f| (*k, *f))).collect();
+        Baseline { sections: first(&h.sections), calipers: first(&h.calipers) }
     }
 
     /// The baseline section of one level and tissue.
     pub fn section(&self, level: Level, tissue: Tissue) -> Option<Section> {
         self.sections.iter().find(|(k, _)| *k == (level, tissue)).map(|(_, s)| *s)
+    }
+
+    /// The caliper's baseline section of one level and tissue.
+    pub fn caliper(&self, level: Level, tissue: Tissue) -> Option<Section> {
+        self.calipers.iter().find(|(k, _)| *k == (level, tissue)).map(|(_, s)| *s)
     }
 
     /// X₀ of one section measure.

@@ -2,7 +2,8 @@
 //! and constants of the model, the stenosis measures, and the thermal L4 foramen ring that narrows the canal.
 //!
 //! - [`measures`]: diameters from node pairs, elliptic areas, aspect ratios, % changes, R², the table 4.3 rows;
-//! - [`ring`]: the heated L4 foramen ring, its closed forms and the temperature of each stenosis grade.
+//! - [`ring`]: the heated L4 foramen ring, its closed forms and the temperature of each stenosis grade;
+//! - [`section`]: the section caliper's plane, its cut through a surface mesh, and a bone's fitted rigid motion.
 //!
 //! Tags in the comments follow the specification: *seed* (the dissertation's value), *inferred* (derived from
 //! its numbers) and *choice* (a default where the dissertation gives none).
@@ -12,6 +13,7 @@ pub mod geometry;
 pub mod measures;
 pub mod mesh;
 pub mod ring;
+pub mod section;
 
 /// Dural sac outer diameter (mm; seed).
 pub const DURA_OD_MM: f64 = 6.5;

@@ -45,6 +45,11 @@ fn slab(ex: f64, ey: f64, rings: bool) -> String {
             let _ = writeln!(s, "*NSET, NSET={level}_{ring}_{angle}\n{}", id(i, j, k));
         }
     }
+    if rings {
+        // The slab as the cauda equina, for the section caliper at the IVD ring's plane z = 1 (no bones named:
+        // the plane stays there).
+        s.push_str("*ELSET, ELSET=CE\n1, 2, 3, 4\n");
+    }
     s.push_str("*MATERIAL, NAME=M\n*ELASTIC\n1., 0.3\n*SOLID SECTION, ELSET=SLAB, MATERIAL=M\n");
     s.push_str("*STEP, NLGEOM=YES\n*STATIC\n0.5, 1.\n*BOUNDARY\n");
     for k in 0..2 {
@@ -84,7 +89,10 @@ fn solve_writes_the_sections_of_the_named_rings_per_increment() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio")
+        Some(
+            "step,increment,total_time,angle_deg,level,tissue,ap_mm,lateral_mm,area_mm2,aspect_ratio,caliper_ap_mm,\
+             caliper_lateral_mm"
+        )
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // Two rings per increment; the last increment ends the step.
@@ -97,6 +105,13 @@ fn solve_writes_the_sections_of_the_named_rings_per_increment() {
         let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs();
         assert!(close(v(6), ap) && close(v(7), lat), "{r:?}: AP {ap}, lateral {lat}");
         assert!(close(v(8), std::f64::consts::PI * ap * lat / 4.0) && close(v(9), ap / lat), "{r:?}");
+        // The caliper cuts the slab's boundary at z = 1: the top face's rim, the square of side 8 stretched by
+        // the same field, so its chords through the centre are the node pairs' diameters. No DURA part: none.
+        if r[5] == "cauda_equina" {
+            assert!(close(v(10), ap) && close(v(11), lat), "caliper {r:?}: AP {ap}, lateral {lat}");
+        } else {
+            assert_eq!((r[10], r[11]), ("", ""), "{r:?}");
+        }
     }
     assert_eq!((rows[0][4], rows[0][5], rows[1][4], rows[1][5]), ("L4", "dura", "IVD", "cauda_equina"));
     // At the end: AP 7.2 mm, lateral 8.4 mm, area π·7.2·8.4/4 = 47.50 mm², aspect ratio 0.857.

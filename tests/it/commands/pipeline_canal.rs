@@ -75,14 +75,16 @@ fn a_short_grade0_flexion_solves_with_the_csf_mass_held() {
         rows.into_iter().filter(|r| r[0] == "1" && r[1] == n).collect()
     };
     assert_eq!(last_of_step1.len(), 4);
+    // The section caliper (the deformed surface cut by the level's plane, held with the bones) obeys the same
+    // bounds: it measures the same tube between its nodes.
     for r in &last_of_step1 {
-        let (ap, lat): (f64, f64) = (r[6].parse().unwrap(), r[7].parse().unwrap());
+        let [ap, lat, cal_ap, cal_lat]: [f64; 4] = [6, 7, 10, 11].map(|k| r[k].parse().unwrap());
         if r[5] == "dura" {
-            for x in [ap, lat] {
+            for x in [ap, lat, cal_ap, cal_lat] {
                 assert!((6.5 - 1e-9..=6.5 * (1.0 + 0.00176 * 2.75 / (0.5 * 70.0))).contains(&x), "{r:?}");
             }
         } else {
-            for x in [ap, lat] {
+            for x in [ap, lat, cal_ap, cal_lat] {
                 assert!((4.0 * (1.0 - 0.00176)..4.0).contains(&x), "{r:?}");
             }
         }
