@@ -229,7 +229,8 @@ pub(crate) fn solve_beside(deck: &Path, h: &VksHistory, title: &str) -> Result<(
 }
 
 /// Adapt the deck at `deck` with `deck_opts`, solve it, write `<stem>.{solve.json,increments.csv,cavity.csv,pressure.svg}` in
-/// `dir` (nothing on failure), and with `vtu` the VTU series and `<stem>.pvd`; `h` labels the increments with
+/// `dir` (the increments that converged when Newton stops, exit 3; nothing when no increment did or the model
+/// cannot be solved), and with `vtu` the VTU series and `<stem>.pvd`; `h` labels the increments with
 /// the MSD thorax-pelvis angle; Newton stops at the relative residual `force_tol`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_to_files(
@@ -293,13 +294,16 @@ pub(crate) fn solve_to_files(
         ..Default::default()
     };
     // A progress bar on stderr when it is a terminal (silent in pipes, tests and CI).
-    let sol = match crate::commands::progress::solve_with_bar(&model, &opts) {
-        Ok(s) => s,
-        Err(e @ FeError::Diverged { .. }) => {
-            let _ = writeln!(text, "--solve: {e}; no result files written");
+    // A solve that stops on convergence still writes what converged before it (the files say how far it got);
+    // a model the solver cannot take writes nothing.
+    let (sol, stopped) = match crate::commands::progress::solve_partial_with_bar(&model, &opts) {
+        (s, None) => (s, None),
+        (s, Some(e @ FeError::Diverged { .. })) if !s.increments.is_empty() => (s, Some(e)),
+        (_, Some(e @ FeError::Diverged { .. })) => {
+            let _ = writeln!(text, "--solve: {e}; no increment converged, no result files written");
             return Ok(fail(text, 3));
         }
-        Err(e) => {
+        (_, Some(e)) => {
             let _ = writeln!(text, "--solve: {e}; no result files written");
             return Ok(fail(text, 1));
         }
@@ -338,7 +342,22 @@ pub(crate) fn solve_to_files(
         }),
         _ => None,
     };
-    let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
+    match &stopped {
+        None => {
+            let _ = writeln!(text, "--solve: {} increments converged", sol.increments.len());
+        }
+        Some(e) => {
+            let last = sol.increments.last().map(|r| (r.step, r.time)).unwrap_or_default();
+            let _ = writeln!(
+                text,
+                "--solve: {e}\n--solve: stopped after {} converged increments (step {}, step time {:.6}); the result \
+                 files hold those increments",
+                sol.increments.len(),
+                last.0,
+                last.1
+            );
+        }
+    }
     for s in &sol.stabilised {
         let ratio = if s.strain_energy.abs() > 0.0 { s.dissipated / s.strain_energy.abs() } else { f64::NAN };
         let _ = writeln!(
@@ -450,7 +469,7 @@ pub(crate) fn solve_to_files(
         .collect();
     Ok(SolveOutcome {
         text,
-        exit: 0,
+        exit: if stopped.is_some() { 3 } else { 0 },
         curve,
         steps: model.steps.len(),
         increments: sol.increments.len(),

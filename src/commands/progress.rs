@@ -3,7 +3,7 @@
 use crate::fe::error::FeError;
 use crate::fe::model::FeModel;
 use crate::fe::results::Solution;
-use crate::fe::solver::{solve_with, Progress, SolverOptions};
+use crate::fe::solver::{solve_partial, Progress, SolverOptions};
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -66,8 +66,16 @@ impl Default for SolveBar {
 
 /// [`crate::fe::solve`] with a [`SolveBar`] on terminals.
 pub fn solve_with_bar(model: &FeModel, opts: &SolverOptions) -> Result<Solution, FeError> {
+    match solve_partial_with_bar(model, opts) {
+        (sol, None) => Ok(sol),
+        (_, Some(e)) => Err(e),
+    }
+}
+
+/// [`solve_with_bar`] that keeps the increments that converged before a failure (`fe::solve_partial`).
+pub fn solve_partial_with_bar(model: &FeModel, opts: &SolverOptions) -> (Solution, Option<FeError>) {
     let bar = SolveBar::new();
-    let out = solve_with(model, opts, &mut |p| bar.update(p));
+    let out = solve_partial(model, opts, &mut |p| bar.update(p));
     bar.finish();
     out
 }

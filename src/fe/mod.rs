@@ -30,4 +30,4 @@ pub use model::{
     LoadTarget, Prescribed, PressureLoad, Prestress, RigidBody, Step, Temperature, ThermalRule, Tie,
 };
 pub use results::{CavityResult, ContactResult, IncrementResult, RigidReaction, SetStrain, Solution};
-pub use solver::{solve, solve_with, Ordering, Progress, SolverOptions};
+pub use solver::{solve, solve_partial, solve_with, Ordering, Progress, SolverOptions};

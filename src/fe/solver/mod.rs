@@ -181,7 +181,7 @@ impl Prepared<'_> {
 }
 
 /// Mutable solution state.
-#[derive(Clone)]
+#[derive(Clone, Default)]
 struct State {
     u: Vec<f64>,
     p: Vec<f64>,
@@ -363,6 +363,34 @@ pub fn solve_with(
     opts: &SolverOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Solution, FeError> {
+    match solve_partial(model, opts, progress) {
+        (sol, None) => Ok(sol),
+        (_, Some(e)) => Err(e),
+    }
+}
+
+/// [`solve_with`] that keeps what converged: the solution up to the last converged increment (its
+/// displacements those of that increment), and the error that stopped the solve, if one did.
+pub fn solve_partial(
+    model: &FeModel,
+    opts: &SolverOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> (Solution, Option<FeError>) {
+    let mut sol = Solution::default();
+    let mut st = State::default();
+    let err = solve_into(model, opts, progress, &mut sol, &mut st).err();
+    sol.displacements = st.u.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    (sol, err)
+}
+
+/// The solve, filling `sol` increment by increment and leaving `st` at the last converged state.
+fn solve_into(
+    model: &FeModel,
+    opts: &SolverOptions,
+    progress: &mut dyn FnMut(&Progress),
+    sol: &mut Solution,
+    st: &mut State,
+) -> Result<(), FeError> {
     let threads = if opts.threads > 0 {
         opts.threads
     } else {
@@ -372,7 +400,7 @@ pub fn solve_with(
     crate::linalg::set_global_threads(ft);
     let prep = prepare(model, opts)?;
     let nn = model.nodes.len();
-    let mut st = State {
+    *st = State {
         u: vec![0.0; 3 * nn],
         p: vec![0.0; model.cavities.len()],
         rp: vec![[0.0; 6]; model.rigid_bodies.len()],
@@ -384,20 +412,19 @@ pub fn solve_with(
     };
     let mut active: BTreeMap<Dof, Prescribed> = BTreeMap::new();
     let mut active_loads: BTreeMap<LoadKey, ConcentratedLoad> = BTreeMap::new();
-    let mut sol = Solution::default();
     let mut total_time = 0.0;
     let total_duration: f64 = model.steps.iter().map(|s| s.duration).sum();
     let mut previous: Option<Pattern> = None;
     for (si, step) in model.steps.iter().enumerate() {
         let held_by: Vec<[f64; 3]> =
             sol.increments.last().map(|i| i.reactions.iter().map(|r| r.force).collect()).unwrap_or_default();
-        let drivers = drivers(&prep, step, &st, &mut active, &mut active_loads, &held_by)?;
+        let drivers = drivers(&prep, step, st, &mut active, &mut active_loads, &held_by)?;
         let mut sys = system(&prep, &drivers, &active, threads, opts)?;
         if let Some(old) = previous.take() {
             sys.pattern.adopt(old);
         }
         let clock = Clock { total0: total_time, total_duration, steps: model.steps.len() };
-        let sys = run_step(&prep, opts, si, step, &drivers, sys, &mut st, &mut sol, &clock, progress)?;
+        let sys = run_step(&prep, opts, si, step, &drivers, sys, st, sol, &clock, progress)?;
         if log::log_enabled!(target: "kdfem::profile", log::Level::Debug) {
             let a = sys.assembly.lock().map(|g| *g).unwrap_or((0, 0.0));
             log::debug!(
@@ -416,8 +443,7 @@ pub fn solve_with(
         previous = Some(sys.pattern);
         total_time += step.duration;
     }
-    sol.displacements = st.u.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
-    Ok(sol)
+    Ok(())
 }
 
 /// Nodal thermal strains α(T − T₀) of element `e` into `out`; returns how many were written (0: no expansion).

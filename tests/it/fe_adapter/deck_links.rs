@@ -224,24 +224,51 @@ fn free_block_with_hydrostatic_initial_stress_expands_to_j_1_plus_p0_over_k() {
     assert!(fe.prestress.is_empty() && fe.unmodelled.iter().any(|n| n.contains("INITIAL CONDITIONS")));
 }
 
-#[test]
-fn diverging_solve_exits_3_with_the_increment_and_writes_no_result_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let deck = dir.path().join("crush.inp");
+/// `kdfem check DIR/crush.inp --solve`: the unit cube's top driven 1.5 mm down (lateral motion held) with
+/// `*STATIC` data `incs`; its exit code and its log.
+fn crush(dir: &std::path::Path, incs: &str) -> (Option<i32>, String) {
+    let deck = dir.join("crush.inp");
     let text = format!(
         "{CUBE}*NSET, NSET=BASE\n1, 2, 3, 4\n*NSET, NSET=TOPN\n5, 6, 7, 8\n*MATERIAL, NAME=M\n*ELASTIC\n10., 0.3\n\
-         *SOLID SECTION, ELSET=BLOCK, MATERIAL=M\n*STEP, NLGEOM\n*STATIC\n0.5, 1., 0.01, 0.5\n*BOUNDARY\nBASE, 1, 3\n\
+         *SOLID SECTION, ELSET=BLOCK, MATERIAL=M\n*STEP, NLGEOM\n*STATIC\n{incs}\n*BOUNDARY\nBASE, 1, 3\n\
          TOPN, 1, 2\nTOPN, 3, 3, -1.5\n*END STEP\n"
     );
     std::fs::write(&deck, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_kdfem"))
-        .args(["check", deck.to_str().unwrap(), "--solve", "-o", dir.path().to_str().unwrap()])
+        .args(["check", deck.to_str().unwrap(), "--solve", "-o", dir.to_str().unwrap()])
         .output()
         .unwrap();
-    let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{log}");
+    (out.status.code(), String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr))
+}
+
+#[test]
+fn diverging_solve_exits_3_with_the_increment_and_keeps_what_converged() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, log) = crush(dir.path(), "0.5, 1., 0.01, 0.5");
+    assert_eq!(code, Some(3), "{log}");
     assert!(log.contains("no convergence in step 1") && log.contains("increment"), "{log}");
-    assert!(log.contains("no result files written"), "{log}");
+    assert!(log.contains("converged increments") && log.contains("the result files hold those increments"), "{log}");
+    // The increments before the element inverts (at t = 2/3, where the cube is flat): the prescribed field is
+    // homogeneous, λ_z = 1 − 1.5 t, so each one's largest absolute log strain is −ln(1 − 1.5 t).
+    let csv = std::fs::read_to_string(dir.path().join("crush.increments.csv")).unwrap();
+    let rows: Vec<Vec<f64>> =
+        csv.lines().skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap_or(f64::NAN)).collect()).collect();
+    assert!(!rows.is_empty(), "{csv}");
+    for r in &rows {
+        let t = r[2];
+        assert!(t < 2.0 / 3.0, "{r:?}");
+        assert!((r[8] + (1.0 - 1.5 * t).ln()).abs() < 1e-8, "{r:?}");
+    }
+    assert!(dir.path().join("crush.solve.json").exists() && dir.path().join("crush.cavity.csv").exists());
+}
+
+#[test]
+fn a_solve_stopped_at_its_first_increment_writes_no_result_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // One increment of the whole step, no cutback allowed: the cube is driven inside out at once.
+    let (code, log) = crush(dir.path(), "1., 1., 1., 1.");
+    assert_eq!(code, Some(3), "{log}");
+    assert!(log.contains("no increment converged, no result files written"), "{log}");
     let written: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(written.len(), 1, "only the deck: {written:?}");
 }
