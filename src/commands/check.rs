@@ -12,8 +12,8 @@ use crate::inp::Dialect;
 use crate::kinematics::VksHistory;
 use crate::msd_io::{self, Format};
 use crate::output::solve::{
-    canal_calipers, canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, solve_json, CaliperCut,
-    CanalLengths,
+    canal_calipers, canal_csv, canal_history, canal_sections, cavity_csv, increments_csv, segment_stresses, solve_json,
+    CaliperCut, CanalLengths,
 };
 use crate::output::svg::{line_chart, Series};
 use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section};
@@ -338,7 +338,13 @@ pub(crate) fn solve_to_files(
         (Some(h), false) => h.input_angle_deg.as_ref().map(|angles| {
             let t0 = h.times.first().copied().unwrap_or(0.0);
             let times: Vec<f64> = h.times.iter().map(|t| t - t0).collect();
-            canal_history(&sol, (&rings, &sections, &calipers), &lengths, &times, angles)
+            canal_history(
+                &sol,
+                (&rings, &sections, &calipers),
+                (&lengths, &segment_stresses(&model, &sol)),
+                &times,
+                angles,
+            )
         }),
         _ => None,
     };

@@ -260,6 +260,8 @@ pub struct ElementResponse {
     pub c_mean: [f64; 6],
     /// Mean pressure −tr σ/3 over the element's current volume (MPa).
     pub p_mean: f64,
+    /// Cauchy stress averaged over the element's current volume (Voigt 11, 22, 33, 12, 23, 13; MPa).
+    pub sigma_mean: [f64; 6],
     /// Work space of the tangent, kept with the response so a reused response allocates nothing.
     scratch: Box<Scratch>,
 }
@@ -284,6 +286,7 @@ impl ElementResponse {
             energy: 0.0,
             c_mean: [0.0; 6],
             p_mean: 0.0,
+            sigma_mean: [0.0; 6],
             scratch: Box::new(Scratch {
                 bs: [0.0; 48 * 3 * MAX_NODES],
                 dbs: [0.0; 48 * 3 * MAX_NODES],
@@ -294,6 +297,20 @@ impl ElementResponse {
             }),
         }
     }
+}
+
+/// F S Fᵀ for a second Piola-Kirchhoff stress S (Voigt 11, 22, 33, 12, 23, 13), F row-major (F[i][k] = ∂x_i/∂X_k).
+fn push_forward(f: &[[f64; 3]; 3], s: &[f64; 6]) -> [f64; 6] {
+    let sm = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
+    let t =
+        |i: usize, j: usize| -> f64 { (0..3).map(|k| (0..3).map(|l| f[i][k] * sm[k][l] * f[j][l]).sum::<f64>()).sum() };
+    [t(0, 0), t(1, 1), t(2, 2), t(0, 1), t(1, 2), t(0, 2)]
+}
+
+/// Von Mises equivalent of a stress (Voigt 11, 22, 33, 12, 23, 13).
+pub fn von_mises(s: &[f64; 6]) -> f64 {
+    let d = (s[0] - s[1]).powi(2) + (s[1] - s[2]).powi(2) + (s[2] - s[0]).powi(2);
+    (0.5 * d + 3.0 * (s[3] * s[3] + s[4] * s[4] + s[5] * s[5])).sqrt()
 }
 
 /// Thermal loading of one element: nodal thermal strains ε_a = α(T_a − T₀,a) (empty: none) and the rule.
@@ -413,6 +430,7 @@ fn kernel<const N: usize>(
     let mut v = 0.0;
     let mut v_th = 0.0;
     let mut s_dot_c = 0.0;
+    let mut tau = [0.0; 6];
     let mut gvol = [0.0; 3 * MAX_NODES];
     // Per Gauss point B, (w/θ) D B and q in the caller's scratch; the weights of q qᵀ (see the loop's end) and
     // the geometric term's node matrix.
@@ -490,8 +508,16 @@ fn kernel<const N: usize>(
             (r, s, w / theta)
         };
         s_dot_c += w * (s[0] * c[0] + s[1] * c[1] + s[2] * c[2] + 2.0 * (s[3] * c[3] + s[4] * c[4] + s[5] * c[5]));
+        // ∫ σ dv = ∫ F S Fᵀ dV0 (J σ = F S Fᵀ): the Kirchhoff stress of the point, weighted by its reference volume.
+        let kirchhoff = push_forward(&f, &s);
+        for q in 0..6 {
+            tau[q] += w * kirchhoff[q];
+        }
         if let Some((u1, _)) = pw {
             s_dot_c += 3.0 * u1 * jac * w;
+            for t in &mut tau[..3] {
+                *t += u1 * jac * w;
+            }
         }
         // B of this Gauss point, row-major: rows δE11, δE22, δE33, 2δE12, 2δE23, 2δE13, columns x, y, z per node.
         let bg = &mut sc.bs[6 * g * nd..6 * (g + 1) * nd];
@@ -576,6 +602,7 @@ fn kernel<const N: usize>(
     }
     if ccx {
         out.p_mean = -s_dot_c / (3.0 * v);
+        out.sigma_mean = tau.map(|t| t / v);
         if pre.pointwise_volume {
             return Some(());
         }
@@ -600,11 +627,15 @@ fn kernel<const N: usize>(
         for i in 0..nd {
             out.f[i] += u1 * gvol[i];
         }
-        // The volumetric S_gp = U′ J_gp C⁻¹ has S:C = 3 U′ J_gp.
+        // The volumetric S_gp = U′ J_gp C⁻¹ has S:C = 3 U′ J_gp, and F S Fᵀ = U′ J_gp I.
         s_dot_c += 3.0 * u1 * v;
+        for t in &mut tau[..3] {
+            *t += u1 * v;
+        }
         (u2 / v_th, u1)
     };
     out.p_mean = -s_dot_c / (3.0 * v);
+    out.sigma_mean = tau.map(|t| t / v);
     if want_k {
         // Σ_gp Bᵀ (w/θ) D B as one product (faer's kernels, vectorised for the CPU at run time).
         let rows = 6 * ng;

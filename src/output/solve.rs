@@ -3,7 +3,7 @@
 use crate::fe::model::{FeModel, RigidBody};
 use crate::fe::results::Solution;
 use crate::tissue::canal::cards::DURA_CE_PAIR;
-use crate::tissue::canal::measures::{caliper, MeasuredRing, Section};
+use crate::tissue::canal::measures::{caliper, MeasuredRing, Section, Tissue};
 use crate::tissue::canal::section::{around_origin, cut, rigid_fit, Plane, RigidMotion};
 use crate::tissue::disc::nucleus::{NucleusSource, CSF_CAVITY};
 use nalgebra::Vector3;
@@ -259,11 +259,40 @@ impl CanalLengths {
     }
 }
 
+/// A segment set's tissue and its (largest von Mises, largest pressure) stress at every converged increment (MPa).
+pub(crate) type SegmentStress = (Tissue, Vec<(f64, f64)>);
+
+/// The largest von Mises stress and the largest pressure stress −tr σ/3 (MPa) over each segment set's elements
+/// (element-mean Cauchy stress) at every converged increment (canal-model §8.7; needs `keep_fields`), per tissue
+/// whose set the model has.
+pub(crate) fn segment_stresses(model: &FeModel, sol: &Solution) -> Vec<SegmentStress> {
+    let mut r = crate::fe::element::ElementResponse::zero();
+    let mut out = Vec::new();
+    for (set, tissue) in SEGMENT_SETS {
+        let Some(set) = model.element_sets.iter().find(|s| s.name.eq_ignore_ascii_case(set)) else { continue };
+        let per_increment = sol
+            .fields
+            .iter()
+            .enumerate()
+            .map(|(k, u)| {
+                let temp = sol.temperatures.get(k).map(Vec::as_slice).unwrap_or(&[]);
+                let (mut mises, mut pressure) = (f64::NAN, f64::NAN);
+                for &e in &set.elements {
+                    if crate::fe::solver::respond_at(model, e, (u, temp), &mut r).is_some() {
+                        mises = mises.max(crate::fe::element::von_mises(&r.sigma_mean));
+                        pressure = pressure.max(r.p_mean);
+                    }
+                }
+                (mises, pressure)
+            })
+            .collect();
+        out.push((tissue, per_increment));
+    }
+    out
+}
+
 /// Element sets whose largest absolute principal log strain is the canal's segment strain (canal-model §8.6).
-pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
-    ("DURA_SEG", crate::tissue::canal::measures::Tissue::Dura),
-    ("CE_SEG", crate::tissue::canal::measures::Tissue::CaudaEquina),
-];
+pub const SEGMENT_SETS: [(&str, Tissue); 2] = [("DURA_SEG", Tissue::Dura), ("CE_SEG", Tissue::CaudaEquina)];
 
 /// One grade's history at the MSD frames: frame k sits at time `frame_times[k]` of the last step (the flexion),
 /// frame 0 at the end of the step before it; every measure is linear between the converged increments that
@@ -271,7 +300,7 @@ pub const SEGMENT_SETS: [(&str, crate::tissue::canal::measures::Tissue); 2] = [
 pub(crate) fn canal_history(
     sol: &Solution,
     (rings, sections, calipers): (&[MeasuredRing], &PerIncrement<Section>, &PerIncrement<Option<Section>>),
-    lengths: &CanalLengths,
+    (lengths, stresses): (&CanalLengths, &[SegmentStress]),
     frame_times: &[f64],
     angles_deg: &[f64],
 ) -> crate::tissue::canal::measures::GradeHistory {
@@ -330,6 +359,13 @@ pub(crate) fn canal_history(
             h.p99_log_strain.push((tissue, e));
         }
     }
+    for (tissue, per_increment) in stresses {
+        let at = |k: usize| per_increment.get(k).copied();
+        if let (Some(mises), Some(pressure)) = (series(&|k| at(k).map(|v| v.0)), series(&|k| at(k).map(|v| v.1))) {
+            h.max_mises_mpa.push((*tissue, mises));
+            h.max_pressure_mpa.push((*tissue, pressure));
+        }
+    }
     let csf = |k: usize| {
         sol.increments[k].cavities.iter().find(|c| c.name.eq_ignore_ascii_case(CSF_CAVITY)).map(|c| c.pressure)
     };
@@ -349,7 +385,7 @@ pub(crate) fn canal_history(
 /// One grade's per-frame CSV: `angle_deg,level,tissue,measure,value,percent` (measures `ap`, `lateral`, `area`,
 /// `aspect_ratio` in mm, mm² or 1, and % of the grade-0 value at the start of flexion; the same of the section
 /// caliper as `caliper_ap` … `caliper_aspect_ratio`, in % of the grade-0 caliper's value; the segment's
-/// `max_log_strain` and `p99_log_strain`, level `segment`; the canal's `scd_mm` at L4; the cauda equina's
+/// `max_log_strain`, `p99_log_strain`, `max_mises_mpa` and `max_pressure_mpa` (−tr σ/3), level `segment`; the canal's `scd_mm` at L4; the cauda equina's
 /// `axis_length_mm`, the CSF's `pressure_mpa` and the dura-cauda equina `contact_force_n` and
 /// `contact_area_mm2`, level `sac`; these with no percent).
 pub(crate) fn canal_frames_csv(
@@ -376,7 +412,12 @@ pub(crate) fn canal_frames_csv(
                 let _ = writeln!(s, "{a},{},{},caliper_{m},{v:.9e},{pct}", level.as_str(), tissue.as_str());
             }
         }
-        for (measure, curves) in [("max_log_strain", &h.max_log_strain), ("p99_log_strain", &h.p99_log_strain)] {
+        for (measure, curves) in [
+            ("max_log_strain", &h.max_log_strain),
+            ("p99_log_strain", &h.p99_log_strain),
+            ("max_mises_mpa", &h.max_mises_mpa),
+            ("max_pressure_mpa", &h.max_pressure_mpa),
+        ] {
             for (tissue, e) in curves {
                 let _ = writeln!(s, "{a},segment,{},{measure},{:.9e},", tissue.as_str(), e[k]);
             }
@@ -449,14 +490,19 @@ mod tests {
             .enumerate()
             .map(|(k, s)| vec![(k > 0).then(|| Section { ap: s[0].ap + 0.1, lat: s[0].lat + 0.1 })])
             .collect();
+        // Stresses per increment: Mises 1, 2, 3, 4 MPa, pressure 10 times less.
+        let stresses = vec![(Tissue::Dura, (1..=4).map(|k| (k as f64, k as f64 / 10.0)).collect())];
         let h = canal_history(
             &sol,
             (&[ring], &sections, &calipers),
-            &lengths,
+            (&lengths, &stresses),
             &[0.0, 1.0, 2.0, 3.0],
             &[0.0, -1.0, -2.0, -3.0],
         );
         assert_eq!(h.angles_deg, [0.0, -1.0, -2.0]);
+        // Frame 1 sits a third of the way from increment 2 to 3 (as the strain below).
+        let (m, p) = (&h.max_mises_mpa[0].1, &h.max_pressure_mpa[0].1);
+        assert!((m[1] - (3.0 + 1.0 / 3.0)).abs() < 1e-12 && (p[1] - (0.3 + 0.1 / 3.0)).abs() < 1e-12, "{m:?} {p:?}");
         let c = &h.calipers[0].1;
         assert!((c[1].ap - 5.1).abs() < 1e-12 && (c[1].lat - 3.6).abs() < 1e-12, "{c:?}");
         // Its rows in the frames CSV, in % of its own grade-0 baseline (frame 0: 4.1 mm; frame 2: 6.1 mm).
@@ -465,7 +511,7 @@ mod tests {
         assert!(csv.contains("-2,L4,cauda_equina,caliper_ap,6.100000000e0,48.780488\n"), "{csv}");
         let mut gap = calipers.clone();
         gap[2][0] = None;
-        let missing = canal_history(&sol, (&[ring], &sections, &gap), &lengths, &[0.0, 1.0], &[0.0, -1.0]);
+        let missing = canal_history(&sol, (&[ring], &sections, &gap), (&lengths, &[]), &[0.0, 1.0], &[0.0, -1.0]);
         assert!(missing.calipers.is_empty(), "a frame without the caliper's section leaves the curve out");
         let s = h.sections_of(Level::L4, Tissue::CaudaEquina).unwrap();
         for (k, t) in [0.0, 1.0, 2.0].iter().enumerate() {

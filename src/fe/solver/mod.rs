@@ -446,6 +446,34 @@ fn solve_into(
     Ok(())
 }
 
+/// Element `e`'s response (no tangent) at nodal displacements `u` and temperatures `temp` into `out`; its
+/// reference volume, or `None` for an element that cannot be evaluated (unknown material, inverted).
+pub(crate) fn respond_at(
+    model: &FeModel,
+    e: usize,
+    (u, temp): (&[[f64; 3]], &[f64]),
+    out: &mut crate::fe::element::ElementResponse,
+) -> Option<f64> {
+    use crate::fe::element;
+    let el = model.elements.get(e)?;
+    let mat = model.materials.get(el.material)?;
+    let x0: Vec<[f64; 3]> = el.nodes.iter().map(|&n| model.nodes[n]).collect();
+    let x: Vec<[f64; 3]> = el
+        .nodes
+        .iter()
+        .map(|&n| {
+            let d = u.get(n).copied().unwrap_or([0.0; 3]);
+            [model.nodes[n][0] + d[0], model.nodes[n][1] + d[1], model.nodes[n][2] + d[2]]
+        })
+        .collect();
+    let pre = element::precompute(el.kind, &x0)?;
+    let mut eps = [0.0; element::MAX_NODES];
+    let k = thermal_strains(model, el, temp, &mut eps);
+    let th = element::Thermal { strain: &eps[..k], rule: model.thermal_rule };
+    element::respond_into(&pre, &x, mat, &el.directions, th, false, out)?;
+    Some(pre.v0)
+}
+
 /// Nodal thermal strains α(T − T₀) of element `e` into `out`; returns how many were written (0: no expansion).
 pub(crate) fn thermal_strains(m: &FeModel, e: &Element, temp: &[f64], out: &mut [f64; MAX_NODES]) -> usize {
     let alpha = m.expansion.get(e.material).copied().unwrap_or(0.0);

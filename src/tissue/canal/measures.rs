@@ -257,6 +257,10 @@ pub struct GradeHistory {
     pub max_log_strain: Vec<(Tissue, Vec<f64>)>,
     /// Its 99th percentile over the segment's elements, per tissue, one per frame (§8.6).
     pub p99_log_strain: Vec<(Tissue, Vec<f64>)>,
+    /// Largest von Mises stress (element-mean Cauchy) over the segment, per tissue, one per frame (MPa; §8.7).
+    pub max_mises_mpa: Vec<(Tissue, Vec<f64>)>,
+    /// Largest pressure stress −tr σ/3 over the segment, per tissue, one per frame (MPa; §8.7).
+    pub max_pressure_mpa: Vec<(Tissue, Vec<f64>)>,
     /// CSF cavity pressure (MPa), one per frame; empty when the deck has no CSF cavity.
     pub csf_pressure_mpa: Vec<f64>,
     /// Dura-cauda equina contact, one per frame: the closed slaves' normal force (N) and area (mm²); empty when

@@ -60,28 +60,12 @@ pub fn element_pressures(model: &FeModel, u: &[[f64; 3]], temp: &[f64], elements
         }
     }
     let mut out = Vec::with_capacity(elements.len());
-    let mut eps = [0.0; element::MAX_NODES];
     // One response for all elements (it carries the tangent's work space).
     let mut r = element::ElementResponse::zero();
     for &e in elements {
-        let Some(el) = model.elements.get(e) else { continue };
-        let Some(mat) = model.materials.get(el.material) else { continue };
-        let x0: Vec<[f64; 3]> = el.nodes.iter().map(|&n| model.nodes[n]).collect();
-        let x: Vec<[f64; 3]> = el
-            .nodes
-            .iter()
-            .map(|&n| {
-                let d = u.get(n).copied().unwrap_or([0.0; 3]);
-                [model.nodes[n][0] + d[0], model.nodes[n][1] + d[1], model.nodes[n][2] + d[2]]
-            })
-            .collect();
-        let Some(pre) = element::precompute(el.kind, &x0) else { continue };
-        let k = crate::fe::solver::thermal_strains(model, el, temp, &mut eps);
-        let th = element::Thermal { strain: &eps[..k], rule: model.thermal_rule };
-        if element::respond_into(&pre, &x, mat, &el.directions, th, false, &mut r).is_none() {
-            continue;
+        if let Some(v0) = crate::fe::solver::respond_at(model, e, (u, temp), &mut r) {
+            out.push((v0, p0[e] + r.p_mean));
         }
-        out.push((pre.v0, p0[e] + r.p_mean));
     }
     out
 }

@@ -9,6 +9,7 @@ mod material;
 mod perf_paths;
 mod solve;
 mod stabilise;
+mod stress;
 mod tet10;
 mod thermal;
 mod vtu;
