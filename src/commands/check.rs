@@ -509,7 +509,12 @@ pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes 
         _ => None,
     };
     let rings = measured_rings(one);
-    let calipers = rings.iter().map(|r| caliper_cut(r, &rings, &one, model)).collect();
+    // A rigid body is named by its reference node's label, which is not a mesh node of the solver's model.
+    let rp_label = |v: &str| match m.nsets.get(&format!("RP_{v}"))?.ids.as_slice() {
+        [id] => Some(*id),
+        _ => None,
+    };
+    let calipers = rings.iter().map(|r| caliper_cut(r, &rings, &rp_label, model)).collect();
     CanalNodes {
         rings,
         scd_pair: one(SCD_SETS[0]).zip(one(SCD_SETS[1])).map(|(a, p)| [a, p]),
@@ -523,7 +528,7 @@ pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes 
 fn caliper_cut(
     ring: &MeasuredRing,
     rings: &[MeasuredRing],
-    one: &dyn Fn(&str) -> Option<usize>,
+    rp_label: &dyn Fn(&str) -> Option<u64>,
     model: &FeModel,
 ) -> Option<CaliperCut> {
     use crate::tissue::canal::cards::part_name;
@@ -537,7 +542,7 @@ fn caliper_cut(
         .bones()
         .iter()
         .filter_map(|v| {
-            let label = model.node_label(one(&format!("RP_{v}"))?).to_string();
+            let label = rp_label(v)?.to_string();
             model.rigid_bodies.iter().position(|b| b.name == label)
         })
         .collect();

@@ -63,12 +63,22 @@ impl Plane {
 }
 
 /// The closed contours where `plane` cuts a surface of polygonal faces (node indices; each polygon fanned into
-/// triangles), node `n` at `x(n)`, in the plane's (AP, lateral) coordinates. A node on the plane counts as
-/// above it, so every cut point lies on an edge and neighbouring faces share it; open chains (a surface with a
+/// triangles), node `n` at `x(n)`, in the plane's (AP, lateral) coordinates. A node on the plane (within
+/// rounding) counts as above it, so every cut point lies on an edge and neighbouring faces share it; open chains (a surface with a
 /// free edge across the plane) are dropped.
 pub fn cut(faces: &[Vec<usize>], x: impl Fn(usize) -> Vector3<f64>, plane: &Plane) -> Vec<Vec<[f64; 2]>> {
     let normal = plane.normal();
-    let side = |n: usize| (x(n) - plane.origin).dot(&normal);
+    // A node within rounding of the plane lies on it: a face that lies in the plane (a rigid motion carries
+    // nodes and plane alike, to rounding) must not be cut by the noise's signs.
+    let on = 1e-9 * (1.0 + plane.origin.norm());
+    let side = |n: usize| {
+        let d = (x(n) - plane.origin).dot(&normal);
+        if d.abs() <= on {
+            0.0
+        } else {
+            d
+        }
+    };
     let key = |a: usize, b: usize| (a.min(b), a.max(b));
     // Segments between cut edges; the cut point of each edge.
     let mut points: HashMap<(usize, usize), [f64; 2]> = HashMap::new();

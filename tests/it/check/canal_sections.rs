@@ -125,3 +125,25 @@ fn a_deck_without_the_rings_writes_no_canal_file() {
     let text = check_solve(dir.path(), "plain", &slab(-0.1, 0.05, false));
     assert!(!text.contains("canal.csv") && !dir.path().join("plain.canal.csv").exists(), "{text}");
 }
+
+#[test]
+fn the_caliper_plane_turns_with_the_bone() {
+    // The slab's 18 nodes held by L4's rigid body, turned 30° about x at its reference node: the IVD ring
+    // (z = 1) stays 8 × 8 mm as node pairs, and the caliper, cutting in the plane carried by L4, gives 8 × 8
+    // too. A plane left in place would cut the tilted slab: the rim's 8 mm lateral side across 8/cos 30°.
+    let mut text = slab(0.0, 0.0, true);
+    let step = text.find("*STEP").unwrap();
+    text.truncate(step);
+    text.push_str("*NODE\n100, 0., 0., 0.\n*NSET, NSET=RP_L4\n100\n*NSET, NSET=HELD, GENERATE\n1, 18, 1\n");
+    text.push_str("*RIGID BODY, REF NODE=100, TIE NSET=HELD\n");
+    text.push_str("*STEP, NLGEOM=YES\n*STATIC\n0.5, 1.\n*BOUNDARY\n100, 1, 3, 0.\n100, 4, 4, 0.5235987755982988\n");
+    text.push_str("100, 5, 6, 0.\n*END STEP\n");
+    let dir = tempfile::tempdir().unwrap();
+    check_solve(dir.path(), "turned", &text);
+    let csv = std::fs::read_to_string(dir.path().join("turned.canal.csv")).unwrap();
+    let last = csv.lines().filter(|l| l.contains(",IVD,cauda_equina,")).last().unwrap();
+    let v: Vec<f64> = last.split(',').skip(6).map(|f| f.parse().unwrap_or(f64::NAN)).collect();
+    for (x, what) in [(v[0], "AP"), (v[1], "lateral"), (v[4], "caliper AP"), (v[5], "caliper lateral")] {
+        assert!((x - 8.0).abs() < 1e-9, "{what} {x}: {last}");
+    }
+}
