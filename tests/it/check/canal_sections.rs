@@ -141,7 +141,7 @@ fn the_caliper_plane_turns_with_the_bone() {
     let dir = tempfile::tempdir().unwrap();
     check_solve(dir.path(), "turned", &text);
     let csv = std::fs::read_to_string(dir.path().join("turned.canal.csv")).unwrap();
-    let last = csv.lines().filter(|l| l.contains(",IVD,cauda_equina,")).last().unwrap();
+    let last = csv.lines().rfind(|l| l.contains(",IVD,cauda_equina,")).unwrap();
     let v: Vec<f64> = last.split(',').skip(6).map(|f| f.parse().unwrap_or(f64::NAN)).collect();
     for (x, what) in [(v[0], "AP"), (v[1], "lateral"), (v[4], "caliper AP"), (v[5], "caliper lateral")] {
         assert!((x - 8.0).abs() < 1e-9, "{what} {x}: {last}");
