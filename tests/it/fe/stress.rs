@@ -2,6 +2,7 @@
 //! compression of a cube and a tetrahedron, and its objectivity.
 
 use kdfem::fe::element::{precompute, respond, von_mises, ElementKind, Thermal};
+use kdfem::fe::mesh::brick;
 use kdfem::fe::Material;
 use nalgebra::{Rotation3, Vector3};
 
@@ -15,16 +16,9 @@ fn sigma(kind: ElementKind, x0: &[[f64; 3]], x: impl Fn(Vector3<f64>) -> Vector3
 }
 
 fn elements() -> Vec<(ElementKind, Vec<[f64; 3]>)> {
-    let cube: Vec<[f64; 3]> = vec![
-        [0., 0., 0.],
-        [1., 0., 0.],
-        [1., 1., 0.],
-        [0., 1., 0.],
-        [0., 0., 1.],
-        [1., 0., 1.],
-        [1., 1., 1.],
-        [0., 1., 1.],
-    ];
+    // One C3D8 of the unit cube, its nodes in the element's order.
+    let grid = brick([1, 1, 1], [1.0, 1.0, 1.0], false);
+    let cube: Vec<[f64; 3]> = grid.elements[0].iter().map(|&n| grid.nodes[n]).collect();
     let tet: Vec<[f64; 3]> = vec![[0., 0., 0.], [1., 0., 0.], [0., 1., 0.], [0., 0., 1.]];
     let mid = |a: usize, b: usize| std::array::from_fn(|i| 0.5 * (tet[a][i] + tet[b][i]));
     let mut tet10 = tet.clone();
