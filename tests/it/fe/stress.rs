@@ -1,5 +1,6 @@
 //! The element-mean Cauchy stress (`ElementResponse::sigma_mean`) against small-strain closed forms: confined
-//! compression of a cube and a tetrahedron, and its objectivity.
+//! compression of a cube (C3D8 with mean dilatation, C3D8I with its pointwise volume) and of tetrahedra (C3D4,
+//! C3D10), and its objectivity.
 
 use kdfem::fe::element::{precompute, respond, von_mises, ElementKind, Thermal};
 use kdfem::fe::mesh::brick;
@@ -10,7 +11,10 @@ use nalgebra::{Rotation3, Vector3};
 fn sigma(kind: ElementKind, x0: &[[f64; 3]], x: impl Fn(Vector3<f64>) -> Vector3<f64>) -> ([f64; 6], f64) {
     let mat = Material::linear_elastic(10.0, 0.3);
     let pre = precompute(kind, x0).expect("a valid element");
-    let xs: Vec<[f64; 3]> = x0.iter().map(|&p| x(Vector3::from(p)).into()).collect();
+    // A C3D8I's last three entries are its incompatible modes' (at the centroid): left at zero amplitude.
+    let nodes = if kind == ElementKind::Hex8I { 8 } else { x0.len() };
+    let xs: Vec<[f64; 3]> =
+        x0.iter().enumerate().map(|(i, &p)| if i < nodes { x(Vector3::from(p)).into() } else { p }).collect();
     let r = respond(&pre, &xs, &mat, &[], Thermal::NONE, false).expect("not inverted");
     (r.sigma_mean, r.p_mean)
 }
@@ -23,7 +27,9 @@ fn elements() -> Vec<(ElementKind, Vec<[f64; 3]>)> {
     let mid = |a: usize, b: usize| std::array::from_fn(|i| 0.5 * (tet[a][i] + tet[b][i]));
     let mut tet10 = tet.clone();
     tet10.extend([mid(0, 1), mid(1, 2), mid(2, 0), mid(0, 3), mid(1, 3), mid(2, 3)]);
-    vec![(ElementKind::Hex8, cube), (ElementKind::Tet4, tet), (ElementKind::Tet10, tet10)]
+    let mut hex8i = cube.clone();
+    hex8i.extend([[0.5; 3]; 3]);
+    vec![(ElementKind::Hex8, cube), (ElementKind::Hex8I, hex8i), (ElementKind::Tet4, tet), (ElementKind::Tet10, tet10)]
 }
 
 #[test]
