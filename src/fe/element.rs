@@ -260,8 +260,11 @@ pub struct ElementResponse {
     pub c_mean: [f64; 6],
     /// Mean pressure −tr σ/3 over the element's current volume (MPa).
     pub p_mean: f64,
-    /// Cauchy stress averaged over the element's current volume (Voigt 11, 22, 33, 12, 23, 13; MPa).
+    /// Cauchy stress averaged over the element's current volume (Voigt 11, 22, 33, 12, 23, 13; MPa); computed
+    /// only with `want_stress` (the solver's own evaluations do without it).
     pub sigma_mean: [f64; 6],
+    /// Whether to compute `sigma_mean` (false in [`ElementResponse::zero`]).
+    pub want_stress: bool,
     /// Work space of the tangent, kept with the response so a reused response allocates nothing.
     scratch: Box<Scratch>,
 }
@@ -287,6 +290,7 @@ impl ElementResponse {
             c_mean: [0.0; 6],
             p_mean: 0.0,
             sigma_mean: [0.0; 6],
+            want_stress: false,
             scratch: Box::new(Scratch {
                 bs: [0.0; 48 * 3 * MAX_NODES],
                 dbs: [0.0; 48 * 3 * MAX_NODES],
@@ -302,8 +306,10 @@ impl ElementResponse {
 /// F S Fᵀ for a second Piola-Kirchhoff stress S (Voigt 11, 22, 33, 12, 23, 13), F row-major (F[i][k] = ∂x_i/∂X_k).
 fn push_forward(f: &[[f64; 3]; 3], s: &[f64; 6]) -> [f64; 6] {
     let sm = [[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]];
-    let t =
-        |i: usize, j: usize| -> f64 { (0..3).map(|k| (0..3).map(|l| f[i][k] * sm[k][l] * f[j][l]).sum::<f64>()).sum() };
+    // A = F S (27 products), then the six entries of A Fᵀ (18): a few per cent of a Gauss point's force work.
+    let a: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|l| f[i][0] * sm[0][l] + f[i][1] * sm[1][l] + f[i][2] * sm[2][l]));
+    let t = |i: usize, j: usize| a[i][0] * f[j][0] + a[i][1] * f[j][1] + a[i][2] * f[j][2];
     [t(0, 0), t(1, 1), t(2, 2), t(0, 1), t(1, 2), t(0, 2)]
 }
 
@@ -342,7 +348,7 @@ pub fn respond(
 }
 
 /// [`respond`] into a caller-owned response (overwritten), so a hot loop reuses one buffer; `None` if inverted.
-pub(crate) fn respond_into(
+pub fn respond_into(
     pre: &Precomputed,
     x: &[[f64; 3]],
     mat: &Material,
@@ -509,9 +515,11 @@ fn kernel<const N: usize>(
         };
         s_dot_c += w * (s[0] * c[0] + s[1] * c[1] + s[2] * c[2] + 2.0 * (s[3] * c[3] + s[4] * c[4] + s[5] * c[5]));
         // ∫ σ dv = ∫ F S Fᵀ dV0 (J σ = F S Fᵀ): the Kirchhoff stress of the point, weighted by its reference volume.
-        let kirchhoff = push_forward(&f, &s);
-        for q in 0..6 {
-            tau[q] += w * kirchhoff[q];
+        if out.want_stress {
+            let kirchhoff = push_forward(&f, &s);
+            for q in 0..6 {
+                tau[q] += w * kirchhoff[q];
+            }
         }
         if let Some((u1, _)) = pw {
             s_dot_c += 3.0 * u1 * jac * w;
@@ -602,7 +610,7 @@ fn kernel<const N: usize>(
     }
     if ccx {
         out.p_mean = -s_dot_c / (3.0 * v);
-        out.sigma_mean = tau.map(|t| t / v);
+        out.sigma_mean = if out.want_stress { tau.map(|t| t / v) } else { [0.0; 6] };
         if pre.pointwise_volume {
             return Some(());
         }
@@ -635,7 +643,7 @@ fn kernel<const N: usize>(
         (u2 / v_th, u1)
     };
     out.p_mean = -s_dot_c / (3.0 * v);
-    out.sigma_mean = tau.map(|t| t / v);
+    out.sigma_mean = if out.want_stress { tau.map(|t| t / v) } else { [0.0; 6] };
     if want_k {
         // Σ_gp Bᵀ (w/θ) D B as one product (faer's kernels, vectorised for the CPU at run time).
         let rows = 6 * ng;

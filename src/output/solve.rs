@@ -267,6 +267,7 @@ pub(crate) type SegmentStress = (Tissue, Vec<(f64, f64)>);
 /// whose set the model has.
 pub(crate) fn segment_stresses(model: &FeModel, sol: &Solution) -> Vec<SegmentStress> {
     let mut r = crate::fe::element::ElementResponse::zero();
+    r.want_stress = true;
     let mut out = Vec::new();
     for (set, tissue) in SEGMENT_SETS {
         let Some(set) = model.element_sets.iter().find(|s| s.name.eq_ignore_ascii_case(set)) else { continue };

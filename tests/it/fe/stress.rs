@@ -2,7 +2,7 @@
 //! compression of a cube (C3D8 with mean dilatation, C3D8I with its pointwise volume) and of tetrahedra (C3D4,
 //! C3D10), and its objectivity.
 
-use kdfem::fe::element::{precompute, respond, von_mises, ElementKind, Thermal};
+use kdfem::fe::element::{precompute, respond_into, von_mises, ElementKind, ElementResponse, Thermal};
 use kdfem::fe::mesh::brick;
 use kdfem::fe::Material;
 use nalgebra::{Rotation3, Vector3};
@@ -15,7 +15,9 @@ fn sigma(kind: ElementKind, x0: &[[f64; 3]], x: impl Fn(Vector3<f64>) -> Vector3
     let nodes = if kind == ElementKind::Hex8I { 8 } else { x0.len() };
     let xs: Vec<[f64; 3]> =
         x0.iter().enumerate().map(|(i, &p)| if i < nodes { x(Vector3::from(p)).into() } else { p }).collect();
-    let r = respond(&pre, &xs, &mat, &[], Thermal::NONE, false).expect("not inverted");
+    let mut r = ElementResponse::zero();
+    r.want_stress = true;
+    respond_into(&pre, &xs, &mat, &[], Thermal::NONE, false, &mut r).expect("not inverted");
     (r.sigma_mean, r.p_mean)
 }
 
