@@ -90,7 +90,7 @@ pub struct CaseParams {
     pub criterion: String,
     /// Tissue model.
     pub tissue: String,
-    /// Stenosis grade (canal only); `None` where the study names none.
+    /// Stenosis grade 0, 1 or 2 (canal only); `None` where the study names none.
     pub grade: Option<f64>,
     /// Disc mesh refinement (l4l5-disc; the abaqus deck's, the calculix deck stays at 1).
     pub refine: u32,
@@ -310,8 +310,9 @@ fn check_unit(v: &str) -> Option<String> {
     })
 }
 fn check_grade(g: f64) -> Option<String> {
-    (!(g.is_finite() && (0.0..=1.0).contains(&g)))
-        .then(|| format!("grade {g} is out of range; expected the fraction of the canal narrowed, 0 to 1"))
+    (![0.0, 1.0, 2.0].contains(&g)).then(|| {
+        format!("grade {g} is not a stenosis grade; expected 0, 1 or 2 (`kdfem translate --tissue canal --grade`)")
+    })
 }
 fn check_refine(r: i64) -> Option<String> {
     (!(1..=8).contains(&r)).then(|| format!("refine {r} is out of range; expected an integer from 1 to 8"))
