@@ -16,7 +16,7 @@ use crate::output::solve::{
     CaliperCut, CanalLengths,
 };
 use crate::output::svg::{line_chart, Series};
-use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section};
+use crate::tissue::canal::measures::{measured_rings, MeasuredRing, Section, Tissue};
 use crate::tissue::disc::nucleus::{nucleus_pressure, nucleus_source, NucleusSource};
 use crate::tissue::disc::pressure::NP_SET;
 use crate::{fsio, Location};
@@ -514,7 +514,18 @@ pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes 
         [id] => Some(*id),
         _ => None,
     };
-    let calipers = rings.iter().map(|r| caliper_cut(r, &rings, &rp_label, model)).collect();
+    // Each part's boundary once, for both levels' planes.
+    let mut faces: std::collections::HashMap<Tissue, std::rc::Rc<[Vec<usize>]>> = std::collections::HashMap::new();
+    let calipers = rings
+        .iter()
+        .map(|r| {
+            let f = match faces.get(&r.tissue) {
+                Some(f) => f.clone(),
+                None => faces.entry(r.tissue).or_insert(part_faces(r.tissue, model)?).clone(),
+            };
+            caliper_cut(r, &rings, &rp_label, model, f)
+        })
+        .collect();
     CanalNodes {
         rings,
         scd_pair: one(SCD_SETS[0]).zip(one(SCD_SETS[1])).map(|(a, p)| [a, p]),
@@ -523,17 +534,27 @@ pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes 
     }
 }
 
+/// The free boundary of a tissue's part (`DURA`, `CE`); `None` when the model lacks the part.
+fn part_faces(tissue: Tissue, model: &FeModel) -> Option<std::rc::Rc<[Vec<usize>]>> {
+    use crate::tissue::canal::cards::part_name;
+    use crate::tissue::canal::mesh::CanalPart;
+    let part = part_name(match tissue {
+        Tissue::Dura => CanalPart::Dura,
+        Tissue::CaudaEquina => CanalPart::CaudaEquina,
+    });
+    let set = model.element_sets.iter().find(|s| s.name.eq_ignore_ascii_case(part))?;
+    Some(model.boundary_faces(&set.elements).into())
+}
+
 /// The section caliper of `ring`: the plane of its level's dura ring (else its own), the level's bones that the
-/// deck names (none: the plane stays where it is), the tissue part's boundary; `None` without the part.
+/// deck names (none: the plane stays where it is), the tissue part's boundary `faces`.
 fn caliper_cut(
     ring: &MeasuredRing,
     rings: &[MeasuredRing],
     rp_label: &dyn Fn(&str) -> Option<u64>,
     model: &FeModel,
+    faces: std::rc::Rc<[Vec<usize>]>,
 ) -> Option<CaliperCut> {
-    use crate::tissue::canal::cards::part_name;
-    use crate::tissue::canal::measures::Tissue;
-    use crate::tissue::canal::mesh::CanalPart;
     use crate::tissue::canal::section::Plane;
     let dura = rings.iter().find(|r| r.level == ring.level && r.tissue == Tissue::Dura).unwrap_or(ring);
     let plane = Plane::of_ring(dura.nodes.map(|n| nalgebra::Vector3::from(model.nodes[n])))?;
@@ -546,12 +567,7 @@ fn caliper_cut(
             model.rigid_bodies.iter().position(|b| b.name == label)
         })
         .collect();
-    let part = part_name(match ring.tissue {
-        Tissue::Dura => CanalPart::Dura,
-        Tissue::CaudaEquina => CanalPart::CaudaEquina,
-    });
-    let set = model.element_sets.iter().find(|s| s.name.eq_ignore_ascii_case(part))?;
-    Some(CaliperCut { plane, bodies, faces: model.boundary_faces(&set.elements) })
+    Some(CaliperCut { plane, bodies, faces })
 }
 
 /// The deck named on the command line (required unless `--list-rules`).

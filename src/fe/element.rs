@@ -523,8 +523,8 @@ fn kernel<const N: usize>(
         }
         if let Some((u1, _)) = pw {
             s_dot_c += 3.0 * u1 * jac * w;
-            for t in &mut tau[..3] {
-                *t += u1 * jac * w;
+            if out.want_stress {
+                tau[..3].iter_mut().for_each(|t| *t += u1 * jac * w);
             }
         }
         // B of this Gauss point, row-major: rows δE11, δE22, δE33, 2δE12, 2δE23, 2δE13, columns x, y, z per node.
@@ -637,8 +637,8 @@ fn kernel<const N: usize>(
         }
         // The volumetric S_gp = U′ J_gp C⁻¹ has S:C = 3 U′ J_gp, and F S Fᵀ = U′ J_gp I.
         s_dot_c += 3.0 * u1 * v;
-        for t in &mut tau[..3] {
-            *t += u1 * v;
+        if out.want_stress {
+            tau[..3].iter_mut().for_each(|t| *t += u1 * v);
         }
         (u2 / v_th, u1)
     };

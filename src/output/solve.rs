@@ -45,8 +45,8 @@ pub(crate) struct CaliperCut {
     /// Indices into `FeModel::rigid_bodies` of the bones the plane moves with (by their mean motion; none: the
     /// plane stays in place).
     pub bodies: Vec<usize>,
-    /// The tissue's free boundary faces (solver node indices).
-    pub faces: Vec<Vec<usize>>,
+    /// The tissue's free boundary faces (solver node indices), shared by the levels that cut the same part.
+    pub faces: std::rc::Rc<[Vec<usize>]>,
 }
 
 /// The caliper's section of each cut at every converged increment (needs a solve with `keep_fields`): the
@@ -271,6 +271,9 @@ pub(crate) fn segment_stresses(model: &FeModel, sol: &Solution) -> Vec<SegmentSt
     let mut out = Vec::new();
     for (set, tissue) in SEGMENT_SETS {
         let Some(set) = model.element_sets.iter().find(|s| s.name.eq_ignore_ascii_case(set)) else { continue };
+        // The reference geometry once, for every increment.
+        let pre: Vec<_> =
+            set.elements.iter().filter_map(|&e| Some((e, crate::fe::solver::precompute_element(model, e)?))).collect();
         let per_increment = sol
             .fields
             .iter()
@@ -278,8 +281,8 @@ pub(crate) fn segment_stresses(model: &FeModel, sol: &Solution) -> Vec<SegmentSt
             .map(|(k, u)| {
                 let temp = sol.temperatures.get(k).map(Vec::as_slice).unwrap_or(&[]);
                 let (mut mises, mut pressure) = (f64::NAN, f64::NAN);
-                for &e in &set.elements {
-                    if crate::fe::solver::respond_at(model, e, (u, temp), &mut r).is_some() {
+                for (e, p) in &pre {
+                    if crate::fe::solver::respond_at(model, (*e, p), (u, temp), &mut r).is_some() {
                         mises = mises.max(crate::fe::element::von_mises(&r.sigma_mean));
                         pressure = pressure.max(r.p_mean);
                     }

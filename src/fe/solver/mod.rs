@@ -446,18 +446,25 @@ fn solve_into(
     Ok(())
 }
 
-/// Element `e`'s response (no tangent) at nodal displacements `u` and temperatures `temp` into `out`; its
-/// reference volume, or `None` for an element that cannot be evaluated (unknown material, inverted).
+/// Element `e`'s reference geometry (shape derivatives, weights, volume), to evaluate it at many states.
+pub(crate) fn precompute_element(model: &FeModel, e: usize) -> Option<crate::fe::element::Precomputed> {
+    let el = model.elements.get(e)?;
+    let x0: Vec<[f64; 3]> = el.nodes.iter().map(|&n| model.nodes[n]).collect();
+    crate::fe::element::precompute(el.kind, &x0)
+}
+
+/// Element `e`'s response (no tangent) at nodal displacements `u` and temperatures `temp` into `out`, with its
+/// reference geometry `pre` ([`precompute_element`]); `None` for an element that cannot be evaluated (unknown
+/// material, inverted).
 pub(crate) fn respond_at(
     model: &FeModel,
-    e: usize,
+    (e, pre): (usize, &crate::fe::element::Precomputed),
     (u, temp): (&[[f64; 3]], &[f64]),
     out: &mut crate::fe::element::ElementResponse,
-) -> Option<f64> {
+) -> Option<()> {
     use crate::fe::element;
     let el = model.elements.get(e)?;
     let mat = model.materials.get(el.material)?;
-    let x0: Vec<[f64; 3]> = el.nodes.iter().map(|&n| model.nodes[n]).collect();
     let x: Vec<[f64; 3]> = el
         .nodes
         .iter()
@@ -466,12 +473,10 @@ pub(crate) fn respond_at(
             [model.nodes[n][0] + d[0], model.nodes[n][1] + d[1], model.nodes[n][2] + d[2]]
         })
         .collect();
-    let pre = element::precompute(el.kind, &x0)?;
     let mut eps = [0.0; element::MAX_NODES];
     let k = thermal_strains(model, el, temp, &mut eps);
     let th = element::Thermal { strain: &eps[..k], rule: model.thermal_rule };
-    element::respond_into(&pre, &x, mat, &el.directions, th, false, out)?;
-    Some(pre.v0)
+    element::respond_into(pre, &x, mat, &el.directions, th, false, out)
 }
 
 /// Nodal thermal strains α(T − T₀) of element `e` into `out`; returns how many were written (0: no expansion).

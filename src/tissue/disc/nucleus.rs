@@ -63,8 +63,9 @@ pub fn element_pressures(model: &FeModel, u: &[[f64; 3]], temp: &[f64], elements
     // One response for all elements (it carries the tangent's work space).
     let mut r = element::ElementResponse::zero();
     for &e in elements {
-        if let Some(v0) = crate::fe::solver::respond_at(model, e, (u, temp), &mut r) {
-            out.push((v0, p0[e] + r.p_mean));
+        let Some(pre) = crate::fe::solver::precompute_element(model, e) else { continue };
+        if crate::fe::solver::respond_at(model, (e, &pre), (u, temp), &mut r).is_some() {
+            out.push((pre.v0, p0[e] + r.p_mean));
         }
     }
     out

@@ -169,27 +169,26 @@ fn the_three_steps_pressurise_stenose_and_flex() {
     assert_eq!(flexion.matches("*BOUNDARY, AMPLITUDE=").count(), 6 * 6);
 }
 
+/// `kdfem translate flexion.txt --tissue canal --canal-mesh coarse --grade-calibration CALIBRATION -o OUT` in
+/// `dir` on a three-frame flexion written there: every grade's deck, or the test fails with translate's stderr.
+fn translate_coarse_grades(dir: &std::path::Path, calibration: &str, out: &str) {
+    kdfem::msd_io::write_anybody_file(&flexion_history(3), &dir.join("flexion.txt")).unwrap();
+    let args = ["translate", "flexion.txt", "--tissue", "canal", "--canal-mesh", "coarse", "--grade-calibration"];
+    let o = Command::new(env!("CARGO_BIN_EXE_kdfem"))
+        .args(args)
+        .args([calibration, "-o", out])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn grade_decks_carry_the_ring_temperatures_and_calculix_is_refused() {
     use kdfem::tissue::canal::ring::{solve_ring, RingMesh, Support};
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("flexion.txt");
-    kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
     let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(dir.path()).output();
-    let out = run(&[
-        "translate",
-        "flexion.txt",
-        "--tissue",
-        "canal",
-        "--canal-mesh",
-        "coarse",
-        "--grade-calibration",
-        "ring",
-        "-o",
-        "c.inp",
-    ])
-    .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    translate_coarse_grades(dir.path(), "ring", "c.inp");
     let ring = CanalOptions::default().ring();
     for (g, reduction) in [(0, 0.0), (1, 1.57), (2, 2.80)] {
         let text = std::fs::read_to_string(dir.path().join(format!("c_grade{g}.inp"))).unwrap();
@@ -258,22 +257,8 @@ fn the_centreline_keeps_its_length_when_the_bones_do_not_move_and_lengthens_in_f
 fn every_grade_narrows_the_whole_model_by_its_reduction() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let input = d.join("flexion.txt");
-    kdfem::msd_io::write_anybody_file(&flexion_history(3), &input).unwrap();
     let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_kdfem")).args(args).current_dir(d).output().unwrap();
-    let out = run(&[
-        "translate",
-        "flexion.txt",
-        "--tissue",
-        "canal",
-        "--canal-mesh",
-        "coarse",
-        "--grade-calibration",
-        "model",
-        "-o",
-        "g.inp",
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    translate_coarse_grades(d, "model", "g.inp");
     for g in ["0", "1", "2"] {
         std::fs::rename(d.join(format!("g_grade{g}.inp")), d.join(format!("g{g}.inp"))).unwrap();
     }
