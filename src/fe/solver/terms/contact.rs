@@ -19,13 +19,14 @@ pub(in crate::fe::solver) struct Contacts;
 
 impl Contribution for Contacts {
     fn couple(&self, prep: &Prepared, c: &mut Coupler) -> Result<(), FeError> {
+        // A slave's tangent couples it with one facet's three nodes at a time, so each candidate facet is its
+        // own group: one group of all candidates would couple their nodes with each other too, for nothing.
         for (pair, near) in prep.model.contacts.iter().zip(&prep.contact_near) {
             for (&(s, _), tris) in pair.slaves.iter().zip(near) {
-                let mut nodes: Vec<usize> = tris.iter().flat_map(|&t| pair.master[t]).collect();
-                nodes.push(s);
-                nodes.sort_unstable();
-                nodes.dedup();
-                c.nodes(&nodes);
+                for &t in tris {
+                    let [a, b, q] = pair.master[t];
+                    c.nodes(&[s, a, b, q]);
+                }
             }
         }
         Ok(())
