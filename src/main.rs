@@ -509,6 +509,10 @@ struct PipelineCli {
     /// (the coarse grade-1 flexion does not solve with them yet, docs/theory/canal.md).
     #[arg(long)]
     root_sleeves: bool,
+    /// `--tissue canal`: mesh the ligamentum flavum over each interlaminar gap, held by the laminae above and
+    /// below (docs/theory/canal.md).
+    #[arg(long)]
+    ligamentum_flavum: bool,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -526,6 +530,7 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
                 heating: a.ring_heating.into(),
                 calibration: a.grade_calibration.into(),
                 root_sleeves: a.root_sleeves,
+                flavum: a.ligamentum_flavum,
             },
         }
     }
@@ -705,6 +710,10 @@ Exit codes:
         /// vertebrae (the coarse grade-1 flexion does not solve with them yet, docs/theory/canal.md).
         #[arg(long)]
         root_sleeves: bool,
+        /// `--tissue canal`: mesh the ligamentum flavum over each interlaminar gap, held by the laminae above and
+        /// below (docs/theory/canal.md).
+        #[arg(long)]
+        ligamentum_flavum: bool,
         /// How the MSD file is read.
         #[command(flatten)]
         read: MsdReadCli,
@@ -887,6 +896,7 @@ fn main() -> ExitCode {
             ring_heating,
             grade_calibration,
             root_sleeves,
+            ligamentum_flavum,
             read,
             output,
         } => {
@@ -912,6 +922,7 @@ fn main() -> ExitCode {
                     heating: ring_heating.into(),
                     calibration: grade_calibration.into(),
                     root_sleeves,
+                    flavum: ligamentum_flavum,
                 };
                 cli::canal::translate(&args, run, &read.into()).map(Report::from)
             } else {

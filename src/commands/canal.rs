@@ -227,12 +227,19 @@ pub struct CanalRun {
     pub calibration: Calibration,
     /// Whether the nerve roots' sleeves cross the fat to the canal wall (`--root-sleeves`).
     pub root_sleeves: bool,
+    /// Whether the ligamentum flavum spans the interlaminar gaps (`--ligamentum-flavum`).
+    pub flavum: bool,
 }
 
 impl CanalRun {
     /// The mesh options with the ring's heating.
     pub fn mesh_options(&self) -> CanalMeshOptions {
-        CanalMeshOptions { ring_heating: self.heating, root_sleeves: self.root_sleeves, ..self.mesh.options() }
+        CanalMeshOptions {
+            ring_heating: self.heating,
+            root_sleeves: self.root_sleeves,
+            flavum: self.flavum,
+            ..self.mesh.options()
+        }
     }
 }
 

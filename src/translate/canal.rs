@@ -231,13 +231,19 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
         format!(
             "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) \
              on which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's \
-             outer wall is on L4; the nerve roots cross the CSF; {}; not yet modelled: the five discs; the \
-             ligamentum flavum",
+             outer wall is on L4; the nerve roots cross the CSF; {}; {}; not yet modelled: the five discs",
             if o.mesh.root_sleeves {
                 "their sleeves (DURA_SLEEVE, dura material) cross the fat laterally to the wall, where the vertebra \
                  above each root's exit holds them"
             } else {
                 "their sleeves outside the sac are not meshed (--root-sleeves)"
+            },
+            if o.mesh.flavum {
+                "the ligamentum flavum (CANAL_LF, the PLL's Ogden law, 1 mm) is the wall's posterior arc (±80°) over \
+                 each interlaminar gap, held by the bones above and below over its 2 mm attachments, the fat sliding \
+                 on it"
+            } else {
+                "the ligamentum flavum is not meshed (--ligamentum-flavum)"
             }
         ),
     ];

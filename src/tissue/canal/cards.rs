@@ -85,13 +85,14 @@ pub fn part_name(p: CanalPart) -> &'static str {
         CanalPart::Root => "CE_ROOT",
         CanalPart::Wall => "CANAL_WALL",
         CanalPart::Sleeve => "DURA_SLEEVE",
+        CanalPart::Flavum => "CANAL_LF",
     }
 }
 
 /// Element type: hybrid for the nearly incompressible tissues (ABAQUS needs it at ν → 0.5).
 fn element_type(p: CanalPart) -> &'static str {
     match p {
-        CanalPart::Pll | CanalPart::L4Ring | CanalPart::Wall => "C3D8",
+        CanalPart::Pll | CanalPart::Flavum | CanalPart::L4Ring | CanalPart::Wall => "C3D8",
         _ => "C3D8H",
     }
 }
@@ -102,14 +103,14 @@ fn material(p: CanalPart) -> &'static str {
         CanalPart::CaudaEquina | CanalPart::Root => "CE",
         CanalPart::Dura | CanalPart::DuraCap | CanalPart::Sleeve => "DURA",
         CanalPart::FatAnterior | CanalPart::FatPosterior => "FAT",
-        CanalPart::Pll => "CANAL_PLL",
+        CanalPart::Pll | CanalPart::Flavum => "CANAL_PLL",
         CanalPart::L4Ring => "L4_BONE",
         CanalPart::Wall => "CANAL_WALL_BONE",
     }
 }
 
 /// Every part, in deck order.
-pub const PARTS: [CanalPart; 10] = [
+pub const PARTS: [CanalPart; 11] = [
     CanalPart::CaudaEquina,
     CanalPart::Root,
     CanalPart::Dura,
@@ -118,6 +119,7 @@ pub const PARTS: [CanalPart; 10] = [
     CanalPart::FatAnterior,
     CanalPart::FatPosterior,
     CanalPart::Pll,
+    CanalPart::Flavum,
     CanalPart::L4Ring,
     CanalPart::Wall,
 ];

@@ -130,6 +130,9 @@ pub struct Canal {
     pub segment_arcs: (f64, f64),
     /// L4 body height between its surface nodes (mm).
     pub l4_height_mm: f64,
+    /// Each interlaminar gap: the index (into `centres`) of the bone above it, and the arc lengths where the
+    /// upper bone's inferior endplate plane and the lower bone's superior one cut the centreline (mm).
+    pub gaps: Vec<(usize, f64, f64)>,
 }
 
 /// Why a canal cannot be placed.
@@ -208,7 +211,20 @@ impl Canal {
         let seg_bottom = centreline
             .plane_crossing(&l5_sup.r, &l5_sup.axes.column(1).into_owned())
             .ok_or(CanalError::PlaneMissed("L4L5 inferior"))?;
+        // Between two bones the laminae leave a gap about as long as the disc between their bodies (choice).
+        let gaps = CANAL_SEGMENTS
+            .windows(2)
+            .enumerate()
+            .filter_map(|(k, w)| {
+                let lower = bone(w[1]).ok()?.superior?;
+                let upper = bone(w[0]).ok()?.inferior?;
+                let a = centreline.plane_crossing(&upper.r, &upper.axes.column(1).into_owned())?;
+                let b = centreline.plane_crossing(&lower.r, &lower.axes.column(1).into_owned())?;
+                Some((k, a.min(b), a.max(b)))
+            })
+            .collect();
         Ok(Canal {
+            gaps,
             centres,
             centreline,
             shape,

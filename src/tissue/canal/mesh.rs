@@ -69,6 +69,13 @@ pub struct CanalMeshOptions {
     /// Each root's sleeve across the fat to the canal wall, held there by its vertebra (off by default: with it
     /// the coarse grade-1 flexion stalls at −0.4°, docs/theory/canal.md).
     pub root_sleeves: bool,
+    /// The ligamentum flavum: the bony wall's posterior arc over each interlaminar gap made of ligament, held by
+    /// the bones above and below only over its attachments (needs the wall; canal-model §2.1, §5.1).
+    pub flavum: bool,
+    /// The flavum's attachment: how far it overlaps onto each lamina beyond the gap (seed: 2 mm).
+    pub flavum_overlap_mm: f64,
+    /// The flavum's half-width round the canal, from the posterior midline (choice: 80°).
+    pub flavum_half_angle_deg: f64,
 }
 
 impl Default for CanalMeshOptions {
@@ -89,6 +96,9 @@ impl Default for CanalMeshOptions {
             root_mm: ROOT_MM,
             wall_mm: WALL_MM,
             root_sleeves: false,
+            flavum: false,
+            flavum_overlap_mm: 2.0,
+            flavum_half_angle_deg: 80.0,
         }
     }
 }
@@ -148,6 +158,9 @@ pub enum CanalPart {
     /// A nerve root's sleeve across the epidural fat, from the dura to the canal wall, where its vertebra holds
     /// it (dura material).
     Sleeve,
+    /// The ligamentum flavum: the wall's posterior arc over an interlaminar gap, held by the bones only over its
+    /// attachments.
+    Flavum,
 }
 
 /// An element face: element index and ABAQUS C3D8 face id (1-6).
@@ -432,7 +445,18 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     for &r in &root_arcs {
         mandatory.extend([r - o.root_mm / 2.0, r + o.root_mm / 2.0]);
     }
+    // Each gap's ends become stations, unless a station already lies within 1 mm (a sliver slice otherwise).
+    let gaps: &[(usize, f64, f64)] = if o.flavum && o.wall_mm > 0.0 { &canal.gaps } else { &[] };
+    for &(_, a, b) in gaps {
+        for end in [a, b] {
+            if mandatory.iter().all(|&m| (m - end).abs() > 1.0) {
+                mandatory.push(end);
+            }
+        }
+    }
     let st = stations(&mut mandatory, canal.segment_arcs, o);
+    let nearest = |s: f64| st.iter().copied().min_by(|x, y| (x - s).abs().total_cmp(&(y - s).abs())).unwrap_or(s);
+    let flavum_gaps: Vec<(usize, f64, f64)> = gaps.iter().map(|&(b, a, c)| (b, nearest(a), nearest(c))).collect();
     let frames: Vec<SectionFrame> = st.iter().map(|&s| canal.centreline.frame(s)).collect();
     let index_of = |s: f64| st.iter().position(|&x| (x - s).abs() < 1e-6).unwrap_or(0);
 
@@ -633,22 +657,42 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
         let wall_uv = |s: usize| offset_slot(&canal.shape, nc, s, o.wall_mm);
         let mut ids: std::collections::HashMap<(usize, usize, usize), usize> = std::collections::HashMap::new();
         let mut per_zone: std::collections::BTreeMap<usize, Vec<usize>> = std::collections::BTreeMap::new();
+        // The flavum over gap g (bone above: b): its nodes above the gap's top are b's, below its bottom b + 1's,
+        // between them its own (keyed past every bone index, so no body holds them).
+        let tol = 1e-6;
+        let flavum_of = |k: usize, j: usize| {
+            let angle = (j as f64 + 0.5) * 360.0 / nc as f64;
+            let posterior = (angle - 180.0).abs() <= o.flavum_half_angle_deg;
+            flavum_gaps.iter().position(|&(_, a, b)| {
+                posterior && st[k + 1] > a - o.flavum_overlap_mm + tol && st[k] < b + o.flavum_overlap_mm - tol
+            })
+        };
+        let free_key = canal.centres.len();
         for k in (0..last).filter(|&k| k < k0 || k >= k1) {
             let z = canal.zone_of(0.5 * (st[k] + st[k + 1]));
             for j in 0..nc {
                 let quad = [ring_slot(0, j), ring_slot(1, j), ring_slot(1, j + 1), ring_slot(0, j + 1)];
+                let flavum = flavum_of(k, j);
                 let mut e = [0usize; 8];
                 for (i, &sl) in quad.iter().enumerate() {
                     for (off, kk) in [(0, k), (4, k + 1)] {
-                        e[i + off] = *ids.entry((z, kk, sl)).or_insert_with(|| {
+                        let (key, held) = match flavum.map(|g| flavum_gaps[g]) {
+                            Some((b, a, _)) if st[kk] <= a + tol => (b, true),
+                            Some((b, _, c)) if st[kk] >= c - tol => (b + 1, true),
+                            Some(_) => (free_key + flavum.unwrap_or(0), false),
+                            None => (z, true),
+                        };
+                        e[i + off] = *ids.entry((key, kk, sl)).or_insert_with(|| {
                             coords.push(frames[kk].at(wall_uv(sl).0, wall_uv(sl).1));
-                            per_zone.entry(z).or_default().push(coords.len() - 1);
+                            if held {
+                                per_zone.entry(key).or_default().push(coords.len() - 1);
+                            }
                             coords.len() - 1
                         });
                     }
                 }
                 m.hexes.push(e);
-                m.parts.push(CanalPart::Wall);
+                m.parts.push(if flavum.is_some() { CanalPart::Flavum } else { CanalPart::Wall });
                 m.element_arc.push(0.5 * (st[k] + st[k + 1]));
                 m.wall_inner.push((m.hexes.len() - 1, 6));
             }

@@ -125,3 +125,39 @@ fn csf_cavity_is_closed_and_holds_the_swept_annulus() {
     // The exact circles give 11.192 mm² of annulus; the 16-gon holds the factor of it.
     assert!((PI * (2.75f64.powi(2) - 4.0) - 11.192).abs() < 5e-4);
 }
+
+/// The ligamentum flavum, when asked for, is the bony wall's posterior arc over each of the five interlaminar
+/// gaps: every flavum element lies behind the sac (its centroid more than 90° round from the anterior midline,
+/// the arc reaching 80° either side of the posterior one), reaches into its gap from at most the 2 mm
+/// attachment beyond it, and each gap, about a disc high, is covered end to end. Without the option no wall
+/// element is flavum.
+#[test]
+fn the_flavum_spans_each_interlaminar_gap_behind_the_sac() {
+    let bones = bones_of(&default_geometry()).expect("the default subject has every canal bone");
+    let canal = Canal::place(&bones, CanalShape::default()).expect("placed");
+    assert!(!canal_mesh(&canal, &CanalMeshOptions::coarse()).parts.contains(&CanalPart::Flavum));
+    let o = CanalMeshOptions { flavum: true, ..CanalMeshOptions::coarse() };
+    let m = canal_mesh(&canal, &o);
+    assert_eq!(canal.gaps.len(), 5, "L1L2 … L5S1");
+    // The endplate planes cut the canal's centreline behind the bodies, where the lordotic wedges leave the
+    // discs lower than at their centres (≈ 9.5 mm at L4L5, table 3.1) and lowest at L5S1.
+    for &(_, a, b) in &canal.gaps {
+        assert!(b - a > 2.0 && b - a < 9.5, "gap {a} … {b} mm");
+    }
+    let mut covered = vec![(f64::INFINITY, f64::NEG_INFINITY); canal.gaps.len()];
+    for (e, h) in m.hexes.iter().enumerate().filter(|(e, _)| m.parts[*e] == CanalPart::Flavum) {
+        let c: Vector3<f64> = h.iter().map(|&n| m.nodes[n]).sum::<Vector3<f64>>() / 8.0;
+        let f = canal.centreline.frame(m.element_arc[e]);
+        let angle = (c - f.origin).dot(&f.lateral).atan2((c - f.origin).dot(&f.anterior)).to_degrees().abs();
+        assert!(angle > 90.0, "flavum element {e} at {angle}° from anterior");
+        let arcs: Vec<f64> = h.iter().map(|&n| canal.centreline.nearest_arc(&m.nodes[n])).collect();
+        let (lo, hi) = arcs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, u), &s| (l.min(s), u.max(s)));
+        let g = canal.gaps.iter().position(|&(_, a, b)| hi > a - 2.0 - 0.1 && lo < b + 2.0 + 0.1);
+        let g = g.unwrap_or_else(|| panic!("flavum element {e} ({lo} … {hi} mm) outside every gap"));
+        covered[g] = (covered[g].0.min(lo), covered[g].1.max(hi));
+    }
+    for (&(_, a, b), &(lo, hi)) in canal.gaps.iter().zip(&covered) {
+        // Gap ends snap to a station within 1 mm.
+        assert!(lo <= a + 1.0 && hi >= b - 1.0, "gap {a} … {b} mm covered over {lo} … {hi} mm");
+    }
+}

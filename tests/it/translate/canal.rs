@@ -137,6 +137,57 @@ fn every_root_sleeve_is_held_by_its_vertebra_on_both_sides() {
     assert!(held.is_disjoint(&s[&on_bone_set(Segment::Sacrum)]), "no root leaves below L5");
 }
 
+/// The ligamentum flavum joins the laminae across each gap: its elements fall into five separate pieces, one per
+/// interlaminar gap, each held at its upper end by one bone and at its lower end by the next one down (no node by
+/// both), with any node inside the gap held by no body; the rest of the bony wall is still held node by node by
+/// exactly one bone, and the deck checks clean.
+#[test]
+fn the_flavum_is_held_by_the_laminae_above_and_below_each_gap() {
+    let text = deck_with(0.1, CanalMeshOptions { flavum: true, ..CanalMeshOptions::coarse() });
+    assert!(!deck(0.1).contains("ELSET=CANAL_LF\n"), "no flavum unless asked for");
+    let report = check_str(&text, Path::new("canal.inp"), &Options { dialect: Dialect::Abaqus });
+    let errors: Vec<_> = report.diagnostics.iter().filter(|d| d.severity == Severity::Error).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    let (_, holders) = model_and_holders(&text);
+    for n in element_nodes(&text, "CANAL_WALL") {
+        assert_eq!(holders.get(&n).map(Vec::len), Some(1), "wall node {n} held by {:?}", holders.get(&n));
+    }
+    // The flavum's elements, as lists of node labels, grouped into pieces that share nodes.
+    let head = "ELSET=CANAL_LF";
+    let elements: Vec<Vec<u64>> = text
+        .lines()
+        .skip_while(|l| !(l.starts_with("*ELEMENT") && l.ends_with(head)))
+        .skip(1)
+        .take_while(|l| !l.starts_with('*'))
+        .map(|l| l.split(',').skip(1).map(|f| f.trim().parse().unwrap()).collect())
+        .collect();
+    let mut pieces: Vec<BTreeSet<u64>> = Vec::new();
+    for e in &elements {
+        let mut piece: BTreeSet<u64> = e.iter().copied().collect();
+        pieces.retain(|p| {
+            let joined = !p.is_disjoint(&piece);
+            if joined {
+                piece.extend(p.iter().copied());
+            }
+            !joined
+        });
+        pieces.push(piece);
+    }
+    assert_eq!(pieces.len(), 5, "one flavum per gap");
+    let s = sets(&text);
+    let bones = [Segment::L1, Segment::L2, Segment::L3, Segment::L4, Segment::L5, Segment::Sacrum];
+    let mut pairs = Vec::new();
+    for p in &pieces {
+        assert!(p.iter().all(|n| holders.get(n).map_or(0, Vec::len) <= 1), "a flavum node held twice");
+        let by: Vec<usize> = (0..bones.len()).filter(|&k| !p.is_disjoint(&s[&on_bone_set(bones[k])])).collect();
+        assert_eq!(by.len(), 2, "each flavum is held by two bones: {by:?}");
+        assert_eq!(by[1], by[0] + 1, "the two bones are neighbours");
+        pairs.push(by[0]);
+    }
+    pairs.sort_unstable();
+    assert_eq!(pairs, vec![0, 1, 2, 3, 4], "L1L2 … L5S1");
+}
+
 #[test]
 fn the_three_steps_pressurise_stenose_and_flex() {
     let text = deck(0.125);
