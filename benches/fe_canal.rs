@@ -53,7 +53,7 @@ fn child(grade: u8) -> Result<(), String> {
     let build = |o: &CanalOptions| translate_with_tissue(&h, &opts, &Tissue::Canal(*o)).map(|d| d.0);
     let t = Instant::now();
     let grades =
-        grade_options(Grades::One(grade), mesh()?.options(), calibration, &build).map_err(|e| e.to_string())?;
+        grade_options(Grades::One(grade), mesh()?.options(), None, calibration, &build).map_err(|e| e.to_string())?;
     let o = grades[0];
     let calibrate = t.elapsed().as_secs_f64();
     let deck = build(&o).map_err(|e| e.to_string())?;

@@ -513,6 +513,10 @@ struct PipelineCli {
     /// below (docs/theory/canal.md).
     #[arg(long)]
     ligamentum_flavum: bool,
+    /// `--tissue canal`: mesh the five lumbar discs, L4L5's nucleus a fluid cavity, the others' a ramped pressure,
+    /// the PLL over each tied to its annulus (docs/theory/canal.md).
+    #[arg(long)]
+    discs: bool,
 }
 
 impl From<PipelineCli> for cli::pipeline::PipelineArgs {
@@ -531,6 +535,7 @@ impl From<PipelineCli> for cli::pipeline::PipelineArgs {
                 calibration: a.grade_calibration.into(),
                 root_sleeves: a.root_sleeves,
                 flavum: a.ligamentum_flavum,
+                discs: a.discs,
             },
         }
     }
@@ -714,6 +719,10 @@ Exit codes:
         /// below (docs/theory/canal.md).
         #[arg(long)]
         ligamentum_flavum: bool,
+        /// `--tissue canal`: mesh the five lumbar discs, L4L5's nucleus a fluid cavity, the others' a ramped
+        /// pressure, the PLL over each tied to its annulus (docs/theory/canal.md).
+        #[arg(long)]
+        discs: bool,
         /// How the MSD file is read.
         #[command(flatten)]
         read: MsdReadCli,
@@ -897,6 +906,7 @@ fn main() -> ExitCode {
             grade_calibration,
             root_sleeves,
             ligamentum_flavum,
+            discs,
             read,
             output,
         } => {
@@ -923,6 +933,7 @@ fn main() -> ExitCode {
                     calibration: grade_calibration.into(),
                     root_sleeves,
                     flavum: ligamentum_flavum,
+                    discs,
                 };
                 cli::canal::translate(&args, run, &read.into()).map(Report::from)
             } else {

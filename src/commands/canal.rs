@@ -51,6 +51,16 @@ impl CanalMesh {
             CanalMesh::Fine => CanalMeshOptions::default().refined(2),
         }
     }
+
+    /// The discs' mesh at this density: the L4L5 disc deck's refinement 2 at the default, 1 coarse, 4 fine.
+    pub fn disc_options(self) -> crate::tissue::disc::mesh::MeshOptions {
+        let refine = match self {
+            CanalMesh::Coarse => 1,
+            CanalMesh::Default => 2,
+            CanalMesh::Fine => 4,
+        };
+        crate::tissue::disc::mesh::MeshOptions { refine, ..Default::default() }
+    }
 }
 
 /// How each grade's ring temperature is found (`--grade-calibration`).
@@ -75,13 +85,14 @@ const MAX_MODEL_SOLVES: usize = 5;
 pub fn grade_options(
     grades: Grades,
     mesh: CanalMeshOptions,
+    discs: Option<crate::tissue::disc::mesh::MeshOptions>,
     calibration: Calibration,
     build: &dyn Fn(&CanalOptions) -> Result<Deck>,
 ) -> Result<Vec<CanalOptions>> {
     let mut out = Vec::new();
     let mut scd0 = None;
     for grade in grades.list() {
-        let mut o = CanalOptions { mesh, grade, ..CanalOptions::default() };
+        let mut o = CanalOptions { mesh, grade, discs, ..CanalOptions::default() };
         let target = GRADE_REDUCTION_MM[grade.min(2) as usize];
         let ring = calibrate_grade(&o.ring(), &RingMesh::default(), target)?.temperature;
         o.temperature = ring;
@@ -190,7 +201,10 @@ pub fn translate(a: &super::TranslateArgs, run: CanalRun, read: &super::MsdReadA
     let (h, opts) = super::read_for_translate(a, &read)?;
     let build = |o: &CanalOptions| crate::translate::translate_with_tissue(&h, &opts, &Tissue::Canal(*o)).map(|d| d.0);
     let mut decks = Vec::new();
-    for (o, path) in grade_options(run.grades, run.mesh_options(), run.calibration, &build)?.into_iter().zip(&paths) {
+    for (o, path) in grade_options(run.grades, run.mesh_options(), run.disc_options(), run.calibration, &build)?
+        .into_iter()
+        .zip(&paths)
+    {
         decks.push((o, path, build(&o)?));
     }
     let mut s = String::new();
@@ -229,9 +243,16 @@ pub struct CanalRun {
     pub root_sleeves: bool,
     /// Whether the ligamentum flavum spans the interlaminar gaps (`--ligamentum-flavum`).
     pub flavum: bool,
+    /// Whether the five discs are meshed (`--discs`).
+    pub discs: bool,
 }
 
 impl CanalRun {
+    /// The discs' mesh, when they are asked for.
+    pub fn disc_options(&self) -> Option<crate::tissue::disc::mesh::MeshOptions> {
+        self.discs.then(|| self.mesh.disc_options())
+    }
+
     /// The mesh options with the ring's heating.
     pub fn mesh_options(&self) -> CanalMeshOptions {
         CanalMeshOptions {
@@ -273,7 +294,7 @@ pub(crate) fn pipeline_stage(
     let build = |o: &CanalOptions| translate_with_tissue(h, &opts, &Tissue::Canal(*o)).map(|d| d.0);
     // Without the solve (`--no-solve`) nothing is solved: the temperatures are the ring's alone.
     let calibration = if solve { run.calibration } else { Calibration::Ring };
-    for o in grade_options(run.grades, run.mesh_options(), calibration, &build)? {
+    for o in grade_options(run.grades, run.mesh_options(), run.disc_options(), calibration, &build)? {
         let g = o.grade;
         let deck_path = dir.join(format!("canal_grade{g}_{act}_abaqus.inp"));
         let deck = build(&o)?;

@@ -6,7 +6,7 @@
 use super::chain::{rigid_motion, Chain, VertebraPose};
 use super::deck::{amplitude_name, Numbering, DEFAULT_ENDPLATE};
 use super::MM_PER_M;
-use crate::anatomy::Segment;
+use crate::anatomy::{Segment, Unit};
 use crate::error::{Error, Location, Result};
 use crate::inp::writer::num;
 use crate::inp::{Card, Deck};
@@ -36,6 +36,8 @@ pub struct CanalOptions {
     pub temperature: f64,
     /// How `temperature` was found, when it was calibrated (the deck heading says so).
     pub calibration: Option<GradeCalibration>,
+    /// The five discs L1L2 … L5S1 at this mesh density, or none (the PLL then lies on bone at every level).
+    pub discs: Option<crate::tissue::disc::mesh::MeshOptions>,
 }
 
 /// How a grade's ring temperature was found.
@@ -58,6 +60,7 @@ impl Default for CanalOptions {
             grade: 0,
             temperature: 0.0,
             calibration: None,
+            discs: None,
         }
     }
 }
@@ -93,6 +96,10 @@ pub struct CanalBuild {
     /// Relative change of the centreline's length at each amplitude time, the canal centres carried rigidly by
     /// their bones (canal-model §10.7).
     pub elongation: Vec<f64>,
+    /// With the discs: the surface of the PLL's faces over each disc (tied to its annulus, not held by bone).
+    pub pll_over_discs: Vec<(Unit, String)>,
+    /// The discs' cards, when the deck has them.
+    pub discs: Option<super::canal_discs::CanalDiscs>,
 }
 
 /// Why a calculix canal deck is refused.
@@ -165,11 +172,34 @@ pub fn canal_for_deck(
     let canal = Canal::place(&bones, o.shape).map_err(|e| {
         Error::invalid(at(), format!("--tissue canal needs the lumbar units L1L2 … L5S1 in the history: {e}"))
     })?;
-    let mesh = canal_mesh(&canal, &o.mesh);
+    let mesh = canal_mesh(&canal, &CanalMeshOptions { disc_stations: o.discs.is_some(), ..o.mesh });
     let mut cards = canal_cards(&mesh, ids.rp_base + 1000);
     let id = |n: usize| ids.rp_base + 1001 + n as u64;
     // Each bone holds the tissue on it in its zone along the canal (`Canal::zone_of`).
     let bone = |z: usize| canal.centre_arcs[z].0;
+    // Over a disc (between the endplate planes where they cut the centreline) the PLL lies on the annulus: its
+    // faces there are tied to it, and only nodes it shares with faces over bone stay held.
+    let mut pll_over_discs = Vec::new();
+    if o.discs.is_some() {
+        let over =
+            |e: usize| canal.gaps.iter().position(|&(_, a, b)| mesh.element_arc[e] > a && mesh.element_arc[e] < b);
+        let nodes_of = |faces: &mut dyn Iterator<Item = &(usize, u8)>| -> std::collections::BTreeSet<usize> {
+            faces.flat_map(|&(e, f)| crate::tissue::disc::mesh::face_nodes(&mesh.hexes[e], f)).collect()
+        };
+        let on_bone = nodes_of(&mut mesh.pll_outer.iter().filter(|(e, _)| over(*e).is_none()));
+        let released = nodes_of(&mut mesh.pll_outer.iter().filter(|(e, _)| over(*e).is_some()));
+        cards.on_bone.retain(|n| !released.contains(n) || on_bone.contains(n));
+        for (g, &(k, _, _)) in canal.gaps.iter().enumerate() {
+            let faces: Vec<(usize, u8)> = mesh.pll_outer.iter().copied().filter(|(e, _)| over(*e) == Some(g)).collect();
+            let Some(unit) = Unit::DISCS.iter().copied().find(|u| u.upper() == CANAL_SEGMENTS[k]) else { continue };
+            if faces.is_empty() {
+                continue;
+            }
+            let name = format!("{}CANAL_PLL", super::canal_discs::disc_prefix(unit));
+            cards.model.push(crate::tissue::disc::cards::surface(&name, &faces, ids.rp_base + 1000));
+            pll_over_discs.push((unit, name));
+        }
+    }
     let mut held: BTreeMap<Segment, Vec<u64>> = BTreeMap::new();
     for &n in &cards.on_bone {
         held.entry(bone(canal.zone_of(canal.centreline.nearest_arc(&mesh.nodes[n])))).or_default().push(id(n));
@@ -190,7 +220,17 @@ pub fn canal_for_deck(
         *elements.entry(crate::tissue::canal::cards::part_name(*p)).or_insert(0) += 1;
     }
     let elongation = elongation(&canal, chain, reference, frames);
-    Ok(CanalBuild { canal, nodes: mesh.nodes.len(), cards, rigid_nsets, elements, options: *o, elongation })
+    Ok(CanalBuild {
+        canal,
+        nodes: mesh.nodes.len(),
+        cards,
+        rigid_nsets,
+        elements,
+        options: *o,
+        elongation,
+        pll_over_discs,
+        discs: None,
+    })
 }
 
 /// The deck heading's lines on the canal.
@@ -231,7 +271,7 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
         format!(
             "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) \
              on which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's \
-             outer wall is on L4; the nerve roots cross the CSF; {}; {}; not yet modelled: the five discs",
+             outer wall is on L4; the nerve roots cross the CSF; {}; {}; {}",
             if o.mesh.root_sleeves {
                 "their sleeves (DURA_SLEEVE, dura material) cross the fat laterally to the wall, where the vertebra \
                  above each root's exit holds them"
@@ -244,9 +284,17 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
                  on it"
             } else {
                 "the ligamentum flavum is not meshed (--ligamentum-flavum)"
+            },
+            if b.discs.is_some() {
+                "the five discs below"
+            } else {
+                "the discs are not meshed (--discs): the PLL lies on bone at every level"
             }
         ),
     ];
+    if let Some(d) = &b.discs {
+        lines.extend(d.notes.iter().cloned());
+    }
     if let (Some(first), Some(last)) = (b.elongation.first(), b.elongation.last()) {
         lines.push(format!(
             "{ELONGATION_NOTE}: {:.2} mm at the reference; dL/L {:+.3} % at the first amplitude time and {:+.3} % at the last",
@@ -286,6 +334,9 @@ pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: 
     deck.push(Card::new("STATIC").line(["0.25", "1.", "1.e-5", "0.25"]));
     deck.push(held(false));
     deck.cards.extend(b.cards.step1.iter().cloned());
+    if let Some(d) = &b.discs {
+        deck.cards.extend(d.step1.iter().cloned());
+    }
     outputs(deck);
     deck.push(Card::new("END STEP"));
     // OP=NEW without the cavity's DOF 8: the CSF keeps its mass from here on.
@@ -315,6 +366,9 @@ pub fn steps(deck: &mut Deck, chain: &Chain, times: &[f64], ids: &Numbering, b: 
         }
     }
     deck.push(temperature(b.options.temperature));
+    if let Some(d) = &b.discs {
+        deck.cards.extend(d.flexion.iter().cloned());
+    }
     outputs(deck);
     deck.push(Card::new("END STEP"));
 }

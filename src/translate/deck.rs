@@ -226,11 +226,31 @@ pub fn translate_with_tissue(
         if opts.dialect != Dialect::Abaqus {
             return Err(crate::Error::usage(super::canal::ABAQUS_ONLY));
         }
-        let b = super::canal::canal_for_deck(&chain, &reference, &frames, &opts.endplates, &ids, &opts.source, o)?;
+        let mut b = super::canal::canal_for_deck(&chain, &reference, &frames, &opts.endplates, &ids, &opts.source, o)?;
+        if let Some(disc_mesh) = &o.discs {
+            let used = b.nodes.max(b.elements.values().sum()) as u64;
+            let first = (ids.rp_base + 1001 + used).div_ceil(1000) * 1000 + 1000;
+            let flexion = if ramp { &times[1..] } else { &times[..] };
+            let d = super::canal_discs::discs_for_deck(
+                h,
+                &chain,
+                &reference,
+                opts,
+                &ids,
+                first,
+                flexion,
+                &b.pll_over_discs,
+                disc_mesh,
+            )?;
+            b.discs = Some(d);
+        }
         if let Some(heading) = deck.cards.first_mut() {
             push_notes(heading, super::canal::heading_lines(&b));
         }
         deck.cards.extend(b.cards.mesh.iter().cloned());
+        if let Some(d) = &b.discs {
+            deck.cards.extend(d.mesh.iter().cloned());
+        }
         with_canal = Some(b);
     }
     let mut extra = with_disc.as_ref().map(|(_, c)| c.rigid_nsets.clone()).unwrap_or_default();
@@ -242,6 +262,9 @@ pub fn translate_with_tissue(
     }
     if let Some(b) = &with_canal {
         deck.cards.extend(b.cards.model.iter().cloned());
+        if let Some(d) = &b.discs {
+            deck.cards.extend(d.model.iter().cloned());
+        }
     }
     for m in &motions {
         for dof in 1..=6 {
@@ -363,39 +386,49 @@ fn disc_for_deck(
         return Err(crate::Error::invalid(at, "--tissue l4l5-disc: unit L4L5 has no initial surface-node poses"));
     };
     let mut o = opts.clone();
-    let has_prelim = |s: Segment| opts.mesh.as_ref().is_some_and(|m| m.elsets.contains_key(&s));
-    let surface_only = |s: Segment| {
-        opts.mesh.as_ref().is_some_and(|m| m.surface_only.get(&s) == Some(&true)) && opts.dialect == Dialect::Calculix
-    };
-    let parametric = |s: Segment| !has_prelim(s) || surface_only(s);
     o.endplates.insert(Segment::L5, (d.bottom.width / MM_PER_M, d.bottom.depth / MM_PER_M));
     o.endplates.insert(Segment::L4, (d.top.width / MM_PER_M, d.top.depth / MM_PER_M));
     let axis = model.mesh.axis.1;
-    let faces = |s: Segment, i: usize, towards: f64| -> (Master, Master) {
-        if !parametric(s) {
-            let n = format!("VERT_{}", s.label());
-            return (Master::Elset(n.clone()), Master::Elset(n));
-        }
-        let pose = &reference[i];
-        let (w, dd) = o.endplates.get(&s).copied().unwrap_or(DEFAULT_ENDPLATE);
-        let body = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, dd);
-        let base = ids.body(s) + 1;
-        let (mut end, mut side) = (Vec::new(), Vec::new());
-        for (e, f, n) in free_faces(&body) {
-            let c = n.dot(&axis) * towards;
-            if c > 0.7 {
-                end.push((base + e as u64, f));
-            } else if c.abs() < 0.7 {
-                side.push((base + e as u64, f));
-            }
-        }
-        (Master::Faces(end), Master::Faces(side))
-    };
-    let (l5_top, l5_side) = faces(Segment::L5, i5, 1.0);
-    let (l4_bottom, l4_side) = faces(Segment::L4, i4, -1.0);
+    let (l5_top, l5_side) = facing_faces(&o, reference, ids, Segment::L5, i5, &axis, 1.0);
+    let (l4_bottom, l4_side) = facing_faces(&o, reference, ids, Segment::L4, i4, &axis, -1.0);
     let masters = Masters { l5_top, l5_side, l4_bottom, l4_side };
     let cards = disc_cards(&model, opts.dialect, ids.rp_base + 1000, &masters);
     Ok((model, cards, o))
+}
+
+/// The faces of vertebra `s` (chain index `i`) that face a disc along `axis` (`towards` = +1 for the bone
+/// below it, −1 above), and its side faces: the parametric body's element faces, or a preliminary mesh's
+/// whole element set.
+pub(super) fn facing_faces(
+    o: &TranslateOptions,
+    reference: &[VertebraPose],
+    ids: &Numbering,
+    s: Segment,
+    i: usize,
+    axis: &Vector3<f64>,
+    towards: f64,
+) -> (Master, Master) {
+    let has_prelim = o.mesh.as_ref().is_some_and(|m| m.elsets.contains_key(&s));
+    let surface_only =
+        o.mesh.as_ref().is_some_and(|m| m.surface_only.get(&s) == Some(&true)) && o.dialect == Dialect::Calculix;
+    if has_prelim && !surface_only {
+        let n = format!("VERT_{}", s.label());
+        return (Master::Elset(n.clone()), Master::Elset(n));
+    }
+    let pose = &reference[i];
+    let (w, dd) = o.endplates.get(&s).copied().unwrap_or(DEFAULT_ENDPLATE);
+    let body = vertebral_body(pose.inferior.as_ref(), pose.superior.as_ref(), w, dd);
+    let base = ids.body(s) + 1;
+    let (mut end, mut side) = (Vec::new(), Vec::new());
+    for (e, f, n) in free_faces(&body) {
+        let c = n.dot(axis) * towards;
+        if c > 0.7 {
+            end.push((base + e as u64, f));
+        } else if c.abs() < 0.7 {
+            side.push((base + e as u64, f));
+        }
+    }
+    (Master::Faces(end), Master::Faces(side))
 }
 
 /// Free faces of a hexahedral mesh: (element, face id, outward unit normal).

@@ -4,6 +4,7 @@
 //! lengths are converted (×1000).
 
 pub mod canal;
+pub mod canal_discs;
 pub mod chain;
 pub mod deck;
 pub mod mesh;

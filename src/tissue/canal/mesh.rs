@@ -76,6 +76,9 @@ pub struct CanalMeshOptions {
     pub flavum_overlap_mm: f64,
     /// The flavum's half-width round the canal, from the posterior midline (choice: 80°).
     pub flavum_half_angle_deg: f64,
+    /// Stations at each disc's ends and middle (where the endplate planes cut the centreline), so the PLL over a
+    /// disc has nodes of its own to tie to the annulus.
+    pub disc_stations: bool,
 }
 
 impl Default for CanalMeshOptions {
@@ -99,6 +102,7 @@ impl Default for CanalMeshOptions {
             flavum: false,
             flavum_overlap_mm: 2.0,
             flavum_half_angle_deg: 80.0,
+            disc_stations: false,
         }
     }
 }
@@ -445,13 +449,15 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     for &r in &root_arcs {
         mandatory.extend([r - o.root_mm / 2.0, r + o.root_mm / 2.0]);
     }
-    // Each gap's ends become stations, unless a station already lies within 1 mm (a sliver slice otherwise).
+    // Each gap's ends (and, for the discs, its middle) become stations, unless a station already lies within
+    // 1 mm (a sliver slice otherwise).
     let gaps: &[(usize, f64, f64)] = if o.flavum && o.wall_mm > 0.0 { &canal.gaps } else { &[] };
-    for &(_, a, b) in gaps {
-        for end in [a, b] {
-            if mandatory.iter().all(|&m| (m - end).abs() > 1.0) {
-                mandatory.push(end);
-            }
+    let disc_gaps: &[(usize, f64, f64)] = if o.disc_stations { &canal.gaps } else { &[] };
+    let ends = |&(_, a, b): &(usize, f64, f64)| [a, b];
+    let middles = disc_gaps.iter().map(|&(_, a, b)| 0.5 * (a + b));
+    for end in middles.chain(gaps.iter().chain(disc_gaps).flat_map(ends)).collect::<Vec<_>>() {
+        if mandatory.iter().all(|&m| (m - end).abs() > 1.0) {
+            mandatory.push(end);
         }
     }
     let st = stations(&mut mandatory, canal.segment_arcs, o);

@@ -153,16 +153,41 @@ fn ogden(name: &str, c: &[f64; 9]) -> Vec<Card> {
 /// The disc's cards for `dialect`, numbering nodes and elements from `base + 1` (the abaqus cavity
 /// reference node is `base`).
 pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Masters) -> DiscCards {
+    instance_cards(model, dialect, base, masters, &Instance::default())
+}
+
+/// How one of several discs in a deck is written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Instance {
+    /// Prefix of every set, surface, material, orientation, constraint and cavity name (`L3L4_`), so discs
+    /// at several levels share a deck.
+    pub prefix: String,
+    /// Whether the disc's own PLL is meshed (the canal deck has its own).
+    pub pll: bool,
+    /// Whether the nucleus is a fluid cavity (abaqus dialect); without it the caller loads `NP_CAVITY`.
+    pub cavity: bool,
+}
+
+impl Default for Instance {
+    /// The lone L4L5 disc: no prefix, with its PLL.
+    fn default() -> Self {
+        Instance { prefix: String::new(), pll: true, cavity: true }
+    }
+}
+
+/// [`disc_cards`] for one disc among several: its names prefixed, its PLL optional.
+pub fn instance_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Masters, inst: &Instance) -> DiscCards {
+    let n = |name: &str| format!("{}{name}", inst.prefix);
     let ccx = dialect == Dialect::Calculix;
     let mesh = &model.mesh;
     let id = |i: usize| base + 1 + i as u64;
-    let written = |p: Part| ccx || p != Part::Nucleus;
+    let written = |p: Part| (ccx || p != Part::Nucleus) && (inst.pll || p != Part::Pll);
     let mut out = DiscCards { release_in_step2: !ccx, ..Default::default() };
 
     // Mesh.
     let used: BTreeSet<usize> =
         mesh.hexes.iter().zip(&mesh.parts).filter(|(_, p)| written(**p)).flat_map(|(h, _)| h.iter().copied()).collect();
-    let mut nodes = Card::new("NODE").param("NSET", "DISC_NODES");
+    let mut nodes = Card::new("NODE").param("NSET", n("DISC_NODES"));
     for &i in &used {
         let p = mesh.nodes[i];
         nodes.push_line([id(i).to_string(), num(p.x), num(p.y), num(p.z)]);
@@ -172,7 +197,7 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
         if !written(part) {
             continue;
         }
-        let mut c = Card::new("ELEMENT").param("TYPE", element_type(part, dialect)).param("ELSET", part_name(part));
+        let mut c = Card::new("ELEMENT").param("TYPE", element_type(part, dialect)).param("ELSET", n(part_name(part)));
         for (e, h) in mesh.hexes.iter().enumerate().filter(|(e, _)| mesh.parts[*e] == part) {
             c.push_line(std::iter::once(id(e).to_string()).chain(h.iter().map(|&n| id(n).to_string())));
         }
@@ -182,40 +207,47 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
     let on_l4: Vec<Face> = mesh.on_l4.iter().chain(&mesh.all_bone.1).copied().collect();
     if ccx {
         // ccx: the tissue nodes on the bone move with the rigid bodies exactly (no tie needed).
-        out.mesh.push(nset("DISC_ON_L5", face_node_ids(mesh, &on_l5, base)));
-        out.mesh.push(nset("DISC_ON_L4", face_node_ids(mesh, &on_l4, base)));
-        out.rigid_nsets = vec![(Segment::L5, "DISC_ON_L5".into()), (Segment::L4, "DISC_ON_L4".into())];
+        out.mesh.push(nset(&n("DISC_ON_L5"), face_node_ids(mesh, &on_l5, base)));
+        out.mesh.push(nset(&n("DISC_ON_L4"), face_node_ids(mesh, &on_l4, base)));
+        out.rigid_nsets = vec![(Segment::L5, n("DISC_ON_L5")), (Segment::L4, n("DISC_ON_L4"))];
         let np = mesh.hexes.iter().zip(&mesh.parts).filter(|(_, p)| **p == Part::Nucleus);
-        out.mesh.push(nset("NP_NODES", np.flat_map(|(h, _)| h.iter().map(|&n| id(n))).collect::<BTreeSet<_>>()));
-    } else {
+        out.mesh.push(nset(&n("NP_NODES"), np.flat_map(|(h, _)| h.iter().map(|&n| id(n))).collect::<BTreeSet<_>>()));
+    } else if inst.cavity {
         let (c, _) = mesh.axis;
-        out.mesh.push(Card::new("NODE").param("NSET", "NP_REF").line([base.to_string(), num(c.x), num(c.y), num(c.z)]));
+        out.mesh.push(Card::new("NODE").param("NSET", n("NP_REF")).line([
+            base.to_string(),
+            num(c.x),
+            num(c.y),
+            num(c.z),
+        ]));
     }
 
     // Surfaces.
     let m = &mut out.model;
-    m.push(surface("DISC_OUTER", &mesh.outer, base));
-    m.push(surface("ALL_DISC", &mesh.all_disc, base));
-    m.push(surface("PLL_DISC", &mesh.pll_disc, base));
-    m.push(surface("PLL_ON_L5", &mesh.pll_bone.0, base));
-    m.push(surface("PLL_ON_L4", &mesh.pll_bone.1, base));
-    m.push(master_surface("L5_SIDE", &masters.l5_side));
-    m.push(master_surface("L4_SIDE", &masters.l4_side));
+    m.push(surface(&n("DISC_OUTER"), &mesh.outer, base));
+    m.push(surface(&n("ALL_DISC"), &mesh.all_disc, base));
+    if inst.pll {
+        m.push(surface(&n("PLL_DISC"), &mesh.pll_disc, base));
+        m.push(surface(&n("PLL_ON_L5"), &mesh.pll_bone.0, base));
+        m.push(surface(&n("PLL_ON_L4"), &mesh.pll_bone.1, base));
+    }
+    m.push(master_surface(&n("L5_SIDE"), &masters.l5_side));
+    m.push(master_surface(&n("L4_SIDE"), &masters.l4_side));
     if !ccx {
-        m.push(surface("NP_CAVITY", &mesh.cavity, base));
-        m.push(surface("EP_ON_L5", &mesh.on_l5, base));
-        m.push(surface("EP_ON_L4", &mesh.on_l4, base));
-        m.push(surface("ALL_ON_L5", &mesh.all_bone.0, base));
-        m.push(surface("ALL_ON_L4", &mesh.all_bone.1, base));
-        m.push(master_surface("L5_TOP", &masters.l5_top));
-        m.push(master_surface("L4_BOTTOM", &masters.l4_bottom));
+        m.push(surface(&n("NP_CAVITY"), &mesh.cavity, base));
+        m.push(surface(&n("EP_ON_L5"), &mesh.on_l5, base));
+        m.push(surface(&n("EP_ON_L4"), &mesh.on_l4, base));
+        m.push(surface(&n("ALL_ON_L5"), &mesh.all_bone.0, base));
+        m.push(surface(&n("ALL_ON_L4"), &mesh.all_bone.1, base));
+        m.push(master_surface(&n("L5_TOP"), &masters.l5_top));
+        m.push(master_surface(&n("L4_BOTTOM"), &masters.l4_bottom));
     }
 
     // Annulus orientation: cylindrical about the disc axis (1 radial, 2 circumferential, 3 axial).
     let (c, ax) = mesh.axis;
     let a: Vector3<f64> = c - ax * 10.0;
     let b: Vector3<f64> = c + ax * 10.0;
-    let mut o = Card::new("ORIENTATION").param("NAME", "AF_CYL").param("SYSTEM", "CYLINDRICAL");
+    let mut o = Card::new("ORIENTATION").param("NAME", n("AF_CYL")).param("SYSTEM", "CYLINDRICAL");
     if !ccx {
         o = o.param("LOCAL DIRECTIONS", 2);
     }
@@ -230,16 +262,25 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
     m.push(o);
 
     // Sections and materials.
-    let af_mat = if ccx { "ELASTIC_FIBER_AF" } else { "AF" };
-    m.push(Card::new("SOLID SECTION").param("ELSET", "AF").param("MATERIAL", af_mat).param("ORIENTATION", "AF_CYL"));
-    for (set, mat) in [("EP_INF", "EP"), ("EP_SUP", "EP"), ("ALL", "ALL"), ("PLL", "PLL")] {
-        m.push(Card::new("SOLID SECTION").param("ELSET", set).param("MATERIAL", mat));
+    let af_mat = n(if ccx { "ELASTIC_FIBER_AF" } else { "AF" });
+    m.push(
+        Card::new("SOLID SECTION").param("ELSET", n("AF")).param("MATERIAL", af_mat).param("ORIENTATION", n("AF_CYL")),
+    );
+    let ligaments: &[(&str, &str)] = if inst.pll {
+        &[("EP_INF", "EP"), ("EP_SUP", "EP"), ("ALL", "ALL"), ("PLL", "PLL")]
+    } else {
+        &[("EP_INF", "EP"), ("EP_SUP", "EP"), ("ALL", "ALL")]
+    };
+    for (set, mat) in ligaments {
+        m.push(Card::new("SOLID SECTION").param("ELSET", n(set)).param("MATERIAL", n(mat)));
     }
-    m.push(Card::new("MATERIAL").param("NAME", "EP"));
+    m.push(Card::new("MATERIAL").param("NAME", n("EP")));
     m.push(Card::new("ELASTIC").line([num(ENDPLATE_E_NU.0), num(ENDPLATE_E_NU.1)]));
-    m.extend(ogden("ALL", &ALL_OGDEN));
-    m.extend(ogden("PLL", &PLL_OGDEN));
-    m.extend(annulus_material(&model.af, dialect));
+    m.extend(ogden(&n("ALL"), &ALL_OGDEN));
+    if inst.pll {
+        m.extend(ogden(&n("PLL"), &PLL_OGDEN));
+    }
+    m.extend(annulus_material(&model.af, dialect, &inst.prefix));
     if ccx {
         m.push(Card::new("SOLID SECTION").param("ELSET", "NP").param("MATERIAL", "NP"));
         m.push(Card::new("MATERIAL").param("NAME", "NP"));
@@ -249,9 +290,9 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
 
     // Constraints and contact.
     let tie = |name: &str, slave: &str, master: &str| {
-        let t = Card::new("TIE").param("NAME", name).param("POSITION TOLERANCE", num(TIE_TOLERANCE));
+        let t = Card::new("TIE").param("NAME", n(name)).param("POSITION TOLERANCE", num(TIE_TOLERANCE));
         // ccx warns on TYPE (c3b); ABAQUS's SURFACE TO SURFACE is its Standard default anyway.
-        t.param("ADJUST", "NO").line([slave, master])
+        t.param("ADJUST", "NO").line([n(slave), n(master)])
     };
     if !ccx {
         m.push(tie("EP_L5", "EP_ON_L5", "L5_TOP"));
@@ -259,8 +300,10 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
         m.push(tie("ALL_L5", "ALL_ON_L5", "L5_SIDE"));
         m.push(tie("ALL_L4", "ALL_ON_L4", "L4_SIDE"));
     }
-    m.push(tie("PLL_DISC", "PLL_DISC", "DISC_OUTER"));
-    m.push(Card::new("SURFACE INTERACTION").param("NAME", "FRICTIONLESS"));
+    if inst.pll {
+        m.push(tie("PLL_DISC", "PLL_DISC", "DISC_OUTER"));
+    }
+    m.push(Card::new("SURFACE INTERACTION").param("NAME", n("FRICTIONLESS")));
     // Frictionless = no *FRICTION card (ccx rejects `*FRICTION` / `0.`, c4b).
     if ccx {
         // ccx reduces HARD to a linear penalty anyway (c4a); say which one.
@@ -273,10 +316,14 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
     // pairs, either way round (measured); NODE TO SURFACE runs.
     let kind = if ccx { "NODE TO SURFACE" } else { "SURFACE TO SURFACE" };
     let pair = |slave: &str, master: &str| {
-        Card::new("CONTACT PAIR").param("INTERACTION", "FRICTIONLESS").param("TYPE", kind).line([slave, master])
+        Card::new("CONTACT PAIR")
+            .param("INTERACTION", n("FRICTIONLESS"))
+            .param("TYPE", kind)
+            .line([n(slave), n(master)])
     };
     m.push(pair("ALL_DISC", "DISC_OUTER"));
-    for (slave, master) in [("PLL_ON_L5", "L5_SIDE"), ("PLL_ON_L4", "L4_SIDE")] {
+    let pll_ends: &[(&str, &str)] = if inst.pll { &[("PLL_ON_L5", "L5_SIDE"), ("PLL_ON_L4", "L4_SIDE")] } else { &[] };
+    for &(slave, master) in pll_ends {
         // The PLL's ends slide little over their vertebrae. With pairing redone every iteration a PLL node
         // at a facet edge of the coarse vertebral body flips in and out of contact until ccx's increment
         // falls below the minimum (−25° of DJR flexion on the default disc, measured); SMALL SLIDING pairs
@@ -292,37 +339,37 @@ pub fn disc_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Mast
         // linear-elastic nucleus that takes it is unbalanced at once and aborts. So the nucleus swells
         // thermally over step 1, by the strain that ccx's confinement turns into p0; the temperature
         // stays in step 2, so the nucleus keeps its swelling and its pressure follows.
-        m.push(Card::new("INITIAL CONDITIONS").param("TYPE", "TEMPERATURE").line(["DISC_NODES", "0."]));
+        m.push(Card::new("INITIAL CONDITIONS").param("TYPE", "TEMPERATURE").line([n("DISC_NODES"), "0.".into()]));
         let dt = swelling_strain(p0) / CCX_NP_ALPHA;
-        out.step1.push(Card::new("TEMPERATURE").line(["NP_NODES".to_string(), num(dt)]));
+        out.step1.push(Card::new("TEMPERATURE").line([n("NP_NODES"), num(dt)]));
         for s in [&mut out.step1, &mut out.step2] {
-            s.push(Card::new("EL PRINT").param("ELSET", "NP").line(["S"]));
+            s.push(Card::new("EL PRINT").param("ELSET", n("NP")).line(["S"]));
         }
-    } else {
-        m.push(Card::new("FLUID BEHAVIOR").param("NAME", "NP_FLUID"));
+    } else if inst.cavity {
+        m.push(Card::new("FLUID BEHAVIOR").param("NAME", n("NP_FLUID")));
         m.push(Card::new("FLUID DENSITY").line([num(NP_DENSITY)]));
         m.push(
             Card::new("FLUID CAVITY")
-                .param("NAME", "NP")
-                .param("REF NODE", "NP_REF")
-                .param("SURFACE", "NP_CAVITY")
-                .param("BEHAVIOR", "NP_FLUID"),
+                .param("NAME", n("NP"))
+                .param("REF NODE", n("NP_REF"))
+                .param("SURFACE", n("NP_CAVITY"))
+                .param("BEHAVIOR", n("NP_FLUID")),
         );
-        out.step1.push(Card::new("BOUNDARY").line(["NP_REF".to_string(), "8".into(), "8".into(), num(p0)]));
+        out.step1.push(Card::new("BOUNDARY").line([n("NP_REF"), "8".into(), "8".into(), num(p0)]));
         for s in [&mut out.step1, &mut out.step2] {
             s.push(Card::new("OUTPUT").flag("HISTORY").param("FREQUENCY", 1));
-            s.push(Card::new("NODE OUTPUT").param("NSET", "NP_REF").line(["PCAV", "CVOL"]));
+            s.push(Card::new("NODE OUTPUT").param("NSET", n("NP_REF")).line(["PCAV", "CVOL"]));
         }
     }
     out
 }
 
 /// The annulus material: `*ANISOTROPIC HYPERELASTIC, USER` (abaqus) or ccx's `ELASTIC_FIBER`.
-fn annulus_material(af: &AfParams, dialect: Dialect) -> Vec<Card> {
+fn annulus_material(af: &AfParams, dialect: Dialect, prefix: &str) -> Vec<Card> {
     if dialect == Dialect::Abaqus {
         let props = af.props();
         return vec![
-            Card::new("MATERIAL").param("NAME", "AF"),
+            Card::new("MATERIAL").param("NAME", format!("{prefix}AF")),
             Card::new("ANISOTROPIC HYPERELASTIC")
                 .flag("USER")
                 .param("FORMULATION", "INVARIANT")
@@ -339,7 +386,7 @@ fn annulus_material(af: &AfParams, dialect: Dialect) -> Vec<Card> {
     let (k1, k2) = (2.0 * af.a3, af.b3);
     let c = [CCX_AF_C10, CCX_AF_D1, 0.0, cs, k1, k2, 0.0, -cs, k1, k2];
     vec![
-        Card::new("MATERIAL").param("NAME", "ELASTIC_FIBER_AF"),
+        Card::new("MATERIAL").param("NAME", format!("{prefix}ELASTIC_FIBER_AF")),
         Card::new("USER MATERIAL")
             .param("CONSTANTS", c.len())
             .line(c[..8].iter().map(|v| num(*v)))

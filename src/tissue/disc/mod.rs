@@ -124,11 +124,7 @@ impl DiscModel {
 /// frame (input angle 0, else the first frame of a motion), or [`WILKE_STANDING_MPA`].
 pub fn standing_pressure(h: &VksHistory) -> (f64, String) {
     let series = h.units.get(&Unit::L4L5).and_then(|s| s.pressure.as_ref());
-    let standing = match &h.input_angle_deg {
-        Some(a) => a.iter().position(|x| x.abs() < 1e-9),
-        None if h.len() > 1 => Some(0),
-        None => None,
-    };
+    let standing = standing_frame(h);
     match (series, standing) {
         (Some(p), Some(k)) if p.get(k).is_some_and(|v| v.is_finite() && *v > 0.0) => {
             let mpa = p[k] * 1e-6;
@@ -141,6 +137,22 @@ pub fn standing_pressure(h: &VksHistory) -> (f64, String) {
             ),
         ),
     }
+}
+
+/// The history's standing frame: input angle 0, else the first frame of a motion.
+pub fn standing_frame(h: &VksHistory) -> Option<usize> {
+    match &h.input_angle_deg {
+        Some(a) => a.iter().position(|x| x.abs() < 1e-9),
+        None if h.len() > 1 => Some(0),
+        None => None,
+    }
+}
+
+/// A unit's disc pressure (MPa) at the standing frame and at the last frame, when the history has both.
+pub fn standing_and_last_pressure(h: &VksHistory, unit: Unit) -> Option<(f64, f64)> {
+    let p = h.units.get(&unit)?.pressure.as_ref()?;
+    let (first, last) = (*p.get(standing_frame(h)?)?, *p.last()?);
+    (first.is_finite() && last.is_finite() && first > 0.0 && last > 0.0).then_some((first * 1e-6, last * 1e-6))
 }
 
 /// Build the disc on `lower` (L5 superior node pose in the deck's reference configuration, m) with

@@ -188,6 +188,71 @@ fn the_flavum_is_held_by_the_laminae_above_and_below_each_gap() {
     assert_eq!(pairs, vec![0, 1, 2, 3, 4], "L1L2 … L5S1");
 }
 
+/// With the discs the deck holds L1L2 … L5S1: it checks clean with both cavities (the CSF and L4L5's nucleus)
+/// closed; each disc's inferior endplate is held by the bone below it and its superior one by the bone above,
+/// nothing else; the canal's PLL over each disc is tied to that disc's outer wall (every tie's slave a PLL node,
+/// its masters the disc's nodes, no slave left untied); the other four nuclei carry their own unit's MSD pressure,
+/// the standing frame's in step Pressurise, ramped to the last frame's over step Flexion.
+#[test]
+fn the_five_discs_sit_on_their_bones_and_carry_their_units_pressures() {
+    use kdfem::anatomy::Unit;
+    use kdfem::translate::canal_discs::{disc_prefix, CANAL_DISCS};
+    let mut h = flexion_history(4);
+    // Distinct pressures per unit and frame (Pa), so each load is traced to its own unit's series.
+    for (k, unit) in CANAL_DISCS.iter().enumerate() {
+        let series = h.units.get_mut(unit).expect("every lumbar unit");
+        series.pressure = Some((0..4).map(|f| 1e5 * (3.0 + k as f64) + 2e4 * f as f64).collect());
+    }
+    let discs = kdfem::tissue::disc::mesh::MeshOptions { refine: 1, ..Default::default() };
+    let o = CanalOptions { mesh: CanalMeshOptions::coarse(), discs: Some(discs), ..CanalOptions::default() };
+    let (d, _) = translate_with_tissue(&h, &TranslateOptions::default(), &Tissue::Canal(o)).unwrap();
+    let text = kdfem::inp::writer::write(&d, Dialect::Abaqus).unwrap();
+    let report = check_str(&text, Path::new("canal.inp"), &Options { dialect: Dialect::Abaqus });
+    let errors: Vec<_> = report.diagnostics.iter().filter(|d| d.severity == Severity::Error).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    for name in ["CSF", "L4L5_NP"] {
+        let c = report.cavities.iter().find(|c| c.name == name).unwrap_or_else(|| panic!("cavity {name}"));
+        assert!(c.closed && c.oriented, "{c:?}");
+    }
+    let (model, holders) = model_and_holders(&text);
+    assert!(model.unmodelled.iter().all(|m| !m.contains("untied")), "{:#?}", model.unmodelled);
+    let ids = kdfem::translate::deck::Numbering::default();
+    let pll = element_nodes(&text, "CANAL_PLL");
+    let label = |n: usize| model.node_label(n);
+    for unit in CANAL_DISCS {
+        let p = disc_prefix(unit);
+        for (part, bone) in [("EP_INF", unit.lower()), ("EP_SUP", unit.upper())] {
+            let nodes = element_nodes(&text, &format!("{p}{part}"));
+            let held: Vec<&Vec<String>> = nodes.iter().filter_map(|n| holders.get(n)).collect();
+            assert!(held.len() > 10, "{p}{part}: {} nodes held", held.len());
+            let rp = ids.rp(bone).to_string();
+            assert!(held.iter().all(|h| h.as_slice() == [rp.clone()]), "{p}{part} held by {held:?}, not {rp}");
+        }
+        // The annulus's outer wall, with its rim on the endplates.
+        let disc: BTreeSet<u64> =
+            ["AF", "EP_INF", "EP_SUP"].iter().flat_map(|part| element_nodes(&text, &format!("{p}{part}"))).collect();
+        let tied = model.ties.iter().filter(|t| t.masters.iter().all(|(m, _)| disc.contains(&label(*m)))).count();
+        // At least the coarse mesh's three PLL nodes round its station at mid-disc.
+        assert!(tied >= 3, "{unit:?}: {tied} PLL nodes tied to its annulus");
+    }
+    assert!(model.ties.iter().all(|t| pll.contains(&label(t.slave))), "every tie's slave is a PLL node");
+    // The pressure loads: `<surface>, P, value` in Pressurise, an amplitude from the standing to the last frame.
+    let lines: Vec<&str> = text.lines().collect();
+    for (k, unit) in CANAL_DISCS.iter().enumerate().filter(|(_, u)| **u != Unit::L4L5) {
+        let p = disc_prefix(*unit);
+        let (p0, p1) = ((3.0 + k as f64) * 0.1, (3.0 + k as f64) * 0.1 + 0.06);
+        let load = format!("{p}NP_CAVITY, P, ");
+        let values: Vec<f64> =
+            lines.iter().filter_map(|l| l.strip_prefix(load.as_str())).map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values.len(), 2, "{unit:?}: a load in Pressurise and one in Flexion");
+        assert!((values[0] - p0).abs() < 1e-9 && values[1] == 1.0, "{unit:?}: {values:?}");
+        let amp = format!("*AMPLITUDE, NAME={p}NP_PRESSURE");
+        let i = lines.iter().position(|l| *l == amp).unwrap_or_else(|| panic!("{amp}"));
+        let v: Vec<f64> = lines[i + 1].split(',').map(|f| f.trim().parse().unwrap()).collect();
+        assert!((v[1] - p0).abs() < 1e-9 && (v[3] - p1).abs() < 1e-9, "{unit:?}: {v:?}");
+    }
+}
+
 #[test]
 fn the_three_steps_pressurise_stenose_and_flex() {
     let text = deck(0.125);
