@@ -66,7 +66,7 @@ pub fn discs_for_deck(
     let mut base = first_base;
     let mut shapes = Vec::new();
     let mut ramps = Vec::new();
-    let mut from_msd = true;
+    let mut defaulted = Vec::new();
     for unit in CANAL_DISCS {
         let (upper, lower) = (unit.upper(), unit.lower());
         let missing = |what: &str| Error::invalid(at(), format!("--discs: {} {what}", unit.name()));
@@ -83,7 +83,7 @@ pub fn discs_for_deck(
         let (p0, p1) = match disc::standing_and_last_pressure(h, unit) {
             Some(p) => p,
             None => {
-                from_msd = false;
+                defaulted.push(unit.name());
                 (WILKE_STANDING_MPA, WILKE_STANDING_MPA)
             }
         };
@@ -148,14 +148,17 @@ pub fn discs_for_deck(
         ),
     );
     out.notes.push(format!(
-        "the other four nuclei: a pressure on the annulus's inner wall, MPa, set in step Pressurise and ramped over \
-         step Flexion to {}: {}",
-        if from_msd {
-            "the MSD output's pressure of the unit at its last frame (from the standing frame's)"
+        "the other four nuclei: a pressure on the annulus's inner wall, MPa, set in step Pressurise to the unit's \
+         standing pressure in the MSD output and ramped over step Flexion to its pressure at the last frame: {}{}",
+        ramps.join(", "),
+        if defaulted.is_empty() {
+            String::new()
         } else {
-            "held: the MSD output has no pressure for every unit, so each is the in vivo standing value (Wilke 1999)"
-        },
-        ramps.join(", ")
+            format!(
+                "; the MSD output has no pressure for {}: the in vivo standing value (Wilke 1999), held",
+                defaulted.join(", ")
+            )
+        }
     ));
     Ok(out)
 }

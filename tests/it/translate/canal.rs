@@ -251,6 +251,13 @@ fn the_five_discs_sit_on_their_bones_and_carry_their_units_pressures() {
         let v: Vec<f64> = lines[i + 1].split(',').map(|f| f.trim().parse().unwrap()).collect();
         assert!((v[1] - p0).abs() < 1e-9 && (v[3] - p1).abs() < 1e-9, "{unit:?}: {v:?}");
     }
+    // A unit the MSD output gives no pressure for: the in vivo standing 0.5 MPa, held, and the heading says so.
+    h.units.get_mut(&Unit::L1L2).unwrap().pressure = None;
+    let (d, _) = translate_with_tissue(&h, &TranslateOptions::default(), &Tissue::Canal(o)).unwrap();
+    let text = kdfem::inp::writer::write(&d, Dialect::Abaqus).unwrap();
+    assert!(text.contains("L1L2_NP_CAVITY, P, 0.5\n"), "the standing default");
+    assert!(text.contains("0., 0.5, 3., 0.5\n"), "held through the flexion");
+    assert!(text.contains("no pressure for L1L2: the in vivo standing value"), "the heading names the unit");
 }
 
 #[test]
