@@ -515,14 +515,11 @@ pub(crate) fn canal_nodes(m: &crate::inp::Model, model: &FeModel) -> CanalNodes 
         _ => None,
     };
     // Each part's boundary once, for both levels' planes.
-    let mut faces: std::collections::HashMap<Tissue, std::rc::Rc<[Vec<usize>]>> = std::collections::HashMap::new();
+    let mut faces = std::collections::HashMap::new();
     let calipers = rings
         .iter()
         .map(|r| {
-            let f = match faces.get(&r.tissue) {
-                Some(f) => f.clone(),
-                None => faces.entry(r.tissue).or_insert(part_faces(r.tissue, model)?).clone(),
-            };
+            let f = faces.entry(r.tissue).or_insert_with(|| part_faces(r.tissue, model)).clone()?;
             caliper_cut(r, &rings, &rp_label, model, f)
         })
         .collect();

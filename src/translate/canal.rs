@@ -183,15 +183,17 @@ pub fn canal_for_deck(
     if o.discs.is_some() {
         let over =
             |e: usize| canal.gaps.iter().position(|&(_, a, b)| mesh.element_arc[e] > a && mesh.element_arc[e] < b);
-        let nodes_of = |faces: &mut dyn Iterator<Item = &(usize, u8)>| -> std::collections::BTreeSet<usize> {
-            faces.flat_map(|&(e, f)| crate::tissue::disc::mesh::face_nodes(&mesh.hexes[e], f)).collect()
+        use crate::tissue::canal::mesh::Face;
+        let nodes_of = |faces: &[Face]| -> std::collections::BTreeSet<usize> {
+            faces.iter().flat_map(|&(e, f)| crate::tissue::disc::mesh::face_nodes(&mesh.hexes[e], f)).collect()
         };
-        let on_bone = nodes_of(&mut mesh.pll_outer.iter().filter(|(e, _)| over(*e).is_none()));
-        let released = nodes_of(&mut mesh.pll_outer.iter().filter(|(e, _)| over(*e).is_some()));
-        cards.on_bone.retain(|n| !released.contains(n) || on_bone.contains(n));
+        let (on_discs, on_bone): (Vec<Face>, Vec<Face>) = mesh.pll_outer.iter().partition(|(e, _)| over(*e).is_some());
+        let (released, kept) = (nodes_of(&on_discs), nodes_of(&on_bone));
+        cards.on_bone.retain(|n| !released.contains(n) || kept.contains(n));
         for (g, &(k, _, _)) in canal.gaps.iter().enumerate() {
-            let faces: Vec<(usize, u8)> = mesh.pll_outer.iter().copied().filter(|(e, _)| over(*e) == Some(g)).collect();
-            let Some(unit) = Unit::DISCS.iter().copied().find(|u| u.upper() == CANAL_SEGMENTS[k]) else { continue };
+            let faces: Vec<Face> = on_discs.iter().copied().filter(|(e, _)| over(*e) == Some(g)).collect();
+            // The gap below CANAL_SEGMENTS[k] is the k-th disc.
+            let Some(&unit) = super::canal_discs::CANAL_DISCS.get(k) else { continue };
             if faces.is_empty() {
                 continue;
             }
@@ -270,8 +272,9 @@ pub fn heading_lines(b: &CanalBuild) -> Vec<String> {
             .to_string(),
         format!(
             "choices: the bony canal wall is a rigid shell on each bone (zones meet half way between canal centres) \
-             on which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it; the L4 ring's \
-             outer wall is on L4; the nerve roots cross the CSF; {}; {}; {}",
+             on which the fat slides (frictionless; 10 MPa/mm); the PLL is held by the bone under it{}; the L4 \
+             ring's outer wall is on L4; the nerve roots cross the CSF; {}; {}; {}",
+            if b.discs.is_some() { " and tied to the discs over them" } else { "" },
             if o.mesh.root_sleeves {
                 "their sleeves (DURA_SLEEVE, dura material) cross the fat laterally to the wall, where the vertebra \
                  above each root's exit holds them"

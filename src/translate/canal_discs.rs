@@ -87,12 +87,13 @@ pub fn discs_for_deck(
                 (WILKE_STANDING_MPA, WILKE_STANDING_MPA)
             }
         };
+        // L4L5's nucleus is a fluid cavity at the standing pressure, with its provenance (`disc::standing_pressure`).
+        let cavity = unit == Unit::L4L5;
         let d = DiscOptions {
             mesh: *mesh,
             bottom: outline(lower),
             top: outline(upper),
-            // L4L5's cavity takes the standing pressure with its provenance (`disc::standing_pressure`).
-            pressure_mpa: (unit != Unit::L4L5).then_some(p0),
+            pressure_mpa: (!cavity).then_some(p0),
             ..DiscOptions::default()
         };
         let model = disc::build_between(h, &bottom_pose, &top_pose, &d).ok_or_else(|| missing("cannot be built"))?;
@@ -101,7 +102,6 @@ pub fn discs_for_deck(
         let (l4_bottom, l4_side) = facing_faces(opts, reference, ids, upper, iu, &axis, -1.0);
         let masters = Masters { l5_top, l5_side, l4_bottom, l4_side };
         let prefix = disc_prefix(unit);
-        let cavity = unit == Unit::L4L5;
         let inst = Instance { prefix: prefix.clone(), pll: false, cavity };
         let cards = instance_cards(&model, Dialect::Abaqus, base, &masters, &inst);
         out.mesh.extend(cards.mesh);

@@ -453,9 +453,8 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
     // 1 mm (a sliver slice otherwise).
     let gaps: &[(usize, f64, f64)] = if o.flavum && o.wall_mm > 0.0 { &canal.gaps } else { &[] };
     let disc_gaps: &[(usize, f64, f64)] = if o.disc_stations { &canal.gaps } else { &[] };
-    let ends = |&(_, a, b): &(usize, f64, f64)| [a, b];
     let middles = disc_gaps.iter().map(|&(_, a, b)| 0.5 * (a + b));
-    for end in middles.chain(gaps.iter().chain(disc_gaps).flat_map(ends)).collect::<Vec<_>>() {
+    for end in middles.chain(gaps.iter().chain(disc_gaps).flat_map(|&(_, a, b)| [a, b])) {
         if mandatory.iter().all(|&m| (m - end).abs() > 1.0) {
             mandatory.push(end);
         }
@@ -682,15 +681,15 @@ pub fn canal_mesh(canal: &Canal, o: &CanalMeshOptions) -> CanalMesh {
                 let mut e = [0usize; 8];
                 for (i, &sl) in quad.iter().enumerate() {
                     for (off, kk) in [(0, k), (4, k + 1)] {
-                        let (key, held) = match flavum.map(|g| flavum_gaps[g]) {
-                            Some((b, a, _)) if st[kk] <= a + tol => (b, true),
-                            Some((b, _, c)) if st[kk] >= c - tol => (b + 1, true),
-                            Some(_) => (free_key + flavum.unwrap_or(0), false),
-                            None => (z, true),
+                        let key = match flavum.map(|g| (g, flavum_gaps[g])) {
+                            Some((_, (b, a, _))) if st[kk] <= a + tol => b,
+                            Some((_, (b, _, c))) if st[kk] >= c - tol => b + 1,
+                            Some((g, _)) => free_key + g,
+                            None => z,
                         };
                         e[i + off] = *ids.entry((key, kk, sl)).or_insert_with(|| {
                             coords.push(frames[kk].at(wall_uv(sl).0, wall_uv(sl).1));
-                            if held {
+                            if key < free_key {
                                 per_zone.entry(key).or_default().push(coords.len() - 1);
                             }
                             coords.len() - 1

@@ -175,7 +175,7 @@ impl Default for Instance {
     }
 }
 
-/// [`disc_cards`] for one disc among several: its names prefixed, its PLL optional.
+/// [`disc_cards`] for one disc among several: its names prefixed, its PLL and its fluid cavity optional.
 pub fn instance_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &Masters, inst: &Instance) -> DiscCards {
     let n = |name: &str| format!("{}{name}", inst.prefix);
     let ccx = dialect == Dialect::Calculix;
@@ -266,12 +266,8 @@ pub fn instance_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &
     m.push(
         Card::new("SOLID SECTION").param("ELSET", n("AF")).param("MATERIAL", af_mat).param("ORIENTATION", n("AF_CYL")),
     );
-    let ligaments: &[(&str, &str)] = if inst.pll {
-        &[("EP_INF", "EP"), ("EP_SUP", "EP"), ("ALL", "ALL"), ("PLL", "PLL")]
-    } else {
-        &[("EP_INF", "EP"), ("EP_SUP", "EP"), ("ALL", "ALL")]
-    };
-    for (set, mat) in ligaments {
+    let sections = [("EP_INF", "EP"), ("EP_SUP", "EP"), ("ALL", "ALL"), ("PLL", "PLL")];
+    for (set, mat) in sections.into_iter().filter(|(set, _)| inst.pll || *set != "PLL") {
         m.push(Card::new("SOLID SECTION").param("ELSET", n(set)).param("MATERIAL", n(mat)));
     }
     m.push(Card::new("MATERIAL").param("NAME", n("EP")));
@@ -322,8 +318,8 @@ pub fn instance_cards(model: &DiscModel, dialect: Dialect, base: u64, masters: &
             .line([n(slave), n(master)])
     };
     m.push(pair("ALL_DISC", "DISC_OUTER"));
-    let pll_ends: &[(&str, &str)] = if inst.pll { &[("PLL_ON_L5", "L5_SIDE"), ("PLL_ON_L4", "L4_SIDE")] } else { &[] };
-    for &(slave, master) in pll_ends {
+    let pll_ends = [("PLL_ON_L5", "L5_SIDE"), ("PLL_ON_L4", "L4_SIDE")];
+    for (slave, master) in pll_ends.into_iter().filter(|_| inst.pll) {
         // The PLL's ends slide little over their vertebrae. With pairing redone every iteration a PLL node
         // at a facet edge of the coarse vertebral body flips in and out of contact until ccx's increment
         // falls below the minimum (−25° of DJR flexion on the default disc, measured); SMALL SLIDING pairs

@@ -44,15 +44,20 @@ fn sets(text: &str) -> BTreeMap<String, BTreeSet<u64>> {
     out
 }
 
-/// Node labels of the elements of the `*ELEMENT` card with `ELSET=name`.
-fn element_nodes(text: &str, name: &str) -> BTreeSet<u64> {
+/// Node labels of each element of the `*ELEMENT` card with `ELSET=name`.
+fn element_rows(text: &str, name: &str) -> Vec<Vec<u64>> {
     let head = format!("ELSET={name}");
     let mut lines = text.lines().skip_while(|l| !(l.starts_with("*ELEMENT") && l.ends_with(&head)));
-    lines.next().expect("the wall's elements");
+    lines.next().unwrap_or_else(|| panic!("no *ELEMENT card with ELSET={name}"));
     lines
         .take_while(|l| !l.starts_with('*'))
-        .flat_map(|l| l.split(',').skip(1).map(|f| f.trim().parse::<u64>().unwrap()).collect::<Vec<_>>())
+        .map(|l| l.split(',').skip(1).map(|f| f.trim().parse::<u64>().unwrap()).collect())
         .collect()
+}
+
+/// Node labels of the elements of the `*ELEMENT` card with `ELSET=name`.
+fn element_nodes(text: &str, name: &str) -> BTreeSet<u64> {
+    element_rows(text, name).into_iter().flatten().collect()
 }
 
 /// The deck's solver model and, by node label, the rigid bodies that hold each node.
@@ -153,14 +158,7 @@ fn the_flavum_is_held_by_the_laminae_above_and_below_each_gap() {
         assert_eq!(holders.get(&n).map(Vec::len), Some(1), "wall node {n} held by {:?}", holders.get(&n));
     }
     // The flavum's elements, as lists of node labels, grouped into pieces that share nodes.
-    let head = "ELSET=CANAL_LF";
-    let elements: Vec<Vec<u64>> = text
-        .lines()
-        .skip_while(|l| !(l.starts_with("*ELEMENT") && l.ends_with(head)))
-        .skip(1)
-        .take_while(|l| !l.starts_with('*'))
-        .map(|l| l.split(',').skip(1).map(|f| f.trim().parse().unwrap()).collect())
-        .collect();
+    let elements = element_rows(&text, "CANAL_LF");
     let mut pieces: Vec<BTreeSet<u64>> = Vec::new();
     for e in &elements {
         let mut piece: BTreeSet<u64> = e.iter().copied().collect();
